@@ -1,0 +1,1 @@
+//! One cell's agent: skill cache, SQL world model, BuildKit, CRCL execution and recovery.

@@ -1,0 +1,1 @@
+//! The knowledge-base service: versioned skills and ontology in SQL, published over Zenoh.

@@ -1,0 +1,45 @@
+//! `kitfleet`: every service and every operator command as a subcommand.
+
+mod cmd;
+
+use clap::{Parser, Subcommand};
+
+/// kitfleet: robotic kitting cells whose skills live in a knowledge base, not in code.
+#[derive(Parser)]
+#[command(name = "kitfleet", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Generate PDDL domains and problems from the ontology.
+    #[command(subcommand)]
+    Pddl(cmd::pddl::PddlCommand),
+    /// Check ontology, workstation and skill documents.
+    #[command(subcommand)]
+    Ontology(cmd::ontology::OntologyCommand),
+}
+
+fn main() -> std::process::ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_env("KITFLEET_LOG")
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Pddl(c) => cmd::pddl::run(c),
+        Command::Ontology(c) => cmd::ontology::run(c),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,4 @@
+//! The knowledge model of kitfleet: NIST kitting workstations, the SOAP PDDL ontology and
+//! kitfleet's skill documents, with validation, PDDL generation and SQL generation.
+
+pub mod xml;

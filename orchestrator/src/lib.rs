@@ -1,0 +1,1 @@
+//! Kit orders, assignment across cells, reassignment on cell loss, durable order state.

@@ -1,0 +1,1 @@
+//! PDDL parser, grounding, heuristic search, plan validation and external-planner adapters.

@@ -1,0 +1,1 @@
+//! Zenoh key expressions and protobuf messages shared by every kitfleet service.
