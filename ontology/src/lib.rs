@@ -2,3 +2,4 @@
 //! kitfleet's skill documents, with validation, PDDL generation and SQL generation.
 
 pub mod xml;
+pub mod workstation;
