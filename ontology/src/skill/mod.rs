@@ -1,0 +1,1 @@
+//! kitfleet skill documents: system constants, functional predicates, intermediate state relations, predicates, robot and vision actions.
