@@ -20,6 +20,16 @@ enum Command {
     /// Check ontology, workstation and skill documents.
     #[command(subcommand)]
     Ontology(cmd::ontology::OntologyCommand),
+    /// Plan: solve a PDDL domain and problem with the built-in or an external planner.
+    Plan(cmd::plan::PlanArgs),
+    /// Validate a plan against a domain and problem; report the first failing step.
+    ValidatePlan(cmd::plan::ValidatePlanArgs),
+    /// Run the simulated kitting workcell.
+    #[command(subcommand)]
+    Sim(cmd::sim::SimCommand),
+    /// Benchmarks that print their figures beside a baseline.
+    #[command(subcommand)]
+    Bench(cmd::bench::BenchCommand),
 }
 
 fn main() -> std::process::ExitCode {
@@ -34,6 +44,10 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Pddl(c) => cmd::pddl::run(c),
         Command::Ontology(c) => cmd::ontology::run(c),
+        Command::Plan(a) => cmd::plan::run_plan(a),
+        Command::ValidatePlan(a) => cmd::plan::run_validate(a),
+        Command::Sim(c) => cmd::sim::run(c),
+        Command::Bench(c) => cmd::bench::run(c),
     };
     match result {
         Ok(code) => code,
