@@ -1,0 +1,390 @@
+//! The basis set: the only vocabulary compiled into kitfleet. Every skill document composes
+//! these primitives; adding a skill never adds a variant here.
+
+use std::fmt;
+
+/// Declares a closed vocabulary whose spelling in documents is fixed.
+macro_rules! vocabulary {
+    ($(#[$doc:meta])* $name:ident { $($(#[$vdoc:meta])* $variant:ident => $text:literal),+ $(,)? }) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub enum $name {
+            $($(#[$vdoc])* $variant),+
+        }
+
+        impl $name {
+            /// Every term, in declaration order.
+            pub const ALL: &'static [$name] = &[$($name::$variant),+];
+
+            /// The term as written in skill documents.
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $($name::$variant => $text),+
+                }
+            }
+
+            /// The term for a document's spelling, if it is in the basis set.
+            pub fn from_name(s: &str) -> Option<Self> {
+                match s {
+                    $($text => Some($name::$variant),)+
+                    _ => None,
+                }
+            }
+        }
+
+        impl fmt::Display for $name {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(self.as_str())
+            }
+        }
+    };
+}
+
+vocabulary! {
+    /// The type of the value a SystemConstant holds.
+    ValueType {
+        /// A 6-DOF pose.
+        Pose => "Pose",
+        /// A 3-D point.
+        Point => "Point",
+        /// True or false.
+        Boolean => "Boolean",
+        /// A whole number.
+        Integer => "Integer",
+        /// A real number.
+        Real => "Real",
+        /// Text.
+        String => "String",
+    }
+}
+
+vocabulary! {
+    /// The eight RCC-8 region relations.
+    Rcc8 {
+        /// Disconnected.
+        Dc => "DC",
+        /// Externally connected.
+        Ec => "EC",
+        /// Partially overlapping.
+        Po => "PO",
+        /// Equal.
+        Eq => "EQ",
+        /// Tangential proper part.
+        Tpp => "TPP",
+        /// Non-tangential proper part.
+        Ntpp => "NTPP",
+        /// Tangential proper part, inverse.
+        Tppi => "TPPi",
+        /// Non-tangential proper part, inverse.
+        Ntppi => "NTPPi",
+    }
+}
+
+vocabulary! {
+    /// The plane on which an RCC-8 relation is evaluated (the paper's 3-D extension).
+    Plane {
+        /// The x-y plane.
+        Xy => "xy",
+        /// The x-z plane.
+        Xz => "xz",
+        /// The y-z plane.
+        Yz => "yz",
+    }
+}
+
+vocabulary! {
+    /// An axis for a cardinal direction relation.
+    Axis {
+        /// x.
+        X => "x",
+        /// y.
+        Y => "y",
+        /// z.
+        Z => "z",
+    }
+}
+
+vocabulary! {
+    /// The sign of a cardinal direction: the first object lies on the + or - side of the second.
+    Sign {
+        /// Greater coordinate.
+        Plus => "+",
+        /// Smaller coordinate.
+        Minus => "-",
+    }
+}
+
+vocabulary! {
+    /// How a recursive ISR joins its operands (Figure 10).
+    JoinType {
+        /// Each operand's result list is the first argument of the operand before it.
+        Parameter => "PARAMETER",
+        /// All operands hold.
+        And => "AND",
+        /// Some operand holds.
+        Or => "OR",
+    }
+}
+
+vocabulary! {
+    /// Observations the vision system answers directly.
+    Observable {
+        /// The object's SKU is the given SKU.
+        MatchSku => "MatchSKU",
+        /// The object is seen in the cell.
+        IsPresent => "IsPresent",
+        /// The object passes its quality check.
+        QualityOk => "QualityOk",
+        /// The object lies upside down.
+        IsFlipped => "IsFlipped",
+    }
+}
+
+vocabulary! {
+    /// Functional predicates: tests and updates over fluents (section 2).
+    FunctionalPredicate {
+        /// `=` test.
+        EqualTo => "equal-to",
+        /// `>` test.
+        GreaterThan => "greater-than",
+        /// `<` test.
+        LessThan => "less-than",
+        /// Assignment.
+        SetValue => "set-value",
+        /// Increment.
+        Increase => "increase",
+        /// Decrement.
+        Decrease => "decrease",
+    }
+}
+
+vocabulary! {
+    /// Vision primitives a VisionAction sequences.
+    VisionPrimitive {
+        /// Locate a named object; yields its pose.
+        LocateObject => "locate-object",
+        /// Locate some object of a SKU; yields its pose.
+        LocateSku => "locate-sku",
+        /// Locate some object of an ontology class, given by name; yields its pose.
+        LocateClass => "locate-class",
+        /// Locate the kit's free slot for a SKU; yields its pose.
+        LocateSlot => "locate-slot",
+        /// Check an object's quality; yields whether it passed.
+        CheckQuality => "check-quality",
+        /// Check an object's orientation; yields whether it is upright.
+        CheckOrientation => "check-orientation",
+        /// Check whether two objects touch.
+        InContact => "in-contact",
+    }
+}
+
+vocabulary! {
+    /// The CRCL commands (CRCLCommands.xsd), by element name without `Type`.
+    CrclCommand {
+        /// `InitCanon`.
+        InitCanon => "InitCanon",
+        /// `EndCanon`.
+        EndCanon => "EndCanon",
+        /// `MoveTo`.
+        MoveTo => "MoveTo",
+        /// `MoveThroughTo`.
+        MoveThroughTo => "MoveThroughTo",
+        /// `MoveScrew`.
+        MoveScrew => "MoveScrew",
+        /// `Dwell`.
+        Dwell => "Dwell",
+        /// `Message`.
+        Message => "Message",
+        /// `ActuateJoints`.
+        ActuateJoints => "ActuateJoints",
+        /// `StopMotion`.
+        StopMotion => "StopMotion",
+        /// `OpenToolChanger`.
+        OpenToolChanger => "OpenToolChanger",
+        /// `CloseToolChanger`.
+        CloseToolChanger => "CloseToolChanger",
+        /// `SetEndEffector`: 0 closes, 1 opens (the paper's OpenGripper is SetEndEffector 1).
+        SetEndEffector => "SetEndEffector",
+        /// `SetEndEffectorParameters`.
+        SetEndEffectorParameters => "SetEndEffectorParameters",
+        /// `SetTransSpeed`.
+        SetTransSpeed => "SetTransSpeed",
+        /// `SetTransAccel`.
+        SetTransAccel => "SetTransAccel",
+        /// `SetRotSpeed`.
+        SetRotSpeed => "SetRotSpeed",
+        /// `SetRotAccel`.
+        SetRotAccel => "SetRotAccel",
+        /// `SetLengthUnits`.
+        SetLengthUnits => "SetLengthUnits",
+        /// `SetAngleUnits`.
+        SetAngleUnits => "SetAngleUnits",
+        /// `SetForceUnits`.
+        SetForceUnits => "SetForceUnits",
+        /// `SetTorqueUnits`.
+        SetTorqueUnits => "SetTorqueUnits",
+        /// `SetEndPoseTolerance`.
+        SetEndPoseTolerance => "SetEndPoseTolerance",
+        /// `SetIntermediatePoseTolerance`.
+        SetIntermediatePoseTolerance => "SetIntermediatePoseTolerance",
+        /// `SetMotionCoordination`.
+        SetMotionCoordination => "SetMotionCoordination",
+        /// `ConfigureJointReports`.
+        ConfigureJointReports => "ConfigureJointReports",
+        /// `GetStatus`.
+        GetStatus => "GetStatus",
+        /// `EnableGripper`.
+        EnableGripper => "EnableGripper",
+        /// `DisableGripper`.
+        DisableGripper => "DisableGripper",
+        /// `EnableSensor`.
+        EnableSensor => "EnableSensor",
+        /// `DisableSensor`.
+        DisableSensor => "DisableSensor",
+        /// `RunProgram`.
+        RunProgram => "RunProgram",
+        /// `SetRobotParameters`.
+        SetRobotParameters => "SetRobotParameters",
+        /// `EnableRobotParameterStatus`.
+        EnableRobotParameterStatus => "EnableRobotParameterStatus",
+        /// `DisableRobotParameterStatus`.
+        DisableRobotParameterStatus => "DisableRobotParameterStatus",
+    }
+}
+
+/// What kind of value a primitive's argument must be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ArgKind {
+    /// An object of this ontology type (or a subtype), given as an action parameter.
+    Object(&'static str),
+    /// A pose: a Pose/Point SystemConstant, or an object parameter (the object's pose).
+    Pose,
+    /// A number literal or a numeric SystemConstant.
+    Number,
+    /// A text literal or a String SystemConstant.
+    Text,
+}
+
+/// The arguments a primitive takes: required kinds in order, then any number of `rest`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Arity {
+    /// Kinds of the required arguments, in order.
+    pub required: &'static [ArgKind],
+    /// The kind of any further arguments, if more are allowed.
+    pub rest: Option<ArgKind>,
+}
+
+impl Arity {
+    /// Whether `n` arguments fit.
+    pub fn accepts(&self, n: usize) -> bool {
+        n == self.required.len() || (self.rest.is_some() && n > self.required.len())
+    }
+
+    /// The expected count, for error messages.
+    pub fn describe(&self) -> String {
+        match self.rest {
+            Some(_) => format!("at least {}", self.required.len()),
+            None => self.required.len().to_string(),
+        }
+    }
+
+    /// The kind of argument number `i`.
+    pub fn kind(&self, i: usize) -> Option<ArgKind> {
+        self.required.get(i).copied().or(self.rest)
+    }
+}
+
+const fn fixed(required: &'static [ArgKind]) -> Arity {
+    Arity {
+        required,
+        rest: None,
+    }
+}
+
+const fn then(required: &'static [ArgKind], rest: ArgKind) -> Arity {
+    Arity {
+        required,
+        rest: Some(rest),
+    }
+}
+
+impl CrclCommand {
+    /// The template arguments this command takes.
+    pub fn arity(self) -> Arity {
+        use ArgKind::*;
+        use CrclCommand::*;
+        match self {
+            InitCanon | EndCanon | StopMotion | OpenToolChanger | CloseToolChanger | GetStatus => {
+                fixed(&[])
+            }
+            MoveTo | MoveScrew => fixed(&[Pose]),
+            MoveThroughTo => then(&[Pose], Pose),
+            Dwell | SetEndEffector | SetTransSpeed | SetTransAccel | SetRotSpeed | SetRotAccel => {
+                fixed(&[Number])
+            }
+            Message | SetLengthUnits | SetAngleUnits | SetForceUnits | SetTorqueUnits
+            | RunProgram => fixed(&[Text]),
+            SetEndPoseTolerance | SetIntermediatePoseTolerance => then(&[Number], Number),
+            // Settings of these commands are free-form name/value text that CRCL itself types.
+            ActuateJoints
+            | SetEndEffectorParameters
+            | SetMotionCoordination
+            | ConfigureJointReports
+            | EnableGripper
+            | DisableGripper
+            | EnableSensor
+            | DisableSensor
+            | SetRobotParameters
+            | EnableRobotParameterStatus
+            | DisableRobotParameterStatus => then(&[], Text),
+        }
+    }
+}
+
+impl VisionPrimitive {
+    /// The arguments this primitive takes.
+    pub fn arity(self) -> Arity {
+        use ArgKind::*;
+        use VisionPrimitive::*;
+        match self {
+            LocateObject | CheckQuality | CheckOrientation => fixed(&[Object("SolidObject")]),
+            LocateSku => fixed(&[Object("StockKeepingUnit")]),
+            LocateClass => fixed(&[Text]),
+            LocateSlot => fixed(&[Object("Kit"), Object("StockKeepingUnit")]),
+            InContact => fixed(&[Object("SolidObject"), Object("SolidObject")]),
+        }
+    }
+
+    /// The type of the value it yields, which a bound SystemConstant must have.
+    pub fn yields(self) -> ValueType {
+        use VisionPrimitive::*;
+        match self {
+            LocateObject | LocateSku | LocateClass | LocateSlot => ValueType::Pose,
+            CheckQuality | CheckOrientation | InContact => ValueType::Boolean,
+        }
+    }
+}
+
+impl Observable {
+    /// The ontology types of the observable's arguments, in order.
+    pub fn parameter_types(self) -> &'static [&'static str] {
+        match self {
+            Observable::MatchSku => &["SolidObject", "StockKeepingUnit"],
+            Observable::IsPresent | Observable::QualityOk | Observable::IsFlipped => {
+                &["SolidObject"]
+            }
+        }
+    }
+}
+
+impl FunctionalPredicate {
+    /// Whether this is a test (precondition) rather than an update (effect).
+    pub fn is_test(self) -> bool {
+        matches!(
+            self,
+            FunctionalPredicate::EqualTo
+                | FunctionalPredicate::GreaterThan
+                | FunctionalPredicate::LessThan
+        )
+    }
+}
