@@ -1,0 +1,175 @@
+//! PDDL text as s-expressions, each atom and list carrying its line and column.
+//!
+//! PDDL is case-insensitive, so atoms are lower-cased here once and compared plainly later.
+
+use crate::error::PlanError;
+
+/// A 1-based line and column in a text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Pos {
+    /// 1-based line.
+    pub line: u32,
+    /// 1-based column.
+    pub col: u32,
+}
+
+/// An atom or a parenthesised list.
+#[derive(Debug, Clone)]
+pub enum SExpr {
+    /// A symbol or number, lower-cased.
+    Atom(String, Pos),
+    /// A list and the position of its opening parenthesis.
+    List(Vec<SExpr>, Pos),
+}
+
+impl SExpr {
+    /// Where this expression starts.
+    pub fn pos(&self) -> Pos {
+        match self {
+            SExpr::Atom(_, p) | SExpr::List(_, p) => *p,
+        }
+    }
+
+    /// The atom's text, if this is an atom.
+    pub fn atom(&self) -> Option<&str> {
+        match self {
+            SExpr::Atom(s, _) => Some(s),
+            SExpr::List(..) => None,
+        }
+    }
+
+    /// A short rendering for error messages.
+    pub fn describe(&self) -> String {
+        match self {
+            SExpr::Atom(s, _) => format!("`{s}`"),
+            SExpr::List(items, _) => match items.first().and_then(SExpr::atom) {
+                Some(head) => format!("a list starting with `{head}`"),
+                None => "a list".to_string(),
+            },
+        }
+    }
+}
+
+/// Read a whole text as a sequence of top-level s-expressions.
+pub fn read_all(label: &str, text: &str) -> Result<Vec<SExpr>, PlanError> {
+    let mut reader = Reader {
+        label,
+        chars: text.chars().collect(),
+        at: 0,
+        pos: Pos { line: 1, col: 1 },
+    };
+    let mut out = Vec::new();
+    loop {
+        reader.skip_blank();
+        if reader.at >= reader.chars.len() {
+            return Ok(out);
+        }
+        out.push(reader.expr()?);
+    }
+}
+
+/// Read a text that must hold exactly one list, such as a domain or problem.
+pub fn read_one(label: &str, text: &str) -> Result<SExpr, PlanError> {
+    let mut all = read_all(label, text)?;
+    match all.len() {
+        0 => Err(PlanError::syntax(
+            label,
+            Pos { line: 1, col: 1 },
+            "expected `(define ...)`, found an empty text",
+        )),
+        1 => Ok(all.remove(0)),
+        _ => Err(PlanError::syntax(
+            label,
+            all[1].pos(),
+            format!(
+                "expected the end of the text after `(define ...)`, found {}",
+                all[1].describe()
+            ),
+        )),
+    }
+}
+
+struct Reader<'a> {
+    label: &'a str,
+    chars: Vec<char>,
+    at: usize,
+    pos: Pos,
+}
+
+impl Reader<'_> {
+    fn bump(&mut self) -> Option<char> {
+        let c = *self.chars.get(self.at)?;
+        self.at += 1;
+        if c == '\n' {
+            self.pos.line += 1;
+            self.pos.col = 1;
+        } else {
+            self.pos.col += 1;
+        }
+        Some(c)
+    }
+
+    fn peek(&self) -> Option<char> {
+        self.chars.get(self.at).copied()
+    }
+
+    /// Skip whitespace and `;` comments.
+    fn skip_blank(&mut self) {
+        while let Some(c) = self.peek() {
+            if c.is_whitespace() {
+                self.bump();
+            } else if c == ';' {
+                while let Some(c) = self.bump() {
+                    if c == '\n' {
+                        break;
+                    }
+                }
+            } else {
+                break;
+            }
+        }
+    }
+
+    fn expr(&mut self) -> Result<SExpr, PlanError> {
+        let start = self.pos;
+        match self.peek() {
+            Some('(') => {
+                self.bump();
+                let mut items = Vec::new();
+                loop {
+                    self.skip_blank();
+                    match self.peek() {
+                        None => {
+                            return Err(PlanError::syntax(
+                                self.label,
+                                start,
+                                "expected `)` to close this list, found the end of the text",
+                            ));
+                        }
+                        Some(')') => {
+                            self.bump();
+                            return Ok(SExpr::List(items, start));
+                        }
+                        Some(_) => items.push(self.expr()?),
+                    }
+                }
+            }
+            Some(')') => Err(PlanError::syntax(
+                self.label,
+                start,
+                "expected an expression, found an unmatched `)`",
+            )),
+            _ => {
+                let mut s = String::new();
+                while let Some(c) = self.peek() {
+                    if c.is_whitespace() || c == '(' || c == ')' || c == ';' {
+                        break;
+                    }
+                    s.extend(c.to_lowercase());
+                    self.bump();
+                }
+                Ok(SExpr::Atom(s, start))
+            }
+        }
+    }
+}
