@@ -3,11 +3,18 @@
 //! The types mirror CRCLCommands.xsd, CRCLStatus.xsd and DataPrimitives.xsd one to one; the
 //! crate does no geometry (poses are plain `f64` structs).
 
+pub mod error;
 pub mod server;
 pub mod types;
+pub mod xml;
 
+pub use error::{CrclError, DecodeError, EncodeError, FrameError};
 pub use server::CrclHandler;
 pub use types::*;
+pub use xml::{
+    Document, decode_command_instance, decode_document, decode_program, decode_status,
+    encode_command_instance, encode_document, encode_program, encode_status,
+};
 
 /// The TCP port CRCL servers listen on by default (CRCL4Java's choice).
 pub const DEFAULT_PORT: u16 = 64444;
