@@ -4,11 +4,13 @@
 //! crate does no geometry (poses are plain `f64` structs).
 
 pub mod error;
+pub mod framing;
 pub mod server;
 pub mod types;
 pub mod xml;
 
 pub use error::{CrclError, DecodeError, EncodeError, FrameError};
+pub use framing::{FrameDecoder, FrameReader};
 pub use server::CrclHandler;
 pub use types::*;
 pub use xml::{
