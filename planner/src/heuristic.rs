@@ -1,0 +1,490 @@
+//! Relaxed-reachability heuristics over the ground task, aware of numeric conditions.
+//!
+//! Delete effects and negative preconditions are ignored; a numeric condition is reached through
+//! one achiever applied `k` times, `k` being how often its constant change must repeat to close
+//! the gap from the evaluated state (an additive interval relaxation in the style of Metric-FF).
+//! `h_ff` extracts a relaxed plan (and its applicable actions as preferred operators); `h_max`
+//! is admissible and drives the optimal search.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use crate::ast::{AssignOp, CmpOp};
+use crate::state::State;
+use crate::task::Task;
+
+const INF: f64 = f64::INFINITY;
+const NONE: u32 = u32::MAX;
+
+/// Which value to compute.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Relaxed-plan length (inadmissible, informative) with preferred operators.
+    Ff,
+    /// Max-cost of the relaxed goal (admissible).
+    Max,
+}
+
+/// A relaxed operator: an action's precondition (plus a conditional effect's condition) and effects.
+#[derive(Debug, Clone)]
+struct ROp {
+    action: u32,
+    pre_nodes: Vec<u32>,
+    add: Vec<u32>,
+    /// Numeric conditions this operator moves, with the constant change per application
+    /// (`None` when the change depends on the state, counted as one application).
+    moves: Vec<(u32, Option<f64>)>,
+    cost: f64,
+}
+
+/// What an evaluation found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    /// The heuristic value.
+    pub h: f64,
+    /// Actions of the relaxed plan applicable in the state (only for [`Kind::Ff`]).
+    pub preferred: Vec<u32>,
+}
+
+/// Reusable heuristic evaluator for one task.
+pub struct Heuristic<'t> {
+    task: &'t Task,
+    kind: Kind,
+    ops: Vec<ROp>,
+    /// Operators having each node as precondition.
+    node_ops: Vec<Vec<u32>>,
+    /// Operators with no precondition.
+    free_ops: Vec<u32>,
+    goal_nodes: Vec<u32>,
+    n_facts: usize,
+    /// Per numeric condition: the largest constant step up and down, and the cheapest mover.
+    best_step: Vec<(f64, f64, f64)>,
+    // scratch
+    cost: Vec<f64>,
+    supp: Vec<(u32, u32)>,
+    counter: Vec<u32>,
+    acc: Vec<f64>,
+    level: Vec<f64>,
+    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    mark: Vec<u32>,
+    epoch: u32,
+    mult: Vec<u32>,
+}
+
+impl<'t> Heuristic<'t> {
+    /// Prepare the relaxed operators of a task. `unit` makes every real action cost 1.
+    pub fn new(task: &'t Task, kind: Kind, unit: bool) -> Self {
+        let n_facts = task.facts.len();
+        let n_nodes = n_facts + task.num_conds.len();
+        let mut var_conds: Vec<Vec<u32>> = vec![Vec::new(); task.vars.len()];
+        for (c, nc) in task.num_conds.iter().enumerate() {
+            let mut vs = Vec::new();
+            vars_of(&nc.lhs, &mut vs);
+            vars_of(&nc.rhs, &mut vs);
+            vs.sort_unstable();
+            vs.dedup();
+            for v in vs {
+                var_conds[v as usize].push(c as u32);
+            }
+        }
+        let mut ops = Vec::new();
+        for (ai, a) in task.actions.iter().enumerate() {
+            let cost = if a.synthetic {
+                0.0
+            } else if unit {
+                1.0
+            } else {
+                a.cost
+            };
+            let base: Vec<u32> = a
+                .pre
+                .pos
+                .iter()
+                .copied()
+                .chain(a.pre.num.iter().map(|&c| (n_facts as u32) + c))
+                .collect();
+            let mut push = |extra: &crate::task::Conj, eff: &crate::task::CondEffect| {
+                let mut pre = base.clone();
+                pre.extend(extra.pos.iter().copied());
+                pre.extend(extra.num.iter().map(|&c| n_facts as u32 + c));
+                pre.sort_unstable();
+                pre.dedup();
+                let moves = moved_conds(task, eff, &var_conds);
+                ops.push(ROp {
+                    action: ai as u32,
+                    pre_nodes: pre,
+                    add: eff.add.clone(),
+                    moves,
+                    cost,
+                });
+            };
+            push(&crate::task::Conj::default(), &a.eff);
+            for ce in &a.cond_effs {
+                for w in &ce.when {
+                    push(w, ce);
+                }
+            }
+        }
+        let mut node_ops = vec![Vec::new(); n_nodes];
+        let mut free_ops = Vec::new();
+        for (i, op) in ops.iter().enumerate() {
+            if op.pre_nodes.is_empty() {
+                free_ops.push(i as u32);
+            }
+            for &n in &op.pre_nodes {
+                node_ops[n as usize].push(i as u32);
+            }
+        }
+        let mut best_step = vec![(0.0f64, 0.0f64, INF); task.num_conds.len()];
+        for op in &ops {
+            for &(c, d) in &op.moves {
+                let b = &mut best_step[c as usize];
+                match d {
+                    Some(d) if d > 0.0 => b.0 = b.0.max(d),
+                    Some(d) if d < 0.0 => b.1 = b.1.max(-d),
+                    _ => {}
+                }
+                b.2 = b.2.min(op.cost);
+            }
+        }
+        let goal_nodes = task
+            .goal
+            .pos
+            .iter()
+            .copied()
+            .chain(task.goal.num.iter().map(|&c| n_facts as u32 + c))
+            .collect();
+        let n_ops = ops.len();
+        Heuristic {
+            task,
+            kind,
+            ops,
+            node_ops,
+            free_ops,
+            goal_nodes,
+            n_facts,
+            best_step,
+            cost: vec![INF; n_nodes],
+            supp: vec![(NONE, 0); n_nodes],
+            counter: vec![0; n_ops],
+            acc: vec![0.0; n_ops],
+            level: vec![INF; n_ops],
+            heap: BinaryHeap::new(),
+            mark: vec![0; n_nodes],
+            epoch: 0,
+            mult: vec![0; task.actions.len()],
+        }
+    }
+
+    /// Evaluate a state; `None` when the goal is unreachable even in the relaxation (a dead end).
+    pub fn eval(&mut self, s: &State) -> Option<Estimate> {
+        self.explore(s);
+        if self
+            .goal_nodes
+            .iter()
+            .any(|&g| self.cost[g as usize] == INF)
+        {
+            return None;
+        }
+        Some(match self.kind {
+            Kind::Max => Estimate {
+                h: self
+                    .goal_nodes
+                    .iter()
+                    .map(|&g| self.cost[g as usize])
+                    .fold(0.0, f64::max),
+                preferred: Vec::new(),
+            },
+            Kind::Ff => self.relaxed_plan(),
+        })
+    }
+
+    /// A goal that stays unreachable in the relaxation from `s`, for explaining unsolvability.
+    pub fn unreachable_goal(&mut self, s: &State) -> Option<String> {
+        self.explore(s);
+        let g = *self
+            .goal_nodes
+            .iter()
+            .find(|&&g| self.cost[g as usize] == INF)?;
+        Some(self.node_name(g))
+    }
+
+    fn node_name(&self, n: u32) -> String {
+        let n = n as usize;
+        if n < self.n_facts {
+            self.task.facts[n].clone()
+        } else {
+            self.task.num_conds[n - self.n_facts].text.clone()
+        }
+    }
+
+    fn push(&mut self, node: u32, c: f64) {
+        self.cost[node as usize] = c;
+        self.heap.push(Reverse((c.to_bits(), node)));
+    }
+
+    /// Generalised Dijkstra over facts and numeric conditions from `s`.
+    fn explore(&mut self, s: &State) {
+        self.cost.fill(INF);
+        self.level.fill(INF);
+        self.heap.clear();
+        for (i, op) in self.ops.iter().enumerate() {
+            self.counter[i] = op.pre_nodes.len() as u32;
+            self.acc[i] = 0.0;
+        }
+        for f in s.true_facts() {
+            if (f as usize) < self.n_facts {
+                self.push(f, 0.0);
+                self.supp[f as usize] = (NONE, 0);
+            }
+        }
+        for (c, nc) in self.task.num_conds.iter().enumerate() {
+            if nc.holds(&s.vals) {
+                let n = (self.n_facts + c) as u32;
+                self.push(n, 0.0);
+                self.supp[n as usize] = (NONE, 0);
+            }
+        }
+        for i in 0..self.free_ops.len() {
+            let op = self.free_ops[i];
+            self.trigger(op, 0.0, s);
+        }
+        let mut goals_left = self.goal_nodes.len();
+        for i in 0..self.goal_nodes.len() {
+            self.mark[self.goal_nodes[i] as usize] = 0;
+        }
+        self.epoch = 0;
+        while let Some(Reverse((bits, node))) = self.heap.pop() {
+            let c = f64::from_bits(bits);
+            if c > self.cost[node as usize] {
+                continue;
+            }
+            // Goals are settled once popped; stop when all are.
+            if self.goal_nodes.contains(&node) && self.mark[node as usize] == 0 {
+                self.mark[node as usize] = u32::MAX;
+                goals_left -= 1;
+                if goals_left == 0 {
+                    break;
+                }
+            }
+            for k in 0..self.node_ops[node as usize].len() {
+                let op = self.node_ops[node as usize][k] as usize;
+                match self.kind {
+                    Kind::Ff => self.acc[op] += c,
+                    Kind::Max => self.acc[op] = self.acc[op].max(c),
+                }
+                self.counter[op] -= 1;
+                if self.counter[op] == 0 {
+                    let base = self.acc[op];
+                    self.trigger(op as u32, base, s);
+                }
+            }
+        }
+        for i in 0..self.goal_nodes.len() {
+            self.mark[self.goal_nodes[i] as usize] = 0;
+        }
+    }
+
+    fn trigger(&mut self, op_i: u32, base: f64, s: &State) {
+        let op = &self.ops[op_i as usize];
+        self.level[op_i as usize] = base;
+        let through = base + op.cost;
+        for k in 0..op.add.len() {
+            let f = self.ops[op_i as usize].add[k];
+            if through < self.cost[f as usize] {
+                self.push(f, through);
+                self.supp[f as usize] = (op_i, 1);
+            }
+        }
+        for k in 0..self.ops[op_i as usize].moves.len() {
+            let (c, step) = self.ops[op_i as usize].moves[k];
+            let node = self.n_facts as u32 + c;
+            if self.cost[node as usize] == 0.0 {
+                continue;
+            }
+            let Some(reps) = self.repetitions(c, step, s) else {
+                continue;
+            };
+            let op_cost = self.ops[op_i as usize].cost;
+            let value = match self.kind {
+                Kind::Ff => base + reps as f64 * op_cost,
+                Kind::Max => {
+                    // Admissible: the last application needs this operator; the others cost at
+                    // least the cheapest mover each and move at most the largest step.
+                    let (up, down, cheapest) = self.best_step[c as usize];
+                    let others = match (step, self.gap(c, s)) {
+                        (Some(_), Some((dir, d, strict))) => {
+                            let big = if dir > 0.0 { up } else { down };
+                            steps_needed(d, big, strict).saturating_sub(1)
+                        }
+                        _ => 0,
+                    };
+                    base + op_cost + others as f64 * cheapest.min(op_cost)
+                }
+            };
+            if value < self.cost[node as usize] {
+                self.push(node, value);
+                self.supp[node as usize] = (op_i, reps);
+            }
+        }
+    }
+
+    /// Direction (+1 up, -1 down) and size of the change `lhs - rhs` needs, and whether strict.
+    fn gap(&self, c: u32, s: &State) -> Option<(f64, f64, bool)> {
+        let nc = &self.task.num_conds[c as usize];
+        let lin = nc.diff.as_ref()?;
+        let v = lin
+            .terms
+            .iter()
+            .map(|&(x, w)| w * s.vals[x as usize])
+            .sum::<f64>()
+            + lin.constant;
+        if v.is_nan() {
+            return None;
+        }
+        Some(match nc.op {
+            CmpOp::Gt => (1.0, -v, true),
+            CmpOp::Ge => (1.0, -v, false),
+            CmpOp::Lt => (-1.0, v, true),
+            CmpOp::Le => (-1.0, v, false),
+            CmpOp::Eq => {
+                if v < 0.0 {
+                    (1.0, -v, false)
+                } else {
+                    (-1.0, v, false)
+                }
+            }
+        })
+    }
+
+    /// How many applications of a mover with per-application `step` close the gap of `c`.
+    fn repetitions(&self, c: u32, step: Option<f64>, s: &State) -> Option<u32> {
+        let Some(step) = step else { return Some(1) };
+        let Some((dir, d, strict)) = self.gap(c, s) else {
+            return Some(1);
+        };
+        if step * dir <= 0.0 {
+            return None;
+        }
+        Some(steps_needed(d, step.abs(), strict).max(1))
+    }
+
+    fn relaxed_plan(&mut self) -> Estimate {
+        self.epoch = self.epoch.wrapping_add(1).max(1);
+        let epoch = self.epoch;
+        let mut stack: Vec<u32> = self.goal_nodes.clone();
+        let mut chosen: Vec<u32> = Vec::new();
+        let mut preferred = Vec::new();
+        while let Some(n) = stack.pop() {
+            if self.mark[n as usize] == epoch || self.cost[n as usize] == 0.0 {
+                continue;
+            }
+            self.mark[n as usize] = epoch;
+            let (op, reps) = self.supp[n as usize];
+            if op == NONE {
+                continue;
+            }
+            let a = self.ops[op as usize].action as usize;
+            if self.mult[a] == 0 {
+                chosen.push(a as u32);
+            }
+            self.mult[a] = self.mult[a].max(reps);
+            if self.level[op as usize] == 0.0 {
+                preferred.push(a as u32);
+            }
+            stack.extend(self.ops[op as usize].pre_nodes.iter().copied());
+        }
+        let mut h = 0.0;
+        for &a in &chosen {
+            let act = &self.task.actions[a as usize];
+            let c = if act.synthetic { 0.0 } else { 1.0 };
+            h += c * self.mult[a as usize] as f64;
+            self.mult[a as usize] = 0;
+        }
+        preferred.sort_unstable();
+        preferred.dedup();
+        Estimate { h, preferred }
+    }
+}
+
+fn steps_needed(d: f64, step: f64, strict: bool) -> u32 {
+    if step <= 0.0 {
+        return 1;
+    }
+    let q = d / step;
+    let n = if strict { q.floor() + 1.0 } else { q.ceil() };
+    n.clamp(1.0, u32::MAX as f64 / 2.0) as u32
+}
+
+/// The numeric conditions an effect moves, with the change of `lhs - rhs` per application.
+fn moved_conds(
+    task: &Task,
+    eff: &crate::task::CondEffect,
+    var_conds: &[Vec<u32>],
+) -> Vec<(u32, Option<f64>)> {
+    let mut out = Vec::new();
+    let mut candidates: Vec<u32> = eff
+        .num
+        .iter()
+        .flat_map(|ne| var_conds[ne.var as usize].iter().copied())
+        .collect();
+    candidates.sort_unstable();
+    candidates.dedup();
+    for c in candidates {
+        let nc = &task.num_conds[c as usize];
+        let mut step = Some(0.0);
+        let mut touches = false;
+        for ne in &eff.num {
+            let w = match &nc.diff {
+                Some(lin) => lin.coeff(ne.var),
+                None => {
+                    if mentions(&nc.lhs, ne.var) || mentions(&nc.rhs, ne.var) {
+                        f64::NAN
+                    } else {
+                        0.0
+                    }
+                }
+            };
+            if w == 0.0 {
+                continue;
+            }
+            touches = true;
+            let delta = match (ne.op, ne.expr.constant()) {
+                (AssignOp::Increase, Some(k)) => Some(k),
+                (AssignOp::Decrease, Some(k)) => Some(-k),
+                _ => None,
+            };
+            step = match (step, delta) {
+                (Some(s), Some(d)) if !w.is_nan() => Some(s + w * d),
+                _ => None,
+            };
+        }
+        if touches && step != Some(0.0) {
+            out.push((c as u32, step));
+        }
+    }
+    out
+}
+
+fn mentions(e: &crate::task::GExpr, v: u32) -> bool {
+    use crate::task::GExpr;
+    match e {
+        GExpr::Const(_) => false,
+        GExpr::Var(x) => *x == v,
+        GExpr::Neg(a) => mentions(a, v),
+        GExpr::Bin(_, a, b) => mentions(a, v) || mentions(b, v),
+    }
+}
+
+fn vars_of(e: &crate::task::GExpr, out: &mut Vec<u32>) {
+    use crate::task::GExpr;
+    match e {
+        GExpr::Const(_) => {}
+        GExpr::Var(x) => out.push(*x),
+        GExpr::Neg(a) => vars_of(a, out),
+        GExpr::Bin(_, a, b) => {
+            vars_of(a, out);
+            vars_of(b, out);
+        }
+    }
+}

@@ -1,0 +1,381 @@
+//! Search over the ground task: lazy greedy best-first with preferred operators (satisficing)
+//! and A* with h_max (optimal). Both prune only relaxed dead ends, so an exhausted search proves
+//! the problem unsolvable.
+
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap};
+use std::time::{Duration, Instant};
+
+use crate::heuristic::{Heuristic, Kind};
+use crate::state::State;
+use crate::task::Task;
+
+/// How to search.
+#[derive(Debug, Clone)]
+pub struct SearchOptions {
+    /// A* with an admissible heuristic instead of greedy search.
+    pub optimal: bool,
+    /// Give up after this long.
+    pub timeout: Option<Duration>,
+    /// Give up after storing this many states (a memory bound).
+    pub max_states: usize,
+}
+
+impl Default for SearchOptions {
+    fn default() -> Self {
+        SearchOptions {
+            optimal: false,
+            timeout: None,
+            max_states: 20_000_000,
+        }
+    }
+}
+
+/// How a search ended, in terms of ground action indices.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RawOutcome {
+    /// Action indices from the initial state to a goal state.
+    Plan(Vec<u32>),
+    /// Proven unsolvable, with the reason.
+    Unsolvable(String),
+    /// The time or state limit ran out first.
+    Timeout(String),
+}
+
+/// Counters of one search.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SearchStats {
+    /// States expanded.
+    pub expanded: u64,
+    /// Heuristic evaluations.
+    pub evaluated: u64,
+    /// Distinct states stored.
+    pub stored: u64,
+}
+
+/// Which actions can be applicable where: each action is listed under one of its precondition
+/// facts, so a state only tests actions whose listed fact it has.
+struct Successors {
+    by_fact: Vec<Vec<u32>>,
+    always: Vec<u32>,
+}
+
+impl Successors {
+    fn new(task: &Task) -> Self {
+        let mut uses = vec![0u32; task.facts.len()];
+        for a in &task.actions {
+            for &f in &a.pre.pos {
+                uses[f as usize] += 1;
+            }
+        }
+        let mut by_fact = vec![Vec::new(); task.facts.len()];
+        let mut always = Vec::new();
+        for (i, a) in task.actions.iter().enumerate() {
+            // The fact fewest actions need is the most selective one to list the action under.
+            match a.pre.pos.iter().min_by_key(|&&f| uses[f as usize]) {
+                Some(&f) => by_fact[f as usize].push(i as u32),
+                None => always.push(i as u32),
+            }
+        }
+        Successors { by_fact, always }
+    }
+
+    fn applicable(&self, task: &Task, s: &State, out: &mut Vec<u32>) {
+        out.clear();
+        for &a in &self.always {
+            if task.applicable(&task.actions[a as usize], s) {
+                out.push(a);
+            }
+        }
+        for f in s.true_facts() {
+            if let Some(list) = self.by_fact.get(f as usize) {
+                for &a in list {
+                    if task.applicable(&task.actions[a as usize], s) {
+                        out.push(a);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// States stored once each, numbered in order of discovery.
+struct Registry {
+    keys: Vec<Box<[u64]>>,
+    index: HashMap<Box<[u64]>, u32>,
+    n_words: usize,
+}
+
+impl Registry {
+    fn new(n_words: usize) -> Self {
+        Registry {
+            keys: Vec::new(),
+            index: HashMap::new(),
+            n_words,
+        }
+    }
+
+    /// The state's id and whether it is new.
+    fn insert(&mut self, s: &State) -> (u32, bool) {
+        let key = s.key();
+        if let Some(&id) = self.index.get(&key) {
+            return (id, false);
+        }
+        let id = self.keys.len() as u32;
+        self.keys.push(key.clone());
+        self.index.insert(key, id);
+        (id, true)
+    }
+
+    fn get(&self, id: u32) -> State {
+        let k = &self.keys[id as usize];
+        State {
+            bits: k[..self.n_words].to_vec(),
+            vals: k[self.n_words..]
+                .iter()
+                .map(|&b| f64::from_bits(b))
+                .collect(),
+        }
+    }
+}
+
+struct Clock {
+    start: Instant,
+    timeout: Option<Duration>,
+    ticks: u32,
+}
+
+impl Clock {
+    fn expired(&mut self) -> bool {
+        self.ticks = self.ticks.wrapping_add(1);
+        self.ticks % 128 == 0 && self.timeout.is_some_and(|t| self.start.elapsed() >= t)
+    }
+}
+
+/// Search a ground task.
+pub fn search(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
+    if let Some(why) = &task.impossible {
+        return (
+            RawOutcome::Unsolvable(format!("the goal can never hold: {why}")),
+            SearchStats::default(),
+        );
+    }
+    if opts.optimal {
+        astar(task, opts)
+    } else {
+        gbfs(task, opts)
+    }
+}
+
+fn extract(parent: &[(u32, u32)], mut id: u32) -> Vec<u32> {
+    let mut plan = Vec::new();
+    while parent[id as usize].1 != u32::MAX {
+        let (p, a) = parent[id as usize];
+        plan.push(a);
+        id = p;
+    }
+    plan.reverse();
+    plan
+}
+
+fn relaxed_dead_end(task: &Task, kind: Kind) -> RawOutcome {
+    let mut h = Heuristic::new(task, kind, true);
+    let goal = h
+        .unreachable_goal(&task.init)
+        .unwrap_or_else(|| "a goal".into());
+    RawOutcome::Unsolvable(format!(
+        "{goal} is unreachable even ignoring delete effects"
+    ))
+}
+
+fn gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
+    let mut stats = SearchStats::default();
+    let mut clock = Clock {
+        start: Instant::now(),
+        timeout: opts.timeout,
+        ticks: 0,
+    };
+    let mut h = Heuristic::new(task, Kind::Ff, true);
+    let succ = Successors::new(task);
+    let mut reg = Registry::new(task.init.bits.len());
+    let (root, _) = reg.insert(&task.init);
+    let mut parent: Vec<(u32, u32)> = vec![(u32::MAX, u32::MAX)];
+    // Entries: (h of parent, insertion order, parent id, action).
+    type Queue = BinaryHeap<Reverse<(u64, u64, u32, u32)>>;
+    let (mut all, mut pref): (Queue, Queue) = (BinaryHeap::new(), BinaryHeap::new());
+    let mut seq = 0u64;
+    let mut best = f64::INFINITY;
+    let mut boost = 0u32;
+    let mut turn = false;
+    let mut apps = Vec::new();
+    let mut pending: Option<(u32, u32, u32)> = Some((root, u32::MAX, u32::MAX));
+    loop {
+        let (id, from, act) = match pending.take() {
+            Some(x) => x,
+            None => {
+                if clock.expired() {
+                    return (
+                        RawOutcome::Timeout(format!(
+                            "no plan within {:?}",
+                            opts.timeout.unwrap_or_default()
+                        )),
+                        stats,
+                    );
+                }
+                let use_pref = !pref.is_empty() && (boost > 0 || turn || all.is_empty());
+                turn = !turn;
+                let entry = if use_pref { pref.pop() } else { all.pop() };
+                boost = boost.saturating_sub(u32::from(use_pref));
+                let Some(Reverse((_, _, p, a))) = entry else {
+                    if all.is_empty() && pref.is_empty() {
+                        return (
+                            RawOutcome::Unsolvable(format!(
+                                "explored all {} reachable states (pruning only relaxed dead ends); none satisfies the goal",
+                                reg.keys.len()
+                            )),
+                            stats,
+                        );
+                    }
+                    continue;
+                };
+                let s = task.apply(&task.actions[a as usize], &reg.get(p));
+                let (id, new) = reg.insert(&s);
+                if !new {
+                    continue;
+                }
+                parent.push((p, a));
+                if reg.keys.len() > opts.max_states {
+                    return (
+                        RawOutcome::Timeout(format!(
+                            "stored {} states, the limit",
+                            opts.max_states
+                        )),
+                        stats,
+                    );
+                }
+                (id, p, a)
+            }
+        };
+        let _ = (from, act);
+        let s = reg.get(id);
+        if task.is_goal(&s) {
+            stats.stored = reg.keys.len() as u64;
+            return (RawOutcome::Plan(extract(&parent, id)), stats);
+        }
+        stats.evaluated += 1;
+        let Some(est) = h.eval(&s) else {
+            if id == root {
+                return (relaxed_dead_end(task, Kind::Ff), stats);
+            }
+            continue;
+        };
+        stats.expanded += 1;
+        if est.h < best {
+            best = est.h;
+            boost += 1000;
+        }
+        succ.applicable(task, &s, &mut apps);
+        let key = est.h as u64;
+        for &a in &apps {
+            seq += 1;
+            if est.preferred.binary_search(&a).is_ok() {
+                pref.push(Reverse((key, seq, id, a)));
+            } else {
+                all.push(Reverse((key, seq, id, a)));
+            }
+        }
+        stats.stored = reg.keys.len() as u64;
+    }
+}
+
+fn astar(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
+    let mut stats = SearchStats::default();
+    let mut clock = Clock {
+        start: Instant::now(),
+        timeout: opts.timeout,
+        ticks: 0,
+    };
+    let mut h = Heuristic::new(task, Kind::Max, false);
+    let succ = Successors::new(task);
+    let mut reg = Registry::new(task.init.bits.len());
+    let (root, _) = reg.insert(&task.init);
+    let Some(h0) = h.eval(&task.init) else {
+        return (relaxed_dead_end(task, Kind::Max), stats);
+    };
+    let mut g: Vec<f64> = vec![0.0];
+    let mut hv: Vec<f64> = vec![h0.h];
+    let mut parent: Vec<(u32, u32)> = vec![(u32::MAX, u32::MAX)];
+    let mut closed: Vec<bool> = vec![false];
+    // Entries: (f, h, insertion order, state); f and h as float bits (non-negative).
+    let mut open: BinaryHeap<Reverse<(u64, u64, u64, u32)>> = BinaryHeap::new();
+    let mut seq = 0u64;
+    open.push(Reverse((h0.h.to_bits(), h0.h.to_bits(), 0, root)));
+    let mut apps = Vec::new();
+    while let Some(Reverse((fbits, _, _, id))) = open.pop() {
+        if clock.expired() {
+            return (
+                RawOutcome::Timeout(format!(
+                    "no optimal plan within {:?}",
+                    opts.timeout.unwrap_or_default()
+                )),
+                stats,
+            );
+        }
+        let i = id as usize;
+        if closed[i] || f64::from_bits(fbits) > g[i] + hv[i] {
+            continue;
+        }
+        closed[i] = true;
+        let s = reg.get(id);
+        if task.is_goal(&s) {
+            stats.stored = reg.keys.len() as u64;
+            return (RawOutcome::Plan(extract(&parent, id)), stats);
+        }
+        stats.expanded += 1;
+        succ.applicable(task, &s, &mut apps);
+        for &a in &apps {
+            let act = &task.actions[a as usize];
+            let t = task.apply(act, &s);
+            let ng = g[i] + if act.synthetic { 0.0 } else { act.cost };
+            let (tid, new) = reg.insert(&t);
+            let ti = tid as usize;
+            if new {
+                stats.evaluated += 1;
+                let est = h.eval(&t);
+                g.push(ng);
+                hv.push(est.as_ref().map_or(f64::INFINITY, |e| e.h));
+                parent.push((id, a));
+                closed.push(est.is_none());
+                if reg.keys.len() > opts.max_states {
+                    return (
+                        RawOutcome::Timeout(format!(
+                            "stored {} states, the limit",
+                            opts.max_states
+                        )),
+                        stats,
+                    );
+                }
+            } else if ng < g[ti] && hv[ti].is_finite() {
+                // A cheaper path: reopen (h_max with numeric repetitions need not be consistent).
+                g[ti] = ng;
+                parent[ti] = (id, a);
+                closed[ti] = false;
+            } else {
+                continue;
+            }
+            if hv[ti].is_finite() {
+                seq += 1;
+                let f = g[ti] + hv[ti];
+                open.push(Reverse((f.to_bits(), hv[ti].to_bits(), seq, tid)));
+            }
+        }
+    }
+    stats.stored = reg.keys.len() as u64;
+    (
+        RawOutcome::Unsolvable(format!(
+            "explored all {} reachable states (pruning only relaxed dead ends); none satisfies the goal",
+            reg.keys.len()
+        )),
+        stats,
+    )
+}
