@@ -7,12 +7,14 @@ pub mod error;
 pub mod framing;
 pub mod server;
 pub mod types;
+pub mod units;
 pub mod xml;
 
 pub use error::{CrclError, DecodeError, EncodeError, FrameError};
 pub use framing::{FrameDecoder, FrameReader};
 pub use server::CrclHandler;
 pub use types::*;
+pub use units::Units;
 pub use xml::{
     Document, decode_command_instance, decode_document, decode_program, decode_status,
     encode_command_instance, encode_document, encode_program, encode_status,
