@@ -1,1 +1,21 @@
 //! Kit orders, assignment across cells, reassignment on cell loss, durable order state.
+//!
+//! - [`order`]: orders and the kits they expand into, with each kit's state and epoch.
+//! - [`design`], [`cell`]: what a kit design needs and what a cell reports it has.
+//! - [`cost`]: eligibility and the quickest-finish cost function.
+//! - [`assign`]: the pure, synchronous assignment core ([`Schedule`]).
+//! - [`store`]: durable orders and kit states in SQL (SQLite or PostgreSQL).
+//! - [`bench`]: `kitfleet bench orchestrate` in simulated time, against round-robin.
+
+pub mod assign;
+pub mod bench;
+pub mod cell;
+pub mod cost;
+pub mod design;
+pub mod order;
+pub mod store;
+
+pub use assign::{Change, Completion, Dispatch, Refusal, Schedule, Stale};
+pub use cell::{CellReport, EndEffector};
+pub use design::{KitDesign, PlanStep};
+pub use order::{CellId, Kit, KitId, KitState, Order, OrderId, OrderRequest, Priority};
