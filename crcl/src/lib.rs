@@ -3,6 +3,7 @@
 //! The types mirror CRCLCommands.xsd, CRCLStatus.xsd and DataPrimitives.xsd one to one; the
 //! crate does no geometry (poses are plain `f64` structs).
 
+pub mod client;
 pub mod error;
 pub mod framing;
 pub mod server;
@@ -10,9 +11,10 @@ pub mod types;
 pub mod units;
 pub mod xml;
 
+pub use client::CrclClient;
 pub use error::{CrclError, DecodeError, EncodeError, FrameError};
 pub use framing::{FrameDecoder, FrameReader};
-pub use server::CrclHandler;
+pub use server::{CrclHandler, serve};
 pub use types::*;
 pub use units::Units;
 pub use xml::{
