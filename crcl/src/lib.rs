@@ -3,6 +3,8 @@
 //! The types mirror CRCLCommands.xsd, CRCLStatus.xsd and DataPrimitives.xsd one to one; the
 //! crate does no geometry (poses are plain `f64` structs).
 
+#![warn(missing_docs)]
+
 pub mod client;
 pub mod error;
 pub mod framing;
