@@ -668,6 +668,85 @@ impl Schedule {
         Some((ci, dispatched))
     }
 
+    /// Level the cells' finish times by moving undispatched kits off the cell that finishes last.
+    ///
+    /// Quickest finish places kits one at a time, so a burst ends with the last cell up to one
+    /// kit late. While some undispatched kit of the last-finishing cell would finish earlier on
+    /// another eligible cell than that cell now finishes, the move that leaves the lower of the
+    /// two finish times is made (a new epoch; nothing was sent to the cell). Stops when no move
+    /// shortens the makespan. Call it when a burst of orders has been placed.
+    pub fn rebalance(&mut self) -> Vec<Change> {
+        let mut moved: Vec<Change> = Vec::new();
+        // Each move strictly lowers the latest cell's finish or hands the role to another cell
+        // below the old maximum; the cap only guards against floating-point cycling.
+        for _ in 0..self.kits.len().max(1) {
+            let Some((id, to, secs)) = self.best_move() else {
+                break;
+            };
+            self.dequeue(id);
+            if let Some(slot) = self.kits.get_mut(&id) {
+                slot.kit.state = KitState::Queued;
+            }
+            self.enqueue(id, to, secs, &mut moved);
+        }
+        // Persist only the last assignment of a kit moved more than once.
+        let mut last = HashMap::new();
+        for (i, change) in moved.iter().enumerate() {
+            if let Change::Assigned { kit, .. } = change {
+                last.insert(*kit, i);
+            }
+        }
+        moved
+            .into_iter()
+            .enumerate()
+            .filter(|(i, c)| matches!(c, Change::Assigned { kit, .. } if last[kit] == *i))
+            .map(|(_, c)| c)
+            .collect()
+    }
+
+    /// The move of an undispatched kit off the last-finishing cell that shortens it most:
+    /// (kit, to, seconds on `to`).
+    fn best_move(&self) -> Option<(KitId, usize, f64)> {
+        let (from, latest) = self
+            .cells
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.alive)
+            .map(|(ci, c)| (ci, c.ahead(Priority::Normal)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))?;
+        let cell = &self.cells[from];
+        let mut best: Option<(f64, KitId, usize, f64)> = None;
+        for &id in &cell.queue[cell.dispatched..] {
+            let slot = &self.kits[&id];
+            let needs = &self.designs[slot.design].needs;
+            for (to, target) in self.cells.iter().enumerate() {
+                if to == from || !target.alive {
+                    continue;
+                }
+                let Some(secs) = target.secs[slot.design] else {
+                    continue;
+                };
+                let finish = target.ahead(Priority::Normal) + secs;
+                // Only a strict improvement, by more than rounding, counts.
+                if finish >= latest - 1e-6 || !target.has_free(needs) {
+                    continue;
+                }
+                if slot
+                    .blocked_at
+                    .iter()
+                    .any(|&(b, rev)| b == to && rev == target.revision)
+                {
+                    continue;
+                }
+                let worst = finish.max(latest - slot.secs);
+                if best.is_none_or(|(w, ..)| worst < w) {
+                    best = Some((worst, id, to, secs));
+                }
+            }
+        }
+        best.map(|(_, id, to, secs)| (id, to, secs))
+    }
+
     /// The next kit `cell` should build, marked dispatched; `None` when its queue is empty.
     pub fn next_kit(&mut self, cell: &CellId) -> Option<Dispatch> {
         let &ci = self.cell_index.get(cell)?;

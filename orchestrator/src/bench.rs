@@ -280,6 +280,7 @@ pub fn run(cells: usize, order_count: usize) -> Report {
             let _ = schedule.submit(Kit::of_order(order));
         }
     }
+    schedule.rebalance();
     let assign_secs = started.elapsed().as_secs_f64();
     let blocked = schedule
         .kits()
@@ -392,33 +393,81 @@ fn round_robin(
     load.into_iter().fold(0.0, f64::max)
 }
 
-/// `max(Σ_k min_c w(k, c) / Σ_c speed(c), max_k min_c d(k, c))` over eligible cells.
+/// The makespan lower bound: the best of the fluid (LP) bound and the longest kit.
+///
+/// Fluid bound: let kits of design `j` number `n_j` and take `d(j, c)` on eligible cell `c`.
+/// Relaxing integrality, the makespan is at least the LP's `min T` with `Σ_c x_jc = n_j` and
+/// `Σ_j d(j, c) x_jc ≤ T`. By LP duality every `u ≥ 0` gives the bound
+/// `Σ_j n_j u_j / Σ_c max_j (u_j / d(j, c))`; `u_j = min_c w(j, c)` gives
+/// `Σ_k min_c w(k, c) / Σ_c speed(c)`, the total-work-over-total-speed bound, and a coordinate
+/// search over `u` tightens it. Stock is ignored, which only loosens the bound.
 fn lower_bound(
     fleet: &[CellReport],
     orders: &[Order],
     designs: &BTreeMap<String, KitDesign>,
 ) -> f64 {
-    let speeds: f64 = fleet.iter().map(|c| c.speed).sum();
-    let mut per_design: BTreeMap<&str, (f64, f64)> = BTreeMap::new();
-    for (name, design) in designs {
-        let capable = fleet.iter().filter(|c| {
-            cost::capable(design, c).is_ok() && cost::stocked(design, c, |_| 0).is_ok()
-        });
-        let (work, secs) = capable.fold((f64::INFINITY, f64::INFINITY), |(w, d), c| {
-            let secs = cost::estimate_secs(design, c);
-            (w.min(secs * c.speed), d.min(secs))
-        });
-        per_design.insert(name, (work, secs));
-    }
-    let mut work = 0.0;
+    // d[j][c]: seconds of design j on cell c, infinite where the cell cannot build it.
+    let mut count = Vec::new();
+    let mut d = Vec::new();
     let mut longest: f64 = 0.0;
-    for order in orders {
-        if let Some(&(w, d)) = per_design.get(order.design.as_str())
-            && w.is_finite()
-        {
-            work += w * f64::from(order.quantity);
-            longest = longest.max(d);
+    for design in designs.values() {
+        let n: f64 = orders
+            .iter()
+            .filter(|o| o.design == design.name)
+            .map(|o| f64::from(o.quantity))
+            .sum();
+        let secs: Vec<f64> = fleet
+            .iter()
+            .map(|c| {
+                match cost::capable(design, c).and_then(|()| cost::stocked(design, c, |_| 0)) {
+                    Ok(()) => cost::estimate_secs(design, c),
+                    Err(_) => f64::INFINITY,
+                }
+            })
+            .collect();
+        let fastest = secs.iter().copied().fold(f64::INFINITY, f64::min);
+        if n > 0.0 && fastest.is_finite() {
+            longest = longest.max(fastest);
+            count.push(n);
+            d.push(secs);
         }
     }
-    (work / speeds.max(f64::MIN_POSITIVE)).max(longest)
+    let bound = |u: &[f64]| {
+        let work: f64 = u.iter().zip(&count).map(|(u, n)| u * n).sum();
+        let weight: f64 = (0..fleet.len())
+            .map(|c| u.iter().zip(&d).map(|(u, d)| u / d[c]).fold(0.0, f64::max))
+            .sum();
+        if weight > 0.0 { work / weight } else { 0.0 }
+    };
+    // Start from u_j = min_c w(j, c): the total-work bound.
+    let mut u: Vec<f64> = d
+        .iter()
+        .map(|secs| {
+            secs.iter()
+                .zip(fleet)
+                .map(|(s, c)| s * c.speed)
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    let mut best = bound(&u);
+    let mut step = 0.5;
+    while step > 1e-6 {
+        let mut improved = false;
+        for j in 0..u.len() {
+            for factor in [1.0 + step, 1.0 / (1.0 + step)] {
+                let mut trial = u.clone();
+                trial[j] *= factor;
+                let value = bound(&trial);
+                if value > best {
+                    best = value;
+                    u = trial;
+                    improved = true;
+                }
+            }
+        }
+        if !improved {
+            step /= 2.0;
+        }
+    }
+    best.max(longest)
 }
