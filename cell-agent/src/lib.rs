@@ -1,1 +1,3 @@
 //! One cell's agent: skill cache, SQL world model, BuildKit, CRCL execution and recovery.
+
+pub mod spatial;
