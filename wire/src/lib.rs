@@ -1,1 +1,16 @@
 //! Zenoh key expressions and protobuf messages shared by every kitfleet service.
+//!
+//! - [`keys`]: the `kitfleet/<fleet>/...` key scheme, builders and parsers.
+//! - [`msg`]: the `kitfleet.v1` protobuf messages (`proto/kitfleet.proto`) and codecs.
+//! - [`config`]: Zenoh config from file and flags; the loopback config for tests and demo.
+//! - [`session`]: opening a session and waiting for subscribers or liveliness tokens.
+
+pub mod config;
+pub mod error;
+pub mod keys;
+pub mod msg;
+pub mod session;
+
+pub use config::{Mode, ZenohArgs};
+pub use error::WireError;
+pub use keys::{FleetKey, FleetKeys, KeyError};

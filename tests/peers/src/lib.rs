@@ -3,6 +3,8 @@
 //! `.ci/deps` installs them; a test that cannot find one fails with the install command rather
 //! than passing silently.
 
+pub mod postgres;
+
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
 use std::process::Command;
