@@ -195,4 +195,9 @@
     <Parameter name="worktable" type="WorkTable"/>
     <Definition><Bound constant="FOUND_WORK_TABLE" ref="worktable"/></Definition>
   </Predicate>
+  <Predicate name="slot-is-found" description="FOUND_SLOT holds a free slot of ?kit for a part of ?stockkeepingunit">
+    <Parameter name="kit" type="Kit"/>
+    <Parameter name="stockkeepingunit" type="StockKeepingUnit"/>
+    <Definition><Bound constant="FOUND_SLOT" ref="kit"/></Definition>
+  </Predicate>
 </SkillDocument>

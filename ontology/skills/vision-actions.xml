@@ -60,7 +60,7 @@
     <Effect predicate="part-is-found"><Arg ref="part"/></Effect>
     <VisionCommand primitive="locate-object" bind="FOUND_PART"><Arg ref="part"/></VisionCommand>
   </VisionAction>
-  <!-- Figure 8's look-for-slot. The figure tests slot-found-flag = 1 and sets it to 0, the same as place-part, which would let neither ever run after the other; kitfleet reads it as the producer: it tests 0 and sets 1, and place-part consumes the slot. -->
+  <!-- Figure 8's look-for-slot. The figure tests slot-found-flag = 1 and sets it to 0, the same as place-part, which would let neither ever run after the other; kitfleet reads it as the producer: it tests 0 and sets 1, and place-part consumes the slot. The flag alone cannot say for which SKU the slot was found, so slot-is-found records that too. -->
   <VisionAction name="look-for-slot" description="locate the free slot of the kit for the held part's SKU">
     <Parameter name="robot" type="Robot"/>
     <Parameter name="stockkeepingunit" type="StockKeepingUnit"/>
@@ -69,6 +69,7 @@
     <Precondition functional="equal-to"><Function name="slot-found-flag"/><Value>0</Value></Precondition>
     <Precondition functional="less-than"><Function name="quantity-of-parts-in-kit"><Arg ref="stockkeepingunit"/><Arg ref="kit"/></Function><Function name="capacity-of-parts-in-kit"><Arg ref="stockkeepingunit"/><Arg ref="kit"/></Function></Precondition>
     <Effect functional="set-value"><Function name="slot-found-flag"/><Value>1</Value></Effect>
+    <Effect predicate="slot-is-found"><Arg ref="kit"/><Arg ref="stockkeepingunit"/></Effect>
     <VisionCommand primitive="locate-slot" bind="FOUND_SLOT"><Arg ref="kit"/><Arg ref="stockkeepingunit"/></VisionCommand>
   </VisionAction>
 </SkillDocument>

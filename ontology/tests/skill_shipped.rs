@@ -46,11 +46,20 @@ fn the_xsd_enumerates_exactly_the_basis_set() {
     fn names<T: std::fmt::Display>(all: &[T]) -> Vec<String> {
         all.iter().map(|t| t.to_string()).collect()
     }
-    assert_eq!(enumerated("CrclCommandEnum"), names(basis::CrclCommand::ALL));
-    assert_eq!(enumerated("VisionPrimitiveEnum"), names(basis::VisionPrimitive::ALL));
+    assert_eq!(
+        enumerated("CrclCommandEnum"),
+        names(basis::CrclCommand::ALL)
+    );
+    assert_eq!(
+        enumerated("VisionPrimitiveEnum"),
+        names(basis::VisionPrimitive::ALL)
+    );
     assert_eq!(enumerated("Rcc8Enum"), names(basis::Rcc8::ALL));
     assert_eq!(enumerated("ObservableEnum"), names(basis::Observable::ALL));
-    assert_eq!(enumerated("FunctionalPredicateEnum"), names(basis::FunctionalPredicate::ALL));
+    assert_eq!(
+        enumerated("FunctionalPredicateEnum"),
+        names(basis::FunctionalPredicate::ALL)
+    );
     assert_eq!(enumerated("JoinTypeEnum"), names(basis::JoinType::ALL));
     assert_eq!(enumerated("PlaneEnum"), names(basis::Plane::ALL));
     assert_eq!(enumerated("ValueTypeEnum"), names(basis::ValueType::ALL));
@@ -86,7 +95,13 @@ fn the_shipped_set_holds_the_papers_examples() {
     let cmds: Vec<String> = place
         .commands
         .iter()
-        .map(|c| format!("{} {:?}", c.command, c.args.iter().map(|a| &a.value).collect::<Vec<_>>()))
+        .map(|c| {
+            format!(
+                "{} {:?}",
+                c.command,
+                c.args.iter().map(|a| &a.value).collect::<Vec<_>>()
+            )
+        })
         .collect();
     assert_eq!(
         cmds,
@@ -130,7 +145,14 @@ fn pushing_inspect_part_replaces_place_part_and_keeps_the_old_set() {
     assert!(next.vision_action("inspect-part").is_some());
     assert!(set.vision_action("inspect-part").is_none());
     let domain = next.pddl_domain();
-    assert_eq!(domain.actions.iter().filter(|a| a.name == "place-part").count(), 1);
+    assert_eq!(
+        domain
+            .actions
+            .iter()
+            .filter(|a| a.name == "place-part")
+            .count(),
+        1
+    );
 }
 
 fn enhsp_plan(domain: &Path, problem: &Path, plan: &Path) -> String {
@@ -165,7 +187,13 @@ fn enhsp_solves_the_generated_domain_and_val_accepts_the_plan() {
     let plan = dir.path().join("plan.txt");
     let log = enhsp_plan(&domain, &problem, &plan);
     let steps = std::fs::read_to_string(&plan).expect("plan file");
-    for a in ["init-robot", "look-for-slot", "place-part", "look-for-workTable", "place-kit"] {
+    for a in [
+        "init-robot",
+        "look-for-slot",
+        "place-part",
+        "look-for-workTable",
+        "place-kit",
+    ] {
         assert!(steps.contains(a), "{a} in the plan:\n{steps}\n{log}");
     }
     test_peers::val_accepts(&domain, &problem, &plan)

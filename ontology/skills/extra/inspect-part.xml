@@ -35,10 +35,12 @@
     <Precondition predicate="robot-has-endEffector"><Arg ref="robot"/><Arg ref="endeffector"/></Precondition>
     <Precondition predicate="kit-exists"><Arg ref="kit"/></Precondition>
     <Precondition functional="equal-to"><Function name="slot-found-flag"/><Value>1</Value></Precondition>
+    <Precondition predicate="slot-is-found"><Arg ref="kit"/><Arg ref="stockkeepingunit"/></Precondition>
     <Effect functional="increase"><Function name="current-quantity-of-parts-in-kit"><Arg ref="kit"/></Function><Value>1</Value></Effect>
     <Effect functional="increase"><Function name="quantity-of-parts-in-kit"><Arg ref="stockkeepingunit"/><Arg ref="kit"/></Function><Value>1</Value></Effect>
     <Effect functional="increase"><Function name="part-found-flag"/><Value>1</Value></Effect>
     <Effect functional="set-value"><Function name="slot-found-flag"/><Value>0</Value></Effect>
+    <Effect predicate="slot-is-found" assert="false"><Arg ref="kit"/><Arg ref="stockkeepingunit"/></Effect>
     <Effect predicate="endEffector-has-heldObject-part" assert="false"><Arg ref="endeffector"/><Arg ref="part"/></Effect>
     <Effect predicate="endEffector-has-heldObject" assert="false"><Arg ref="endeffector"/><Arg ref="stockkeepingunit"/></Effect>
     <Effect predicate="part-has-physicalLocation-refObject-endEffector" assert="false"><Arg ref="part"/><Arg ref="endeffector"/></Effect>

@@ -4,7 +4,6 @@
 use super::basis::FunctionalPredicate;
 use super::model::*;
 use super::set::SkillSet;
-use super::types::{SOLID_OBJECT, SYSTEM_CONSTANT};
 use crate::pddl::ast::{
     Action, AssignOp, Atom, CompareOp, Condition, Domain, Effect, NumExpr, Signature, TypedParam,
 };
@@ -169,25 +168,44 @@ impl SkillSet {
             .collect()
     }
 
+    /// The types that parameters use, each under its nearest used ancestor. Ancestors no
+    /// parameter names are left out: ENHSP's grounding slows down by orders of magnitude with
+    /// NIST's full class tree above the kitting types, and the planner needs only the
+    /// subtyping that parameters rely on.
     fn pddl_types(&self, actions: &[&ActionSignature]) -> Vec<(String, Option<String>)> {
-        let used = self
+        let mut used: Vec<&str> = Vec::new();
+        let params = self
             .predicates()
             .flat_map(|p| &p.params)
             .chain(self.functions().flat_map(|f| &f.params))
             .chain(actions.iter().flat_map(|a| &a.params));
-        let mut out: Vec<(String, Option<String>)> = Vec::new();
-        for p in used {
-            let chain = self.types().ancestry(&p.ty).unwrap_or_default();
-            for (i, t) in chain.iter().enumerate() {
-                if out.iter().any(|(n, _)| n == t) {
-                    break;
-                }
-                let parent = chain.get(i + 1).map(|s| s.to_string());
-                out.push((t.to_string(), parent));
+        for p in params {
+            if !used.contains(&p.ty.as_str()) {
+                used.push(&p.ty);
             }
         }
-        // Roots first reads better and matches how a person writes the hierarchy.
-        out.sort_by_key(|(n, p)| (p.is_some(), n != SOLID_OBJECT && n != SYSTEM_CONSTANT));
+        let parent_of = |t: &str| -> Option<String> {
+            let chain = self.types().ancestry(t)?;
+            chain[1..]
+                .iter()
+                .find(|a| used.contains(a))
+                .map(|a| a.to_string())
+        };
+        let mut out: Vec<(String, Option<String>)> = Vec::new();
+        // Parents before children: repeat until every used type is placed.
+        while out.len() < used.len() {
+            let before = out.len();
+            for t in &used {
+                let parent = parent_of(t);
+                let placed = |n: &str| out.iter().any(|(o, _)| o == n);
+                if !placed(t) && parent.as_deref().is_none_or(placed) {
+                    out.push((t.to_string(), parent));
+                }
+            }
+            if out.len() == before {
+                break; // unreachable for a validated set: ancestry has no loops
+            }
+        }
         out
     }
 }
