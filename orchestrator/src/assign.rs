@@ -673,21 +673,23 @@ impl Schedule {
     /// Quickest finish places kits one at a time, so a burst ends with the last cell up to one
     /// kit late. While some undispatched kit of the last-finishing cell would finish earlier on
     /// another eligible cell than that cell now finishes, the move that leaves the lower of the
-    /// two finish times is made (a new epoch; nothing was sent to the cell). Stops when no move
-    /// shortens the makespan. Call it when a burst of orders has been placed.
+    /// two finish times is made; when no such move exists, an exchange with a kit of another
+    /// design on another cell is tried. Moved kits get a new epoch; nothing had been sent to the
+    /// cell. Stops when neither shortens the makespan. Call it when a burst of orders is placed.
     pub fn rebalance(&mut self) -> Vec<Change> {
         let mut moved: Vec<Change> = Vec::new();
-        // Each move strictly lowers the latest cell's finish or hands the role to another cell
-        // below the old maximum; the cap only guards against floating-point cycling.
-        for _ in 0..self.kits.len().max(1) {
-            let Some((id, to, secs)) = self.best_move() else {
+        // Greedy placement leaves each cell at most about one kit off level, so a few moves per
+        // cell do the work; the cap keeps a burst of 10,000 kits well inside a second.
+        let alive = self.cells.iter().filter(|c| c.alive).count();
+        for _ in 0..4 * alive {
+            if let Some((id, to, secs)) = self.best_move() {
+                self.relocate(id, to, secs, &mut moved);
+            } else if let Some(((k, to, k_secs), (m, from, m_secs))) = self.best_swap() {
+                self.relocate(k, to, k_secs, &mut moved);
+                self.relocate(m, from, m_secs, &mut moved);
+            } else {
                 break;
-            };
-            self.dequeue(id);
-            if let Some(slot) = self.kits.get_mut(&id) {
-                slot.kit.state = KitState::Queued;
             }
-            self.enqueue(id, to, secs, &mut moved);
         }
         // Persist only the last assignment of a kit moved more than once.
         let mut last = HashMap::new();
@@ -716,8 +718,13 @@ impl Schedule {
             .max_by(|a, b| a.1.total_cmp(&b.1))?;
         let cell = &self.cells[from];
         let mut best: Option<(f64, KitId, usize, f64)> = None;
+        let mut tried = vec![false; self.designs.len()];
         for &id in &cell.queue[cell.dispatched..] {
             let slot = &self.kits[&id];
+            // Kits of one design never refused anywhere are interchangeable: try one of them.
+            if slot.blocked_at.is_empty() && std::mem::replace(&mut tried[slot.design], true) {
+                continue;
+            }
             let needs = &self.designs[slot.design].needs;
             for (to, target) in self.cells.iter().enumerate() {
                 if to == from || !target.alive {
@@ -745,6 +752,85 @@ impl Schedule {
             }
         }
         best.map(|(_, id, to, secs)| (id, to, secs))
+    }
+
+    /// Move an undispatched kit to cell `to` under a new epoch.
+    fn relocate(&mut self, id: KitId, to: usize, secs: f64, changes: &mut Vec<Change>) {
+        self.dequeue(id);
+        if let Some(slot) = self.kits.get_mut(&id) {
+            slot.kit.state = KitState::Queued;
+        }
+        self.enqueue(id, to, secs, changes);
+    }
+
+    /// When no single move helps: the exchange of an undispatched kit of the last-finishing cell
+    /// with one of another design on another cell that leaves both below the current maximum.
+    /// Returns ((kit, its new cell, seconds there), (other kit, its new cell, seconds there)).
+    #[allow(clippy::type_complexity)]
+    fn best_swap(&self) -> Option<((KitId, usize, f64), (KitId, usize, f64))> {
+        let (from, latest) = self
+            .cells
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.alive)
+            .map(|(ci, c)| (ci, c.ahead(Priority::Normal)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))?;
+        let source = &self.cells[from];
+        let refused = |slot: &KitSlot, ci: usize| {
+            slot.blocked_at
+                .iter()
+                .any(|&(b, rev)| b == ci && rev == self.cells[ci].revision)
+        };
+        // One candidate per design and cell: every kit of a design costs the same on a cell.
+        let reps: Vec<Vec<Option<KitId>>> = self
+            .cells
+            .iter()
+            .map(|c| {
+                let mut reps = vec![None; self.designs.len()];
+                for &m in &c.queue[c.dispatched..] {
+                    reps[self.kits[&m].design].get_or_insert(m);
+                }
+                reps
+            })
+            .collect();
+        let mut best: Option<(f64, (KitId, usize, f64), (KitId, usize, f64))> = None;
+        let mut tried = vec![false; self.designs.len()];
+        for &k in &source.queue[source.dispatched..] {
+            let ks = &self.kits[&k];
+            // Kits of one design never refused anywhere are interchangeable: try one of them.
+            if ks.blocked_at.is_empty() && std::mem::replace(&mut tried[ks.design], true) {
+                continue;
+            }
+            for (to, target) in self.cells.iter().enumerate() {
+                if to == from || !target.alive || refused(ks, to) {
+                    continue;
+                }
+                let Some(k_there) = target.secs[ks.design] else {
+                    continue;
+                };
+                if !target.has_free(&self.designs[ks.design].needs) {
+                    continue;
+                }
+                let finish_to = target.ahead(Priority::Normal);
+                for &m in reps[to].iter().flatten() {
+                    let ms = &self.kits[&m];
+                    if ms.design == ks.design {
+                        continue;
+                    }
+                    let Some(m_here) = source.secs[ms.design] else {
+                        continue;
+                    };
+                    if refused(ms, from) || !source.has_free(&self.designs[ms.design].needs) {
+                        continue;
+                    }
+                    let worst = (latest - ks.secs + m_here).max(finish_to - ms.secs + k_there);
+                    if worst < latest - 1e-6 && best.as_ref().is_none_or(|b| worst < b.0) {
+                        best = Some((worst, (k, to, k_there), (m, from, m_here)));
+                    }
+                }
+            }
+        }
+        best.map(|(_, a, b)| (a, b))
     }
 
     /// The next kit `cell` should build, marked dispatched; `None` when its queue is empty.

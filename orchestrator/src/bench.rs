@@ -8,13 +8,15 @@
 //! Durations come from each design's plan through the duration model of [`crate::cost`]; nothing
 //! moves.
 //!
-//! Orders are submitted one by one, as they would arrive (no batch reordering), all at time 0.
+//! Orders are submitted one by one, as they would arrive (no batch reordering), all at time 0,
+//! then [`Schedule::rebalance`] levels the queues; the assignment time covers both.
 //! The quickest-finish run is then executed in simulated time through [`Schedule::next_kit`], so
 //! the makespan is what the cells would take, not only the queue estimate.
 //!
-//! The lower bound is `max(Σ_k min_c w(k, c) / Σ_c speed(c), max_k min_c d(k, c))` over eligible
-//! cells, where `w(k, c) = d(k, c) · speed(c)` is the kit's work in nominal seconds on that cell:
-//! no schedule gives the fleet more speed than it has or a kit a faster cell than its fastest.
+//! The lower bound is the larger of the fluid (LP) bound and the longest kit on its fastest
+//! eligible cell. The fluid bound is at least `Σ_k min_c w(k, c) / Σ_c speed(c)`, where
+//! `w(k, c) = d(k, c) · speed(c)` is the kit's work in nominal seconds on that cell; cells differ
+//! in tool changes as well as speed, so the fluid bound is the tighter one (see `lower_bound`).
 
 use crate::assign::Schedule;
 use crate::cell::{CellReport, EndEffector};
@@ -280,6 +282,7 @@ pub fn run(cells: usize, order_count: usize) -> Report {
             let _ = schedule.submit(Kit::of_order(order));
         }
     }
+    // The burst is over: level the cells' finish times, as the service does when its inbox drains.
     schedule.rebalance();
     let assign_secs = started.elapsed().as_secs_f64();
     let blocked = schedule

@@ -368,3 +368,39 @@ fn kits_wait_queued_until_a_cell_reports_and_an_order_submitted_twice_is_placed_
     );
     assert_eq!(s.queue(&CellId("a".into())).len(), 3);
 }
+
+#[test]
+fn rebalance_never_moves_dispatched_kits_nor_lengthens_the_makespan() {
+    let mut s = Schedule::new([m2l1(), ringed()]);
+    for (name, speed) in [("a", 1.0), ("b", 1.3), ("c", 0.7)] {
+        let mut report = cell(name, 100);
+        report.speed = speed;
+        s.report_cell(report);
+    }
+    for id in 1..=31 {
+        let design = if id % 3 == 0 { "kit-ring" } else { "kit-m2l1" };
+        s.submit(order(id, design, Priority::Normal)).unwrap();
+    }
+    let cells: Vec<CellId> = ["a", "b", "c"].map(CellId::from).to_vec();
+    let heads: Vec<KitId> = cells.iter().map(|c| s.next_kit(c).unwrap().kit).collect();
+    let latest = |s: &Schedule| s.finish_secs().iter().map(|f| f.1).fold(0.0, f64::max);
+    let before = latest(&s);
+    let changes = s.rebalance();
+    assert!(latest(&s) <= before + 1e-9);
+    for (c, head) in cells.iter().zip(&heads) {
+        assert_eq!(
+            s.queue(c).first(),
+            Some(head),
+            "dispatched kit moved off {c}"
+        );
+    }
+    for change in &changes {
+        let Change::Assigned { kit, epoch, .. } = change else {
+            panic!("rebalance only reassigns: {change:?}");
+        };
+        assert!(!heads.contains(kit));
+        assert!(*epoch >= 2);
+    }
+    // Rebalanced twice, nothing moves.
+    assert!(s.rebalance().is_empty());
+}
