@@ -2,6 +2,7 @@
 //! solvable by ENHSP with a plan that VAL accepts.
 
 use ontology::skill::{self, SkillSet, basis};
+use ontology::{pddl, workstation};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -178,7 +179,7 @@ fn enhsp_plan(domain: &Path, problem: &Path, plan: &Path) -> String {
 }
 
 #[test]
-fn enhsp_solves_the_generated_domain_and_val_accepts_the_plan() {
+fn enhsp_solves_the_generated_domain_with_the_hand_written_a2b1c1_problem() {
     let set = skill::shipped().unwrap_or_else(|e| panic!("{e:#?}"));
     let dir = tempfile::tempdir().expect("temp dir");
     let domain = dir.path().join("domain.pddl");
@@ -198,4 +199,54 @@ fn enhsp_solves_the_generated_domain_and_val_accepts_the_plan() {
     }
     test_peers::val_accepts(&domain, &problem, &plan)
         .unwrap_or_else(|e| panic!("VAL rejects ENHSP's plan:\n{e}\n{steps}"));
+}
+
+/// The problem of NIST's Init1/Goal1 for a skill set's domain, with the skill-state fluents
+/// (slot-found-flag) that workstation files cannot know.
+fn init1_goal1_problem(set: &SkillSet, domain: &pddl::ast::Domain) -> pddl::ast::Problem {
+    let dir = test_peers::nist("xml/kittingWorkstation/xmlInstanceFiles");
+    let init = workstation::load_file(&dir.join("kittingInstancesInit1.xml"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let goal = workstation::load_file(&dir.join("kittingInstancesGoal1.xml"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut problem =
+        pddl::problem_from_workstations(&init, &goal, domain).unwrap_or_else(|e| panic!("{e}"));
+    problem.numeric_init.extend(set.initial_fluents());
+    problem
+}
+
+fn solve_and_validate(set: &SkillSet, must_use: &[&str]) {
+    let domain = set.pddl_domain();
+    let problem = init1_goal1_problem(set, &domain);
+    let dir = tempfile::tempdir().expect("temp dir");
+    let domain_file = dir.path().join("domain.pddl");
+    let problem_file = dir.path().join("problem.pddl");
+    std::fs::write(&domain_file, domain.to_string()).expect("write domain");
+    std::fs::write(&problem_file, problem.to_string()).expect("write problem");
+    let plan = dir.path().join("plan.txt");
+    let log = enhsp_plan(&domain_file, &problem_file, &plan);
+    let steps = std::fs::read_to_string(&plan).expect("plan file");
+    for a in must_use {
+        assert!(steps.contains(a), "{a} in the plan:\n{steps}\n{log}");
+    }
+    test_peers::val_accepts(&domain_file, &problem_file, &plan)
+        .unwrap_or_else(|e| panic!("VAL rejects ENHSP's plan:\n{e}\n{steps}\n{problem}"));
+}
+
+#[test]
+fn enhsp_solves_the_generated_domain_for_init1_goal1() {
+    let set = skill::shipped().unwrap_or_else(|e| panic!("{e:#?}"));
+    solve_and_validate(
+        &set,
+        &["init-robot", "look-for-slot", "place-part", "place-kit"],
+    );
+}
+
+#[test]
+fn enhsp_solves_init1_goal1_with_inspect_part_pushed() {
+    let set = skill::shipped().unwrap_or_else(|e| panic!("{e:#?}"));
+    let extra = skill::parse_file(&skill::shipped_dir().join("extra/inspect-part.xml"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let set = set.with(extra).unwrap_or_else(|e| panic!("{e:#?}"));
+    solve_and_validate(&set, &["inspect-part", "place-part"]);
 }
