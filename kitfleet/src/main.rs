@@ -27,6 +27,15 @@ enum Command {
     /// Run the simulated kitting workcell.
     #[command(subcommand)]
     Sim(cmd::sim::SimCommand),
+    /// Run a cell agent: BuildKit against a CRCL cell, verifying every step.
+    #[command(subcommand)]
+    Cell(cmd::cell::CellCommand),
+    /// Run the knowledge-base store.
+    #[command(subcommand)]
+    Kb(cmd::kb::KbCommand),
+    /// Push, list and show skill documents in the fleet's knowledge base.
+    #[command(subcommand)]
+    Skill(cmd::skill::SkillCommand),
     /// Benchmarks that print their figures beside a baseline.
     #[command(subcommand)]
     Bench(cmd::bench::BenchCommand),
@@ -47,6 +56,9 @@ fn main() -> std::process::ExitCode {
         Command::Plan(a) => cmd::plan::run_plan(a),
         Command::ValidatePlan(a) => cmd::plan::run_validate(a),
         Command::Sim(c) => cmd::sim::run(c),
+        Command::Cell(c) => cmd::cell::run(c),
+        Command::Kb(c) => cmd::kb::run(c),
+        Command::Skill(c) => cmd::skill::run(c),
         Command::Bench(c) => cmd::bench::run(c),
     };
     match result {

@@ -1,7 +1,10 @@
 //! One module per subcommand; each owns its arguments and its `run`.
 
 pub mod bench;
+pub mod cell;
+pub mod kb;
 pub mod ontology;
 pub mod pddl;
 pub mod plan;
 pub mod sim;
+pub mod skill;
