@@ -1,1 +1,27 @@
-//! A simulated kitting workcell speaking CRCL over TCP, with vision and fault injection.
+//! A simulated kitting workcell: a CRCL server over TCP, a kinematic arm with end effectors and
+//! a tool changer, parts and trays from a NIST workstation file, vision, and fault injection.
+//!
+//! - [`SimCell`] is the cell: build it from a workstation file ([`SimCell::load`]), drive it
+//!   with [`Action`]s or over CRCL ([`server`]), query its [`Vision`], and take a
+//!   [`WorldSnapshot`].
+//! - [`world`], [`shape`], [`volume`]: the objects, their parry3d bodies and the work volume.
+//! - [`arm`], [`effector`]: motion, the tool changer, gripping and releasing.
+//! - [`vision`], [`faults`], [`clock`], [`snapshot`]: what the cell senses, what goes wrong,
+//!   how fast time runs, and the picture tests check.
+
+pub mod arm;
+pub mod cell;
+pub mod clock;
+pub mod effector;
+pub mod faults;
+pub mod server;
+pub mod shape;
+pub mod snapshot;
+pub mod vision;
+pub mod volume;
+pub mod world;
+
+pub use cell::{Action, ArmStatus, CommandError, Rate, SimCell, SimConfig, SimError, Vision};
+pub use clock::TimeScale;
+pub use faults::FaultPlan;
+pub use snapshot::WorldSnapshot;
