@@ -35,9 +35,9 @@ pub struct BenchRow {
     pub objects: usize,
     /// Checks timed with each broad phase.
     pub checks: usize,
-    /// Mean time per check with the BVH broad phase, in microseconds.
+    /// Time per check with the BVH broad phase, in microseconds (fastest batch's mean).
     pub bvh_us: f64,
-    /// Mean time per check relating every pair, in microseconds.
+    /// Time per check relating every pair, in microseconds (fastest batch's mean).
     pub naive_us: f64,
     /// Mean time per vision pose update in the BVH index, in microseconds.
     pub update_us: f64,
@@ -59,8 +59,8 @@ const FLOOR_TRAY: &str = "parts_tray_0";
 const FLOOR_PART: &str = "part_0";
 
 /// Runs the benchmark at each size; each size is timed for about a fifth of a second per
-/// broad phase (at least three checks), after one untimed check that also verifies the
-/// two broad phases agree.
+/// broad phase, in ten batches of at least three checks, after one untimed check that also
+/// verifies the two broad phases agree.
 pub fn run(sizes: &[usize]) -> Result<Vec<BenchRow>, SpatialError> {
     sizes
         .iter()
@@ -112,15 +112,23 @@ fn check(index: &SpatialIndex) -> Result<usize, SpatialError> {
     Ok(black_box(held))
 }
 
-/// Mean microseconds per check, and how many checks were timed.
+/// Microseconds per check, and how many checks were timed: the mean of the fastest of
+/// several batches, since on a shared machine the slower batches measure other processes.
 fn time_checks(index: &SpatialIndex, budget: Duration) -> Result<(f64, usize), SpatialError> {
-    let start = Instant::now();
+    const BATCHES: u32 = 10;
+    let mut best = f64::INFINITY;
     let mut checks = 0;
-    while checks < 3 || start.elapsed() < budget {
-        check(index)?;
-        checks += 1;
+    for _ in 0..BATCHES {
+        let batch = Instant::now();
+        let mut n = 0;
+        while n < 3 || batch.elapsed() < budget / BATCHES {
+            check(index)?;
+            n += 1;
+        }
+        best = best.min(batch.elapsed().as_secs_f64() * 1e6 / n as f64);
+        checks += n;
     }
-    Ok((start.elapsed().as_secs_f64() * 1e6 / checks as f64, checks))
+    Ok((best, checks))
 }
 
 /// Mean microseconds per pose update: the held part jitters by a few millimetres, as

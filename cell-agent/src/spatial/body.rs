@@ -1,6 +1,7 @@
 //! Bodies: a named solid at a 6-DOF pose, built from a workstation object or a sensed pose.
 
 use std::f64::consts::PI;
+use std::sync::LazyLock;
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 use ontology::workstation::{Shape, Workstation};
@@ -12,6 +13,15 @@ use super::region::{ConvexRegion, MAX_VERTICES};
 /// Sides of the prism that stands in for a cylinder in plane projections; its inscribed
 /// polygon is at most `r (1 - cos(pi/16))`, about 2 % of the radius, inside the true circle.
 const CYLINDER_SIDES: usize = MAX_VERTICES / 2;
+
+/// The prism's vertex directions, computed once: trigonometry per projection was most of
+/// its cost.
+static UNIT_CIRCLE: LazyLock<[(f64, f64); CYLINDER_SIDES]> = LazyLock::new(|| {
+    std::array::from_fn(|s| {
+        let t = std::f64::consts::TAU * s as f64 / CYLINDER_SIDES as f64;
+        (t.cos(), t.sin())
+    })
+});
 
 /// The solid occupied by a body, centred on its own frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -203,9 +213,73 @@ impl Body {
     /// The projection of the body onto a world plane.
     pub fn region(&self, plane: Plane) -> ConvexRegion {
         let [u, v] = plane.axes();
+        if self.is_world_aligned_box() {
+            // Most workstation objects stand square to the world: their shadow is the
+            // rectangle of their extents, with no hull to build.
+            let e = self.extents();
+            return ConvexRegion::rectangle([e[u][0], e[v][0]], [e[u][1], e[v][1]]);
+        }
+        if let Some(region) = self.aligned_cylinder_region(plane) {
+            return region;
+        }
         let mut points = [Vector2::zeros(); MAX_VERTICES];
         let n = self.for_each_vertex(|k, p| points[k] = Vector2::new(p[u], p[v]));
         ConvexRegion::hull(&points[..n])
+    }
+
+    /// Whether the body is a box whose edges run along the world axes, so that its extents
+    /// describe it exactly.
+    pub fn is_world_aligned_box(&self) -> bool {
+        if !matches!(self.solid, Solid::Cuboid { .. }) {
+            return false;
+        }
+        let r = self.centre.rotation.to_rotation_matrix();
+        // Each column of a signed permutation matrix has one entry of magnitude 1.
+        r.matrix()
+            .column_iter()
+            .all(|c| c.iter().any(|x| (x.abs() - 1.0).abs() < 1e-12))
+    }
+
+    /// Whether the body's shadow on `plane` is exactly the rectangle of its extents.
+    pub fn is_rectangle_on(&self, plane: Plane) -> bool {
+        if self.is_world_aligned_box() {
+            return true;
+        }
+        let Solid::Cylinder { .. } = self.solid else {
+            return false;
+        };
+        let r = self.centre.rotation.to_rotation_matrix();
+        let axis = r.matrix().column(2);
+        plane
+            .axes()
+            .iter()
+            .any(|&i| (axis[i].abs() - 1.0).abs() < 1e-12)
+    }
+
+    /// The shadow of a cylinder standing along a world axis, without a hull: the rectangle
+    /// of its extents on a plane containing the axis (exact), else the inscribed 16-gon
+    /// (its turn about its own axis is ignored, as for a circle).
+    fn aligned_cylinder_region(&self, plane: Plane) -> Option<ConvexRegion> {
+        let Solid::Cylinder { radius, .. } = self.solid else {
+            return None;
+        };
+        let r = self.centre.rotation.to_rotation_matrix();
+        let axis = r.matrix().column(2);
+        let along = (0..3).find(|&i| (axis[i].abs() - 1.0).abs() < 1e-12)?;
+        let [u, v] = plane.axes();
+        if along == u || along == v {
+            let e = self.extents();
+            return Some(ConvexRegion::rectangle(
+                [e[u][0], e[v][0]],
+                [e[u][1], e[v][1]],
+            ));
+        }
+        let c = self.centre.translation.vector;
+        let mut points = [Vector2::zeros(); CYLINDER_SIDES];
+        for (p, (cos, sin)) in points.iter_mut().zip(UNIT_CIRCLE.iter()) {
+            *p = Vector2::new(c[u] + radius * cos, c[v] + radius * sin);
+        }
+        Some(ConvexRegion::from_convex(&points))
     }
 
     /// Calls `f` with each vertex of the solid (a cylinder's inscribed prism) in world
@@ -224,9 +298,8 @@ impl Body {
                 radius,
                 half_height,
             } => {
-                for s in 0..CYLINDER_SIDES {
-                    let t = std::f64::consts::TAU * s as f64 / CYLINDER_SIDES as f64;
-                    let (x, y) = (radius * t.cos(), radius * t.sin());
+                for (s, (cos, sin)) in UNIT_CIRCLE.iter().enumerate() {
+                    let (x, y) = (radius * cos, radius * sin);
                     for (cap, z) in [-half_height, half_height].into_iter().enumerate() {
                         let p = self.centre * Point3::new(x, y, z);
                         f(2 * s + cap, p.coords);

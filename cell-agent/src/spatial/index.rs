@@ -18,7 +18,7 @@ use super::body::Body;
 use super::error::SpatialError;
 use super::expr::{self, Reach};
 use super::isr::{self, Isr};
-use super::relation::{Relation, relate};
+use super::relation::{Projection, Relation, relate, relate_projections};
 
 /// How far a BVH leaf is grown beyond its body, so that small moves (vision noise) change
 /// nothing in the tree.
@@ -67,7 +67,7 @@ impl SpatialIndex {
             }
         }
         let leaves: Vec<Aabb> = match broad_phase {
-            BroadPhase::Bvh => bodies.iter().map(|b| leaf_aabb(b)).collect(),
+            BroadPhase::Bvh => bodies.iter().map(leaf_aabb).collect(),
             BroadPhase::AllPairs => Vec::new(),
         };
         Ok(SpatialIndex {
@@ -162,7 +162,10 @@ impl SpatialIndex {
         let body = &self.bodies[id as usize];
         let reach = expr::reach(expr, &body.extents(), tol);
         let region = reach.is_bounded().then(|| reach_box(&reach));
-        Ok(self.select(id, region, |t| expr::holds(expr, &relate(body, t, tol))))
+        let seen = Projection::of(body);
+        Ok(self.select(id, region, |t| {
+            expr::holds(expr, &relate_projections(&seen, &Projection::of(t), tol))
+        }))
     }
 
     /// The bodies `c` other than `name` whose relation to `name` satisfies `keep`; `isr`
@@ -177,7 +180,10 @@ impl SpatialIndex {
         let id = self.id(name)?;
         let target = &self.bodies[id as usize];
         let region = search_region(target, isr, tol);
-        Ok(self.select(id, region, |c| keep(&relate(c, target, tol))))
+        let seen = Projection::of(target);
+        Ok(self.select(id, region, |c| {
+            keep(&relate_projections(&Projection::of(c), &seen, tol))
+        }))
     }
 
     /// The names of the bodies other than `id` that the broad phase finds in `region`

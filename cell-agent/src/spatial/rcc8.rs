@@ -204,11 +204,50 @@ impl fmt::Display for CardinalDirection {
 /// This is the one-dimensional case of `region::classify`, with the same rules: a gap or an
 /// overlap of at most `tol` is EC, and boundaries within `tol` of each other count as touching.
 pub fn classify_intervals(a: [f64; 2], b: [f64; 2], tol: f64) -> Rcc8 {
-    let gap = (b[0] - a[1]).max(a[0] - b[1]);
-    // Depth of a inside b: how far a's nearer end is from b's boundary (negative if a sticks out).
-    let a_in_b = (a[0] - b[0]).min(b[1] - a[1]);
-    let b_in_a = (b[0] - a[0]).min(a[1] - b[1]);
-    classify_measures(gap, a_in_b, b_in_a, tol)
+    let m = Measures::of_intervals(a, b);
+    classify_measures(m.separation, m.a_in_b, m.b_in_a, tol)
+}
+
+/// What RCC-8 is decided from: the signed separation of two regions and how deep each lies
+/// inside the other.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Measures {
+    /// The gap, or minus the penetration depth.
+    pub separation: f64,
+    /// Least distance of `a`'s boundary inside `b`'s (negative if `a` sticks out).
+    pub a_in_b: f64,
+    /// Least distance of `b`'s boundary inside `a`'s.
+    pub b_in_a: f64,
+}
+
+impl Measures {
+    /// The measures of two intervals.
+    pub(crate) fn of_intervals(a: [f64; 2], b: [f64; 2]) -> Measures {
+        Measures {
+            separation: (b[0] - a[1]).max(a[0] - b[1]),
+            a_in_b: (a[0] - b[0]).min(b[1] - a[1]),
+            b_in_a: (b[0] - a[0]).min(a[1] - b[1]),
+        }
+    }
+
+    /// The exact measures of two axis-aligned rectangles, from those of their sides.
+    pub(crate) fn of_rectangles(u: Measures, v: Measures) -> Measures {
+        let separation = if u.separation > 0.0 || v.separation > 0.0 {
+            u.separation.max(0.0).hypot(v.separation.max(0.0))
+        } else {
+            u.separation.max(v.separation)
+        };
+        Measures {
+            separation,
+            a_in_b: u.a_in_b.min(v.a_in_b),
+            b_in_a: u.b_in_a.min(v.b_in_a),
+        }
+    }
+
+    /// The RCC-8 relation these measures give at tolerance `tol`.
+    pub(crate) fn classify(self, tol: f64) -> Rcc8 {
+        classify_measures(self.separation, self.a_in_b, self.b_in_a, tol)
+    }
 }
 
 /// The shared decision rule, from the signed separation of the regions (negative when they

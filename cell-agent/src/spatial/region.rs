@@ -64,6 +64,32 @@ impl ConvexRegion {
         region
     }
 
+    /// A region from vertices already convex and counter-clockwise (at most `MAX_VERTICES`).
+    pub fn from_convex(vertices: &[Vector2<f64>]) -> ConvexRegion {
+        let len = vertices.len().min(MAX_VERTICES);
+        let mut region = ConvexRegion {
+            vertices: [Vector2::zeros(); MAX_VERTICES],
+            len,
+        };
+        region.vertices[..len].copy_from_slice(&vertices[..len]);
+        region
+    }
+
+    /// The axis-aligned rectangle with these lower and upper corners.
+    pub fn rectangle(lo: [f64; 2], hi: [f64; 2]) -> ConvexRegion {
+        let mut region = ConvexRegion {
+            vertices: [Vector2::zeros(); MAX_VERTICES],
+            len: 4,
+        };
+        region.vertices[..4].copy_from_slice(&[
+            Vector2::new(lo[0], lo[1]),
+            Vector2::new(hi[0], lo[1]),
+            Vector2::new(hi[0], hi[1]),
+            Vector2::new(lo[0], hi[1]),
+        ]);
+        region
+    }
+
     /// The vertices, counter-clockwise.
     pub fn vertices(&self) -> &[Vector2<f64>] {
         &self.vertices[..self.len]

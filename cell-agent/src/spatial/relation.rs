@@ -6,7 +6,8 @@ use parry3d::query;
 use parry3d::shape::{Cuboid, Cylinder, Shape};
 
 use super::body::{Body, Solid};
-use super::rcc8::{Axis, CardinalDirection, Plane, Rcc8, classify_intervals};
+use super::rcc8::{Axis, CardinalDirection, Measures, Plane, Rcc8};
+use super::region::ConvexRegion;
 
 /// The contact tolerance used unless a skill says otherwise: 1 mm. A gap or an overlap of at
 /// most this much counts as touching (EC), and boundaries this close count as tangential.
@@ -52,21 +53,68 @@ impl Relation {
 /// centre `a`'s centre lies on, along each axis (`cardinal_directions`). Contact: parry3d's
 /// distance (or penetration depth) between the true solids.
 pub fn relate(a: &Body, b: &Body, tol: f64) -> Relation {
-    let (ea, eb) = (a.extents(), b.extents());
-    let per_axis = Axis::ALL.map(|axis| {
-        let i = axis.index();
-        (axis, classify_intervals(ea[i], eb[i], tol))
+    let (pa, pb) = (Projection::of(a), Projection::of(b));
+    let distance = if a.is_world_aligned_box() && b.is_world_aligned_box() {
+        aligned_box_distance(&pa.extents, &pb.extents)
+    } else {
+        signed_distance(a, b).unwrap_or_else(|| extent_separation(&pa.extents, &pb.extents))
+    };
+    Relation {
+        contact: distance.abs() <= tol,
+        distance,
+        ..relate_projections(&pa, &pb, tol)
+    }
+}
+
+/// A body's projections onto the world axes and planes, computed once so that one body can
+/// be related to many.
+#[derive(Debug, Clone)]
+pub(crate) struct Projection {
+    /// Extent along each world axis.
+    extents: [[f64; 2]; 3],
+    /// Region on each plane, in `Plane::ALL` order.
+    regions: [ConvexRegion; 3],
+    /// Whether each region is exactly the rectangle of the extents.
+    rectangles: [bool; 3],
+}
+
+impl Projection {
+    /// The projections of a body.
+    pub(crate) fn of(body: &Body) -> Projection {
+        Projection {
+            extents: body.extents(),
+            regions: Plane::ALL.map(|plane| body.region(plane)),
+            rectangles: Plane::ALL.map(|plane| body.is_rectangle_on(plane)),
+        }
+    }
+}
+
+/// The relation of two projected bodies without the 3D measurement: `contact` is false and
+/// `distance` NaN. Only the index uses it, for ISRs, which are built from the rest alone.
+pub(crate) fn relate_projections(a: &Projection, b: &Projection, tol: f64) -> Relation {
+    let (ea, eb) = (&a.extents, &b.extents);
+    let measures: [Measures; 3] = std::array::from_fn(|i| Measures::of_intervals(ea[i], eb[i]));
+    let per_axis = Axis::ALL.map(|axis| (axis, measures[axis.index()].classify(tol)));
+    let per_plane = Plane::ALL.map(|plane| {
+        let [u, v] = plane.axes();
+        let k = plane as usize;
+        // Extents apart by more than `tol` along an axis of the plane put the regions apart
+        // by more than that too; two rectangles are settled by their sides.
+        let rel = if per_axis[u].1 == Rcc8::Dc || per_axis[v].1 == Rcc8::Dc {
+            Rcc8::Dc
+        } else if a.rectangles[k] && b.rectangles[k] {
+            Measures::of_rectangles(measures[u], measures[v]).classify(tol)
+        } else {
+            a.regions[k].classify(&b.regions[k], tol)
+        };
+        (plane, rel)
     });
-    let per_plane =
-        Plane::ALL.map(|plane| (plane, a.region(plane).classify(&b.region(plane), tol)));
-    let cardinal = cardinal_directions(&ea, &eb, tol);
-    let distance = signed_distance(a, b).unwrap_or_else(|| extent_separation(&ea, &eb));
     Relation {
         per_plane,
         per_axis,
-        cardinal,
-        contact: distance.abs() <= tol,
-        distance,
+        cardinal: cardinal_directions(ea, eb, tol),
+        contact: false,
+        distance: f64::NAN,
     }
 }
 
@@ -88,6 +136,9 @@ fn cardinal_directions(ea: &[[f64; 2]; 3], eb: &[[f64; 2]; 3], tol: f64) -> Vec<
         .collect()
 }
 
+/// How far apart (metres) a single parry3d contact query still reports the distance.
+const NEAR: f32 = 0.05;
+
 /// Signed distance between the solids by parry3d, or `None` if it cannot compute it.
 ///
 /// parry3d works in f32, so the query is posed in `a`'s frame: the relative pose keeps
@@ -97,12 +148,13 @@ fn signed_distance(a: &Body, b: &Body) -> Option<f64> {
     let (sb, fb) = parry_solid(b);
     let relative: Isometry3<f32> = fa.inv_mul(&fb).cast::<f32>();
     let origin = Isometry3::identity();
-    let gap = query::distance(&origin, sa.as_ref(), &relative, sb.as_ref()).ok()?;
-    if gap > 0.0 {
-        return Some(f64::from(gap));
+    // One contact query answers near pairs, touching or not; only far ones need a second.
+    let near = query::contact(&origin, sa.as_ref(), &relative, sb.as_ref(), NEAR).ok()?;
+    if let Some(contact) = near {
+        return Some(f64::from(contact.dist));
     }
-    let contact = query::contact(&origin, sa.as_ref(), &relative, sb.as_ref(), 0.0).ok()?;
-    Some(contact.map_or(0.0, |c| f64::from(c.dist.min(0.0))))
+    let gap = query::distance(&origin, sa.as_ref(), &relative, sb.as_ref()).ok()?;
+    Some(f64::from(gap))
 }
 
 /// A body's solid as a parry3d shape, held by value so that a query never allocates.
@@ -144,9 +196,51 @@ fn parry_solid(body: &Body) -> (ParrySolid, Isometry3<f64>) {
     }
 }
 
+/// The exact signed distance between two world-aligned boxes, from their extents: the
+/// Euclidean gap, or minus the penetration depth (the shortest translation along an axis
+/// that separates them).
+fn aligned_box_distance(ea: &[[f64; 2]; 3], eb: &[[f64; 2]; 3]) -> f64 {
+    let gaps: [f64; 3] = std::array::from_fn(|i| (eb[i][0] - ea[i][1]).max(ea[i][0] - eb[i][1]));
+    if gaps.iter().any(|&g| g > 0.0) {
+        gaps.iter().map(|g| g.max(0.0).powi(2)).sum::<f64>().sqrt()
+    } else {
+        gaps.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
 /// A lower bound on the distance from the world extents alone, should parry3d fail.
 fn extent_separation(ea: &[[f64; 2]; 3], eb: &[[f64; 2]; 3]) -> f64 {
     (0..3)
         .map(|i| (eb[i][0] - ea[i][1]).max(ea[i][0] - eb[i][1]))
         .fold(f64::NEG_INFINITY, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rectangle shortcut must give what the general polygon test gives.
+    #[test]
+    fn rectangles_from_sides_agree_with_polygons() {
+        let tol = 1e-3;
+        let offsets = [
+            -1.5, -1.0011, -1.0009, -0.9991, -0.5, 0.0, 0.0004, 0.25, 0.9989, 1.0008,
+        ];
+        let b = ([0.0, 0.0], [1.0, 1.0]);
+        for dx in offsets {
+            for dy in offsets {
+                for size in [0.5, 1.0, 2.0] {
+                    let a = ([dx, dy], [dx + size, dy + size * 0.8]);
+                    let by_sides = Measures::of_rectangles(
+                        Measures::of_intervals([a.0[0], a.1[0]], [b.0[0], b.1[0]]),
+                        Measures::of_intervals([a.0[1], a.1[1]], [b.0[1], b.1[1]]),
+                    )
+                    .classify(tol);
+                    let by_polygons = ConvexRegion::rectangle(a.0, a.1)
+                        .classify(&ConvexRegion::rectangle(b.0, b.1), tol);
+                    assert_eq!(by_sides, by_polygons, "a = {a:?}");
+                }
+            }
+        }
+    }
 }
