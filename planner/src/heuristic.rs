@@ -44,6 +44,8 @@ pub struct Estimate {
     pub h: f64,
     /// Actions of the relaxed plan applicable in the state (only for [`Kind::Ff`]).
     pub preferred: Vec<u32>,
+    /// The relaxed plan's actions, by increasing level (only for [`Kind::Ff`]).
+    pub relaxed_plan: Vec<u32>,
 }
 
 /// Reusable heuristic evaluator for one task.
@@ -65,9 +67,11 @@ pub struct Heuristic<'t> {
     counter: Vec<u32>,
     acc: Vec<f64>,
     level: Vec<f64>,
-    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    queue: Queue,
     mark: Vec<u32>,
     epoch: u32,
+    is_goal_node: Vec<bool>,
+    settled_goal: Vec<bool>,
     mult: Vec<u32>,
 }
 
@@ -155,7 +159,13 @@ impl<'t> Heuristic<'t> {
             .chain(task.goal.num.iter().map(|&c| n_facts as u32 + c))
             .collect();
         let n_ops = ops.len();
+        let mut is_goal_node = vec![false; n_nodes];
+        for &g in &goal_nodes {
+            is_goal_node[g as usize] = true;
+        }
         Heuristic {
+            is_goal_node,
+            settled_goal: vec![false; n_nodes],
             task,
             kind,
             ops,
@@ -169,7 +179,7 @@ impl<'t> Heuristic<'t> {
             counter: vec![0; n_ops],
             acc: vec![0.0; n_ops],
             level: vec![INF; n_ops],
-            heap: BinaryHeap::new(),
+            queue: Queue::default(),
             mark: vec![0; n_nodes],
             epoch: 0,
             mult: vec![0; task.actions.len()],
@@ -194,6 +204,7 @@ impl<'t> Heuristic<'t> {
                     .map(|&g| self.cost[g as usize])
                     .fold(0.0, f64::max),
                 preferred: Vec::new(),
+                relaxed_plan: Vec::new(),
             },
             Kind::Ff => self.relaxed_plan(),
         })
@@ -220,14 +231,14 @@ impl<'t> Heuristic<'t> {
 
     fn push(&mut self, node: u32, c: f64) {
         self.cost[node as usize] = c;
-        self.heap.push(Reverse((c.to_bits(), node)));
+        self.queue.push(c, node);
     }
 
     /// Generalised Dijkstra over facts and numeric conditions from `s`.
     fn explore(&mut self, s: &State) {
         self.cost.fill(INF);
         self.level.fill(INF);
-        self.heap.clear();
+        self.queue.clear();
         for (i, op) in self.ops.iter().enumerate() {
             self.counter[i] = op.pre_nodes.len() as u32;
             self.acc[i] = 0.0;
@@ -250,18 +261,14 @@ impl<'t> Heuristic<'t> {
             self.trigger(op, 0.0, s);
         }
         let mut goals_left = self.goal_nodes.len();
-        for i in 0..self.goal_nodes.len() {
-            self.mark[self.goal_nodes[i] as usize] = 0;
-        }
-        self.epoch = 0;
-        while let Some(Reverse((bits, node))) = self.heap.pop() {
-            let c = f64::from_bits(bits);
+        self.settled_goal.fill(false);
+        while let Some((c, node)) = self.queue.pop() {
             if c > self.cost[node as usize] {
                 continue;
             }
             // Goals are settled once popped; stop when all are.
-            if self.goal_nodes.contains(&node) && self.mark[node as usize] == 0 {
-                self.mark[node as usize] = u32::MAX;
+            if self.is_goal_node[node as usize] && !self.settled_goal[node as usize] {
+                self.settled_goal[node as usize] = true;
                 goals_left -= 1;
                 if goals_left == 0 {
                     break;
@@ -269,19 +276,14 @@ impl<'t> Heuristic<'t> {
             }
             for k in 0..self.node_ops[node as usize].len() {
                 let op = self.node_ops[node as usize][k] as usize;
-                match self.kind {
-                    Kind::Ff => self.acc[op] += c,
-                    Kind::Max => self.acc[op] = self.acc[op].max(c),
-                }
+                // Levels as in FF's planning graph: an operator is as deep as its deepest precondition.
+                self.acc[op] = self.acc[op].max(c);
                 self.counter[op] -= 1;
                 if self.counter[op] == 0 {
                     let base = self.acc[op];
                     self.trigger(op as u32, base, s);
                 }
             }
-        }
-        for i in 0..self.goal_nodes.len() {
-            self.mark[self.goal_nodes[i] as usize] = 0;
         }
     }
 
@@ -374,6 +376,7 @@ impl<'t> Heuristic<'t> {
         let epoch = self.epoch;
         let mut stack: Vec<u32> = self.goal_nodes.clone();
         let mut chosen: Vec<u32> = Vec::new();
+        let mut levels: Vec<(u64, u32)> = Vec::new();
         let mut preferred = Vec::new();
         while let Some(n) = stack.pop() {
             if self.mark[n as usize] == epoch || self.cost[n as usize] == 0.0 {
@@ -387,6 +390,7 @@ impl<'t> Heuristic<'t> {
             let a = self.ops[op as usize].action as usize;
             if self.mult[a] == 0 {
                 chosen.push(a as u32);
+                levels.push((self.level[op as usize].to_bits(), a as u32));
             }
             self.mult[a] = self.mult[a].max(reps);
             if self.level[op as usize] == 0.0 {
@@ -403,7 +407,12 @@ impl<'t> Heuristic<'t> {
         }
         preferred.sort_unstable();
         preferred.dedup();
-        Estimate { h, preferred }
+        levels.sort_unstable();
+        Estimate {
+            h,
+            preferred,
+            relaxed_plan: levels.into_iter().map(|(_, a)| a).collect(),
+        }
     }
 }
 
@@ -486,5 +495,57 @@ fn vars_of(e: &crate::task::GExpr, out: &mut Vec<u32>) {
             vars_of(a, out);
             vars_of(b, out);
         }
+    }
+}
+
+/// A priority queue of nodes by cost: buckets for small integral costs (the common case of unit
+/// costs, where this is much cheaper than a heap), a binary heap for the rest.
+#[derive(Default)]
+struct Queue {
+    buckets: Vec<Vec<u32>>,
+    cur: usize,
+    in_buckets: usize,
+    heap: BinaryHeap<Reverse<(u64, u32)>>,
+}
+
+impl Queue {
+    const MAX_BUCKET: f64 = 65_536.0;
+
+    fn clear(&mut self) {
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        self.cur = 0;
+        self.in_buckets = 0;
+        self.heap.clear();
+    }
+
+    fn push(&mut self, c: f64, node: u32) {
+        if c.fract() == 0.0 && c < Self::MAX_BUCKET {
+            let i = c as usize;
+            if i >= self.buckets.len() {
+                self.buckets.resize_with(i + 1, Vec::new);
+            }
+            self.buckets[i].push(node);
+            self.in_buckets += 1;
+            self.cur = self.cur.min(i);
+        } else {
+            self.heap.push(Reverse((c.to_bits(), node)));
+        }
+    }
+
+    fn pop(&mut self) -> Option<(f64, u32)> {
+        while self.in_buckets > 0 && self.buckets[self.cur].is_empty() {
+            self.cur += 1;
+        }
+        let heap_top = self.heap.peek().map(|Reverse((b, _))| f64::from_bits(*b));
+        if self.in_buckets > 0 && heap_top.is_none_or(|h| (self.cur as f64) <= h) {
+            let node = self.buckets[self.cur].pop()?;
+            self.in_buckets -= 1;
+            return Some((self.cur as f64, node));
+        }
+        self.heap
+            .pop()
+            .map(|Reverse((b, n))| (f64::from_bits(b), n))
     }
 }

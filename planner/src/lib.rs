@@ -10,6 +10,7 @@
 //! ```
 
 pub mod ast;
+pub mod bench_family;
 pub mod error;
 pub mod ground;
 pub mod heuristic;

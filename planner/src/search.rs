@@ -19,6 +19,8 @@ pub struct SearchOptions {
     pub timeout: Option<Duration>,
     /// Give up after storing this many states (a memory bound).
     pub max_states: usize,
+    /// In greedy search, also try applying the relaxed plan's actions in order (fewer evaluations).
+    pub lookahead: bool,
 }
 
 impl Default for SearchOptions {
@@ -27,6 +29,7 @@ impl Default for SearchOptions {
             optimal: false,
             timeout: None,
             max_states: 20_000_000,
+            lookahead: false,
         }
     }
 }
@@ -167,15 +170,93 @@ pub fn search(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
     }
 }
 
-fn extract(parent: &[(u32, u32)], mut id: u32) -> Vec<u32> {
+fn extract(parent: &[(u32, u32)], id: u32) -> Vec<u32> {
+    extract_macro(parent, &[], 0, id)
+}
+
+/// The actions from the root to `id`; an action index `>= n_actions` is a lookahead macro.
+fn extract_macro(
+    parent: &[(u32, u32)],
+    macros: &[Vec<u32>],
+    n_actions: u32,
+    mut id: u32,
+) -> Vec<u32> {
     let mut plan = Vec::new();
     while parent[id as usize].1 != u32::MAX {
         let (p, a) = parent[id as usize];
-        plan.push(a);
+        if a >= n_actions && !macros.is_empty() {
+            plan.extend(macros[(a - n_actions) as usize].iter().rev());
+        } else {
+            plan.push(a);
+        }
         id = p;
     }
     plan.reverse();
     plan
+}
+
+/// Cut every stretch of a plan that returns to a state visited before (lookahead can make them).
+fn remove_cycles(task: &Task, plan: Vec<u32>) -> Vec<u32> {
+    use std::hash::{Hash, Hasher};
+    let fingerprint = |s: &State| {
+        let key = s.key();
+        let mut a = std::collections::hash_map::DefaultHasher::new();
+        key.hash(&mut a);
+        let mut b = std::collections::hash_map::DefaultHasher::new();
+        (key.len(), &key).hash(&mut b);
+        0xabcd_u64.hash(&mut b);
+        (a.finish(), b.finish())
+    };
+    let mut out: Vec<u32> = Vec::with_capacity(plan.len());
+    let mut seen: HashMap<(u64, u64), usize> = HashMap::new();
+    let mut states: Vec<(u64, u64)> = Vec::new();
+    let mut s = task.init.clone();
+    let fp = fingerprint(&s);
+    seen.insert(fp, 0);
+    states.push(fp);
+    for a in plan {
+        s = task.apply(&task.actions[a as usize], &s);
+        let fp = fingerprint(&s);
+        if let Some(&at) = seen.get(&fp) {
+            // Back at the state after `at` steps: drop the loop.
+            for old in states.drain(at + 1..) {
+                seen.remove(&old);
+            }
+            out.truncate(at);
+            continue;
+        }
+        out.push(a);
+        seen.insert(fp, out.len());
+        states.push(fp);
+    }
+    out
+}
+
+/// Apply relaxed-plan actions in level order while one applies (YAHSP-style lookahead).
+fn lookahead(task: &Task, s: &State, relaxed_plan: &[u32]) -> Vec<u32> {
+    let mut cur = s.clone();
+    let mut left: Vec<u32> = relaxed_plan
+        .iter()
+        .copied()
+        .filter(|&a| !task.actions[a as usize].synthetic)
+        .collect();
+    let mut path = Vec::new();
+    // Restart from the lowest level after each application; the budget keeps it linear-ish.
+    let mut budget = 8 * left.len() + 1000;
+    let mut i = 0;
+    while i < left.len() && budget > 0 {
+        budget -= 1;
+        let a = left[i];
+        if task.applicable(&task.actions[a as usize], &cur) {
+            cur = task.apply(&task.actions[a as usize], &cur);
+            path.push(a);
+            left.remove(i);
+            i = 0;
+        } else {
+            i += 1;
+        }
+    }
+    path
 }
 
 fn relaxed_dead_end(task: &Task, kind: Kind) -> RawOutcome {
@@ -203,12 +284,14 @@ fn gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
     // Entries: (h of parent, insertion order, parent id, action).
     type Queue = BinaryHeap<Reverse<(u64, u64, u32, u32)>>;
     let (mut all, mut pref): (Queue, Queue) = (BinaryHeap::new(), BinaryHeap::new());
-    let mut seq = 0u64;
+    let mut seq = u64::MAX;
     let mut best = f64::INFINITY;
     let mut boost = 0u32;
     let mut turn = false;
     let mut apps = Vec::new();
     let mut pending: Option<(u32, u32, u32)> = Some((root, u32::MAX, u32::MAX));
+    let n_actions = task.actions.len() as u32;
+    let mut macros: Vec<Vec<u32>> = Vec::new();
     loop {
         let (id, from, act) = match pending.take() {
             Some(x) => x,
@@ -238,7 +321,14 @@ fn gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
                     }
                     continue;
                 };
-                let s = task.apply(&task.actions[a as usize], &reg.get(p));
+                let mut s = reg.get(p);
+                if a >= n_actions {
+                    for &m in &macros[(a - n_actions) as usize] {
+                        s = task.apply(&task.actions[m as usize], &s);
+                    }
+                } else {
+                    s = task.apply(&task.actions[a as usize], &s);
+                }
                 let (id, new) = reg.insert(&s);
                 if !new {
                     continue;
@@ -260,7 +350,8 @@ fn gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
         let s = reg.get(id);
         if task.is_goal(&s) {
             stats.stored = reg.keys.len() as u64;
-            return (RawOutcome::Plan(extract(&parent, id)), stats);
+            let plan = extract_macro(&parent, &macros, n_actions, id);
+            return (RawOutcome::Plan(remove_cycles(task, plan)), stats);
         }
         stats.evaluated += 1;
         let Some(est) = h.eval(&s) else {
@@ -271,17 +362,34 @@ fn gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
         };
         stats.expanded += 1;
         if est.h < best {
+            if std::env::var_os("PLANNER_TRACE").is_some() {
+                eprintln!(
+                    "h={} after {} expansions, g={}",
+                    est.h,
+                    stats.expanded,
+                    extract_macro(&parent, &macros, n_actions, id).len()
+                );
+            }
             best = est.h;
             boost += 1000;
         }
         succ.applicable(task, &s, &mut apps);
         let key = est.h as u64;
         for &a in &apps {
-            seq += 1;
+            // Newest first among equals: plateaus are walked depth-first from the latest state.
+            seq = seq.wrapping_sub(1);
             if est.preferred.binary_search(&a).is_ok() {
                 pref.push(Reverse((key, seq, id, a)));
             } else {
                 all.push(Reverse((key, seq, id, a)));
+            }
+        }
+        if opts.lookahead {
+            let path = lookahead(task, &s, &est.relaxed_plan);
+            if path.len() >= 2 {
+                seq = seq.wrapping_sub(1);
+                pref.push(Reverse((key, seq, id, n_actions + macros.len() as u32)));
+                macros.push(path);
             }
         }
         stats.stored = reg.keys.len() as u64;
