@@ -232,6 +232,38 @@ fn remove_cycles(task: &Task, plan: Vec<u32>) -> Vec<u32> {
     out
 }
 
+/// Plans longer than this skip action elimination, which is quadratic.
+const ELIMINATION_LIMIT: usize = 1500;
+
+/// Greedy action elimination: drop a step, then every later step that no longer applies; keep
+/// the shorter plan if it still reaches the goal.
+fn eliminate(task: &Task, mut plan: Vec<u32>) -> Vec<u32> {
+    if plan.len() > ELIMINATION_LIMIT {
+        return plan;
+    }
+    let mut prefix_state = task.init.clone();
+    let mut i = 0;
+    while i < plan.len() {
+        let mut s = prefix_state.clone();
+        let mut kept = Vec::with_capacity(plan.len());
+        for &a in &plan[i + 1..] {
+            let act = &task.actions[a as usize];
+            if task.applicable(act, &s) {
+                s = task.apply(act, &s);
+                kept.push(a);
+            }
+        }
+        if task.is_goal(&s) {
+            plan.truncate(i);
+            plan.extend(kept);
+            continue;
+        }
+        prefix_state = task.apply(&task.actions[plan[i] as usize], &prefix_state);
+        i += 1;
+    }
+    plan
+}
+
 /// Apply relaxed-plan actions in level order while one applies (YAHSP-style lookahead).
 fn lookahead(task: &Task, s: &State, relaxed_plan: &[u32]) -> Vec<u32> {
     let mut cur = s.clone();
@@ -351,7 +383,10 @@ fn gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
         if task.is_goal(&s) {
             stats.stored = reg.keys.len() as u64;
             let plan = extract_macro(&parent, &macros, n_actions, id);
-            return (RawOutcome::Plan(remove_cycles(task, plan)), stats);
+            return (
+                RawOutcome::Plan(eliminate(task, remove_cycles(task, plan))),
+                stats,
+            );
         }
         stats.evaluated += 1;
         let Some(est) = h.eval(&s) else {
