@@ -8,12 +8,14 @@
 //! - [`arm`], [`effector`]: motion, the tool changer, gripping and releasing.
 //! - [`vision`], [`faults`], [`clock`], [`snapshot`]: what the cell senses, what goes wrong,
 //!   how fast time runs, and the picture tests check.
+//! - [`queryable`]: vision as a Zenoh queryable on `kitfleet/<fleet>/cells/<cell>/vision`.
 
 pub mod arm;
 pub mod cell;
 pub mod clock;
 pub mod effector;
 pub mod faults;
+pub mod queryable;
 pub mod server;
 pub mod shape;
 pub mod snapshot;

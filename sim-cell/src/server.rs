@@ -1,16 +1,27 @@
-//! The cell's CRCL face: a [`crcl::CrclHandler`] that runs each command on the sim.
+//! The cell's CRCL face: [`SimHandler`], a [`crcl::CrclHandler`] that runs each command on the
+//! sim, and [`serve`], the TCP loop that feeds it.
 //!
-//! The crcl crate's server half owns the socket, the framing, GetStatus and units; this handler
-//! starts each command as a task on the sim (a new command aborts the running one, which leaves
-//! the arm where it was) and reports its progress. Every failure is a `CRCL_Error` status with a
-//! StateDescription; nothing here closes a connection.
+//! The handler starts each command as a task on the sim (a new command aborts the running one,
+//! which leaves the arm where it was) and reports its progress. Every failure is a `CRCL_Error`
+//! status with a StateDescription; nothing here closes a connection.
+//!
+//! [`serve`] is built from the crcl crate's server pieces (`FrameReader`, the XML codec and
+//! `Units`) rather than `crcl::serve`, for two things the handler trait cannot express: after an
+//! injected arm failure has been reported once, the arm answers nothing at all; and the gantry's
+//! linear joints 1-3 are reported in length units (crcl's `Units` treats every joint as
+//! revolute).
+// NEEDS(crcl): `CrclHandler::status` returning `Option<CrclStatus>` (None = stay silent) and a
+// per-joint unit kind would let the sim use `crcl::serve` directly.
 
 use crcl::{
     AbsoluteRate, CommandInstance, CommandState, CommandStatus, CrclCommand, CrclStatus,
     GripperKind, GripperStatus, JointStatus, JointStatuses, Point, Pose, PoseStatus, Rate,
     SettingsStatus, Vector,
 };
+use crcl::{CrclHandler, FrameError, FrameReader, LengthUnit, Units};
 use std::sync::{Arc, Mutex};
+use tokio::io::AsyncWriteExt;
+use tokio::net::{TcpListener, TcpStream};
 use tokio::task::JoinHandle;
 
 use crate::arm::PoseSpec;
@@ -248,4 +259,123 @@ fn nmtoken(s: &str) -> String {
             }
         })
         .collect()
+}
+
+/// Why serving stopped.
+#[derive(Debug, thiserror::Error)]
+#[error("{context}: {source}")]
+pub struct ServeError {
+    /// What was being done.
+    pub context: String,
+    /// The socket error.
+    pub source: std::io::Error,
+}
+
+/// Controller state shared by every connection: one arm, one set of units.
+struct Controller {
+    handler: SimHandler,
+    units: Units,
+    status_id: i64,
+    /// The arm's failure has been reported; from now on it answers nothing.
+    failure_reported: bool,
+}
+
+/// Accept CRCL clients forever, one task per connection, all driving the same cell. Returns
+/// only when accepting fails; drop or abort the future to stop serving.
+pub async fn serve(listener: TcpListener, cell: SimCell) -> Result<(), ServeError> {
+    let controller = Arc::new(Mutex::new(Controller {
+        handler: SimHandler::new(cell),
+        units: Units::si(),
+        status_id: 0,
+        failure_reported: false,
+    }));
+    loop {
+        let (stream, peer) = listener.accept().await.map_err(|source| ServeError {
+            context: "accepting a CRCL client".into(),
+            source,
+        })?;
+        let _ = stream.set_nodelay(true);
+        tracing::debug!(%peer, "CRCL client connected");
+        let controller = Arc::clone(&controller);
+        tokio::spawn(async move {
+            if let Err(e) = connection(stream, controller).await {
+                tracing::debug!(%peer, error = %e, "CRCL connection ended");
+            }
+        });
+    }
+}
+
+async fn connection(
+    stream: TcpStream,
+    controller: Arc<Mutex<Controller>>,
+) -> Result<(), ServeError> {
+    let (read, mut write) = stream.into_split();
+    let mut reader = FrameReader::new(read);
+    loop {
+        let text = match reader.next_frame().await {
+            Ok(Some(text)) => text,
+            Ok(None) => return Ok(()),
+            Err(FrameError::Io(source)) => {
+                return Err(ServeError {
+                    context: "reading from a CRCL client".into(),
+                    source,
+                });
+            }
+            Err(e) => {
+                tracing::warn!(error = %e, "skipping a bad CRCL message");
+                continue;
+            }
+        };
+        let Some(reply) = dispatch(&text, &controller) else {
+            continue;
+        };
+        write
+            .write_all(reply.as_bytes())
+            .await
+            .map_err(|source| ServeError {
+                context: "writing a CRCL status".into(),
+                source,
+            })?;
+    }
+}
+
+/// Handle one document; the status text to send back, if any.
+fn dispatch(text: &str, controller: &Mutex<Controller>) -> Option<String> {
+    let mut instance = match crcl::decode_command_instance(text) {
+        Ok(i) => i,
+        Err(e) => {
+            tracing::warn!(error = %e, "skipping a CRCL message that does not decode");
+            return None;
+        }
+    };
+    let mut c = lock(controller);
+    if c.failure_reported {
+        return None;
+    }
+    if instance.command.body != CrclCommand::GetStatus {
+        c.units.command_to_si(&mut instance.command.body);
+        c.handler.command(instance);
+        return None;
+    }
+    let mut status = c.handler.status();
+    if c.handler.silent() {
+        c.failure_reported = true;
+    }
+    c.status_id += 1;
+    status.command_status.status_id = c.status_id;
+    let si_joints = status.joint_statuses.clone();
+    c.units.status_from_si(&mut status);
+    restore_linear_joints(&mut status, si_joints, c.units.length);
+    Some(crcl::encode_status(&status))
+}
+
+/// Joints 1-3 of the gantry are linear: report them in length units, not angle units.
+fn restore_linear_joints(status: &mut CrclStatus, si: Option<JointStatuses>, length: LengthUnit) {
+    let (Some(out), Some(si)) = (&mut status.joint_statuses, si) else {
+        return;
+    };
+    let per = crcl::units::metres_per(length);
+    for (o, s) in out.joints.iter_mut().zip(si.joints).take(3) {
+        o.joint_position = s.joint_position.map(|m| m / per);
+    }
 }
