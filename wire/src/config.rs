@@ -60,6 +60,8 @@ impl FromStr for Mode {
 /// The Zenoh settings a kitfleet command takes; the binary maps its global flags onto this.
 ///
 /// Flags override the file: a `mode` or a non-empty endpoint list replaces the file's value.
+/// Timestamping is always turned on: zenoh-ext's `AdvancedPublisher` cache (the late-joiner
+/// skill history) refuses to start without it, and peers and clients default to off.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct ZenohArgs {
     /// `--mode`; `None` keeps the file's mode, or peer without a file.
@@ -110,6 +112,7 @@ impl ZenohArgs {
                 &json(self.multicast),
             )?;
         }
+        set(&mut config, "timestamping/enabled", "true")?;
         Ok(config)
     }
 }
@@ -170,6 +173,7 @@ mod tests {
         assert_eq!(get(&listener, "scouting/multicast/enabled"), "false");
         assert_eq!(get(&listener, "scouting/gossip/enabled"), "false");
         assert_eq!(get(&listener, "adminspace/enabled"), "false");
+        assert_eq!(get(&listener, "timestamping/enabled"), "true");
         let connector = loopback(None, &[loopback_endpoint(7001)]).unwrap();
         assert_eq!(get(&connector, "listen/endpoints"), "[]");
         assert_eq!(

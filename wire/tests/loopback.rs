@@ -195,3 +195,57 @@ async fn waiting_for_a_token_nobody_declares_is_a_timeout_naming_the_key() {
     a.close().await.unwrap();
     b.close().await.unwrap();
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn late_subscriber_gets_every_cached_skill_under_the_fleet_config() {
+    // The late-joiner case: kb-store publishes each skill with a one-sample cache; a cell that
+    // subscribes afterwards to `kb/skills/**` with history gets the current set.
+    use zenoh_ext::{
+        AdvancedPublisherBuilderExt, AdvancedSubscriberBuilderExt, CacheConfig, HistoryConfig,
+    };
+    let (kb, cell, _) = pair().await;
+    let keys = FleetKeys::new("late-test").unwrap();
+    let mut publishers = Vec::new();
+    for (name, version) in [("place-part", 2), ("inspect-part", 1)] {
+        let publisher = kb
+            .declare_publisher(keys.skill(name).unwrap())
+            .cache(CacheConfig::default().max_samples(1))
+            .publisher_detection()
+            .await
+            .unwrap();
+        let doc = msg::SkillDocument {
+            name: name.into(),
+            version,
+            ..Default::default()
+        };
+        publisher.put(msg::encode(&doc)).await.unwrap();
+        publishers.push(publisher);
+    }
+    let subscriber = cell
+        .declare_subscriber(keys.skills_all())
+        .history(HistoryConfig::default().detect_late_publishers())
+        .await
+        .unwrap();
+    let mut got = std::collections::BTreeMap::new();
+    while got.len() < 2 {
+        let sample = within("cached skill", subscriber.recv_async())
+            .await
+            .unwrap();
+        let doc: msg::SkillDocument = msg::decode_payload(sample.payload()).unwrap();
+        assert_eq!(
+            keys.parse(sample.key_expr().as_str()).unwrap(),
+            FleetKey::Skill(doc.name.clone())
+        );
+        got.insert(doc.name, doc.version);
+    }
+    assert_eq!(
+        got,
+        [
+            ("inspect-part".to_string(), 1),
+            ("place-part".to_string(), 2)
+        ]
+        .into()
+    );
+    kb.close().await.unwrap();
+    cell.close().await.unwrap();
+}
