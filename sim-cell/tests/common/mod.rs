@@ -126,3 +126,11 @@ pub fn seen(cell: &SimCell, name: &str) -> [f64; 3] {
 pub fn above(p: [f64; 3], height: f64) -> [f64; 3] {
     [p[0], p[1], p[2] + height]
 }
+
+/// After InitCanon: leave the tray gripper in its holder and take the part gripper.
+pub async fn take_part_gripper(c: &mut CrclClient, cell: &SimCell) {
+    ok(c, move_to(seen(cell, "tray_gripper_holder"), 1.0)).await;
+    ok(c, CrclCommand::OpenToolChanger).await;
+    ok(c, move_to(seen(cell, "part_gripper_holder"), 1.0)).await;
+    ok(c, CrclCommand::CloseToolChanger).await;
+}
