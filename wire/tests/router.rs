@@ -88,3 +88,47 @@ async fn a_peer_and_a_client_talk_through_a_router_only() {
     cell.close().await.unwrap();
     router.close().await.unwrap();
 }
+
+/// One of the example files shipped in `wire/zenoh/`.
+fn example(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("zenoh")
+        .join(name)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_example_files_with_endpoint_flags_make_a_working_fleet() {
+    let port = test_peers::free_port();
+    let endpoint = loopback_endpoint(port);
+    // The flags replace the files' endpoints, as `--listen` and `--connect` do on a real host.
+    let router = ZenohArgs {
+        config_file: Some(example("router.json5")),
+        listen: vec![endpoint.clone()],
+        ..Default::default()
+    };
+    let service = ZenohArgs {
+        config_file: Some(example("cell.json5")),
+        connect: vec![endpoint.clone()],
+        ..Default::default()
+    };
+    let operator = ZenohArgs {
+        mode: Some(Mode::Client),
+        ..service.clone()
+    };
+    let router = session::open(router.to_config().unwrap()).await.unwrap();
+    let service = session::open(service.to_config().unwrap()).await.unwrap();
+    let operator = session::open(operator.to_config().unwrap()).await.unwrap();
+    let keys = FleetKeys::new("files-test").unwrap();
+    let token = service
+        .liveliness()
+        .declare_token(keys.alive_kb())
+        .await
+        .unwrap();
+    session::wait_for_alive(&operator, &keys.alive_kb(), WAIT)
+        .await
+        .unwrap();
+    drop(token);
+    operator.close().await.unwrap();
+    service.close().await.unwrap();
+    router.close().await.unwrap();
+}
