@@ -1,1 +1,31 @@
-//! The knowledge-base service: versioned skills and ontology in SQL, published over Zenoh.
+//! The knowledge-base service: versioned skills and ontology in SQL, published over Zenoh,
+//! with a plan library and a planning queryable; and the client side cells and operators use.
+//!
+//! Server side:
+//! - [`store`]: every version of every skill, workstations, skill sets, plans (SQLite/PostgreSQL).
+//! - [`push`]: checking a push against the whole current set.
+//! - [`publish`]: how the current set reaches late joiners (the choice is documented there).
+//! - [`plans`]: plan library and planning on demand.
+//! - [`server`]: [`KbServer`], the queryables and the `alive/kb` token.
+//!
+//! Client side:
+//! - [`feed`]: [`SkillFeed`], each new validated skill set for a cell agent, and [`feed::acks`].
+//! - [`client`]: [`KbClient`] (push, list, show) and [`PlanClient`].
+//! - [`skillset`]: [`VersionedSet`], the set and its hash as kb-store and cells both build it.
+
+pub mod client;
+pub mod error;
+pub mod feed;
+pub mod plans;
+pub mod publish;
+pub mod push;
+pub mod server;
+pub mod skillset;
+pub mod store;
+
+pub use client::{KbClient, PlanClient};
+pub use error::{ClientError, ServeError, StoreError};
+pub use feed::SkillFeed;
+pub use server::{KbServer, ServeOptions};
+pub use skillset::VersionedSet;
+pub use store::Store;

@@ -1,0 +1,91 @@
+//! The errors of the store, the server and the client side, each with what was being done.
+
+/// A store error.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// The URL names no supported database.
+    #[error("unsupported database URL {url:?}: use sqlite:PATH, a file path, or postgres://")]
+    UnsupportedUrl {
+        /// The URL given.
+        url: String,
+    },
+    /// Could not connect.
+    #[error("opening {url}: {source}")]
+    Open {
+        /// The URL, without password.
+        url: String,
+        /// The driver's error.
+        source: sqlx::Error,
+    },
+    /// A migration failed.
+    #[error("migrating {url}: {source}")]
+    Migrate {
+        /// The URL, without password.
+        url: String,
+        /// The migrator's error.
+        source: sqlx::migrate::MigrateError,
+    },
+    /// A query failed.
+    #[error("{what}: {source}")]
+    Query {
+        /// What the store was doing.
+        what: String,
+        /// The driver's error.
+        source: sqlx::Error,
+    },
+    /// A row the store cannot read back.
+    #[error("corrupt row in {table}: {detail}")]
+    Corrupt {
+        /// The table.
+        table: &'static str,
+        /// What is wrong.
+        detail: String,
+    },
+}
+
+/// Why kb-store could not start or keep serving.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    /// The SQL store failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// A key, config or Zenoh operation failed.
+    #[error(transparent)]
+    Wire(#[from] wire::WireError),
+    /// The stored skills do not form a valid set (e.g. the ontology changed under them).
+    #[error("the stored skills do not validate: {}", .0.join("; "))]
+    InvalidStoredSet(Vec<String>),
+    /// The shipped skill set used to seed an empty store does not validate.
+    #[error("the shipped skill set does not validate: {}", .0.join("; "))]
+    InvalidShippedSet(Vec<String>),
+    /// A workstation file of `--ontology DIR` could not be read or parsed.
+    #[error("workstation {file}: {reason}")]
+    Workstation {
+        /// The file or stored name.
+        file: String,
+        /// What went wrong.
+        reason: String,
+    },
+}
+
+/// Why a client-side call (push, list, show, plan, feed) failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ClientError {
+    /// A key, decode or Zenoh operation failed.
+    #[error(transparent)]
+    Wire(#[from] wire::WireError),
+    /// Nobody answered: kb-store is not reachable.
+    #[error("no reply from kb-store on {key} (is `kitfleet kb serve` running and reachable?)")]
+    NoReply {
+        /// The key queried.
+        key: String,
+    },
+    /// kb-store answered with an error.
+    #[error("kb-store refused {key}: {reason}")]
+    Refused {
+        /// The key queried.
+        key: String,
+        /// Its reason.
+        reason: String,
+    },
+}

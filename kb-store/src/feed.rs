@@ -1,0 +1,195 @@
+//! A cell's view of the fleet's skills: [`SkillFeed`] yields each new validated skill set.
+//!
+//! It subscribes to `kb/skills/**` and, whenever kb-store's liveliness token `alive/kb`
+//! appears (at start if kb-store is up, after kb-store restarts, after a partition heals),
+//! queries the whole current set; see [`crate::publish`] for why. Documents are merged by
+//! version (a higher version of a name replaces a lower one, never the reverse), and the
+//! merged documents are validated as a set by the ontology. A set that does not validate yet
+//! — the first documents of a multi-document push, before the rest have arrived — is held
+//! back, never yielded: the consumer only ever sees sets kb-store accepted.
+//!
+//! The consumer swaps sets in when it chooses (BuildKit: between actions), with
+//! [`SkillFeed::latest`], and acknowledges with [`acks`]. While kb-store is down nothing new
+//! arrives and the consumer keeps the set it has.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::time::Duration;
+
+use tokio::sync::watch;
+use tokio::task::JoinHandle;
+use wire::{FleetKeys, WireError, msg};
+use zenoh::Session;
+use zenoh::sample::SampleKind;
+
+use crate::client::query_all;
+use crate::error::ClientError;
+use crate::skillset::VersionedSet;
+
+/// How long the feed waits for kb-store to answer a resync query.
+const RESYNC_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// The latest versions seen, and the hash of the last set yielded.
+struct Merged {
+    docs: BTreeMap<String, msg::SkillDocument>,
+    yielded: String,
+}
+
+impl Merged {
+    /// Keep `doc` if it is newer than what is known of its name.
+    fn merge(&mut self, doc: msg::SkillDocument) -> bool {
+        let newer = self
+            .docs
+            .get(&doc.name)
+            .is_none_or(|known| doc.version > known.version);
+        if newer {
+            self.docs.insert(doc.name.clone(), doc);
+        }
+        newer
+    }
+
+    /// The merged set if it validates and differs from the last one yielded.
+    fn next_set(&mut self) -> Option<VersionedSet> {
+        match VersionedSet::build(self.docs.values().cloned()) {
+            Ok(set) if set.hash != self.yielded => {
+                self.yielded = set.hash.clone();
+                Some(set)
+            }
+            Ok(_) => None,
+            Err(errors) => {
+                // Expected between the puts of one multi-document push; anything else means
+                // kb-store and this cell disagree about the ontology.
+                tracing::debug!(?errors, "merged skills do not validate yet; holding");
+                None
+            }
+        }
+    }
+}
+
+/// Yields each new skill set kb-store publishes; see the module doc.
+pub struct SkillFeed {
+    rx: watch::Receiver<Option<Arc<VersionedSet>>>,
+    task: JoinHandle<()>,
+}
+
+impl Drop for SkillFeed {
+    fn drop(&mut self) {
+        self.task.abort();
+    }
+}
+
+impl SkillFeed {
+    /// Subscribe; the first set arrives as soon as kb-store answers (see [`Self::changed`]).
+    pub async fn start(session: &Session, keys: &FleetKeys) -> Result<SkillFeed, ClientError> {
+        let skills_key = keys.skills_all();
+        let live = session
+            .declare_subscriber(&skills_key)
+            .await
+            .map_err(|e| WireError::zenoh(format!("subscriber on {skills_key}"), e))?;
+        let alive_key = keys.alive_kb();
+        let alive = session
+            .liveliness()
+            .declare_subscriber(&alive_key)
+            .history(true)
+            .await
+            .map_err(|e| WireError::zenoh(format!("liveliness subscriber on {alive_key}"), e))?;
+        let (tx, rx) = watch::channel(None);
+        let session = session.clone();
+        let task = tokio::spawn(async move {
+            let mut merged = Merged {
+                docs: BTreeMap::new(),
+                yielded: String::new(),
+            };
+            loop {
+                let changed = tokio::select! {
+                    sample = live.recv_async() => match sample {
+                        Ok(s) => match msg::decode_payload::<msg::SkillDocument>(s.payload()) {
+                            Ok(doc) => merged.merge(doc),
+                            Err(e) => {
+                                tracing::warn!("skill put on {}: {e}", s.key_expr());
+                                false
+                            }
+                        },
+                        Err(_) => break,
+                    },
+                    token = alive.recv_async() => match token {
+                        Ok(t) if t.kind() == SampleKind::Put => {
+                            resync(&session, &skills_key, &mut merged).await
+                        }
+                        Ok(_) => false,
+                        Err(_) => break,
+                    },
+                };
+                if changed && let Some(set) = merged.next_set() {
+                    if tx.send(Some(Arc::new(set))).is_err() {
+                        break;
+                    }
+                }
+            }
+        });
+        Ok(SkillFeed { rx, task })
+    }
+
+    /// The newest set, if one arrived since the last call to this or [`Self::changed`]; never
+    /// waits. BuildKit calls it between actions.
+    pub fn latest(&mut self) -> Option<Arc<VersionedSet>> {
+        if self.rx.has_changed().unwrap_or(false) {
+            self.rx.borrow_and_update().clone()
+        } else {
+            None
+        }
+    }
+
+    /// Wait for a set newer than the last one returned; `None` once the feed has stopped.
+    pub async fn changed(&mut self) -> Option<Arc<VersionedSet>> {
+        loop {
+            self.rx.changed().await.ok()?;
+            if let Some(set) = self.rx.borrow_and_update().clone() {
+                return Some(set);
+            }
+        }
+    }
+
+    /// The newest set received so far, without marking it seen.
+    pub fn current(&self) -> Option<Arc<VersionedSet>> {
+        self.rx.borrow().clone()
+    }
+}
+
+/// Query the whole current set and merge it; true when anything newer arrived.
+async fn resync(session: &Session, key: &str, merged: &mut Merged) -> bool {
+    match query_all::<msg::SkillDocument>(session, key, None, RESYNC_TIMEOUT).await {
+        Ok(docs) => docs
+            .into_iter()
+            .fold(false, |any, doc| merged.merge(doc) || any),
+        Err(e) => {
+            tracing::warn!("querying the skill set: {e}");
+            false
+        }
+    }
+}
+
+/// The acknowledgements a cell publishes on `cells/<cell>/acks` after swapping `set` in:
+/// one per document whose version differs from `before` (all of them when `before` is none).
+pub fn acks(
+    cell: &str,
+    set: &VersionedSet,
+    before: Option<&VersionedSet>,
+) -> Vec<msg::SkillApplied> {
+    let at = crate::store::now_ms();
+    set.documents
+        .values()
+        .filter(|d| {
+            before
+                .and_then(|b| b.documents.get(&d.name))
+                .is_none_or(|old| old.version != d.version)
+        })
+        .map(|d| msg::SkillApplied {
+            cell: cell.to_string(),
+            skill: d.name.clone(),
+            version: d.version,
+            content_hash: d.content_hash.clone(),
+            applied_at_ms: at,
+        })
+        .collect()
+}

@@ -1,0 +1,110 @@
+//! How the current skill set reaches every cell, including late joiners and cells back from a
+//! partition.
+//!
+//! **The choice: a queryable on `kb/skills/**` answering from the store, plus a live put on
+//! `kb/skills/<name>` for every accepted version.** A cell ([`crate::feed::SkillFeed`])
+//! subscribes to the puts, and queries the whole set at start and whenever kb-store's
+//! liveliness token (`alive/kb`) appears — which it does again after kb-store restarts and
+//! after a partition heals — so it never depends on having seen a put.
+//!
+//! Why not zenoh-ext's `AdvancedPublisher` cache: its history is the publisher's memory, lost
+//! when kb-store restarts, while the store already holds every version durably; the queryable
+//! also answers older versions (`kb/skills/<name>?version=N`, `?version=all`) for
+//! `kitfleet skill show`, and plain Zenoh clients (Python, `z_get`) can read it without
+//! zenoh-ext's metadata keys.
+
+use wire::{FleetKey, FleetKeys, WireError, msg};
+use zenoh::Session;
+use zenoh::key_expr::KeyExpr;
+use zenoh::query::Query;
+
+use crate::skillset::VersionedSet;
+use crate::store::{Store, StoredSkill};
+
+/// Put each newly accepted version on its skill key.
+pub async fn put_versions(
+    session: &Session,
+    keys: &FleetKeys,
+    stored: &[StoredSkill],
+) -> Result<(), WireError> {
+    for skill in stored {
+        let key = keys.skill(&skill.name)?;
+        session
+            .put(&key, msg::encode(&skill.to_msg()))
+            .await
+            .map_err(|e| WireError::zenoh(format!("put on {key}"), e))?;
+    }
+    Ok(())
+}
+
+/// Which documents a query on `kb/skills/**` asks for.
+enum Wanted {
+    /// The current version of every skill whose key the query matches.
+    Current,
+    /// One version of one skill.
+    Version(String, u64),
+    /// Every version of one skill.
+    All(String),
+}
+
+fn wanted(keys: &FleetKeys, query: &Query) -> Result<Wanted, String> {
+    let Some(version) = query.parameters().get("version") else {
+        return Ok(Wanted::Current);
+    };
+    let Ok(FleetKey::Skill(name)) = keys.parse(query.key_expr().as_str()) else {
+        return Err("?version= needs one skill's key, kb/skills/<name>".into());
+    };
+    if version == "all" {
+        return Ok(Wanted::All(name));
+    }
+    version
+        .parse()
+        .map(|v| Wanted::Version(name, v))
+        .map_err(|_| format!("version {version:?} is not a number or `all`"))
+}
+
+async fn reply_doc(
+    query: &Query,
+    keys: &FleetKeys,
+    doc: &msg::SkillDocument,
+) -> Result<(), String> {
+    let key = keys.skill(&doc.name).map_err(|e| e.to_string())?;
+    query
+        .reply(key, msg::encode(doc))
+        .await
+        .map_err(|e| format!("reply on {}: {e}", doc.name))
+}
+
+/// Answer one query on `kb/skills/**`.
+pub async fn answer(
+    query: &Query,
+    keys: &FleetKeys,
+    store: &Store,
+    current: &VersionedSet,
+) -> Result<(), String> {
+    let docs: Vec<msg::SkillDocument> = match wanted(keys, query)? {
+        Wanted::Current => {
+            let mut docs = Vec::new();
+            for doc in current.documents.values() {
+                let key = keys.skill(&doc.name).map_err(|e| e.to_string())?;
+                let key = KeyExpr::try_from(key).map_err(|e| e.to_string())?;
+                if query.key_expr().intersects(&key) {
+                    docs.push(doc.clone());
+                }
+            }
+            docs
+        }
+        Wanted::Version(name, v) => match store.version(&name, v).await {
+            Ok(found) => found.iter().map(StoredSkill::to_msg).collect(),
+            Err(e) => return Err(e.to_string()),
+        },
+        Wanted::All(name) => match store.versions(&name).await {
+            Ok(all) => all.iter().map(StoredSkill::to_msg).collect(),
+            Err(e) => return Err(e.to_string()),
+        },
+    };
+    for doc in &docs {
+        reply_doc(query, keys, doc).await?;
+    }
+    Ok(())
+}

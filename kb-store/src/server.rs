@@ -1,0 +1,438 @@
+//! The running kb-store: the push, skills and plans queryables and the liveliness token over
+//! one Zenoh session, in front of one [`Store`].
+//!
+//! Pushes are serialised: each is checked against the set current when it starts, stored in
+//! one transaction, swapped in, and only then put on the skill keys, so a query made after a
+//! put always sees the version it announced.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Duration;
+
+use ontology::skill;
+use tokio::sync::{Mutex, RwLock};
+use tokio::task::JoinHandle;
+use wire::{FleetKey, FleetKeys, WireError, msg};
+use zenoh::Session;
+use zenoh::liveliness::LivelinessToken;
+use zenoh::query::Query;
+
+use crate::error::ServeError;
+use crate::plans::{self, PlanFailure, Registered};
+use crate::publish;
+use crate::push;
+use crate::skillset::{VersionedSet, content_hash};
+use crate::store::{NewVersion, Store, StoredSkill};
+
+/// Settings of a kb-store.
+#[derive(Debug, Clone)]
+pub struct ServeOptions {
+    /// How long the planner may search for one plan.
+    pub plan_timeout: Duration,
+}
+
+impl Default for ServeOptions {
+    fn default() -> Self {
+        ServeOptions {
+            plan_timeout: Duration::from_secs(120),
+        }
+    }
+}
+
+struct Inner {
+    session: Session,
+    keys: FleetKeys,
+    store: Store,
+    options: ServeOptions,
+    current: RwLock<Arc<VersionedSet>>,
+    registered: Arc<Vec<Registered>>,
+    push_lock: Mutex<()>,
+}
+
+/// A running kb-store; [`KbServer::stop`] undeclares everything.
+pub struct KbServer {
+    inner: Arc<Inner>,
+    tasks: Vec<JoinHandle<()>>,
+    token: LivelinessToken,
+}
+
+fn strings(errors: &[skill::SkillError]) -> Vec<String> {
+    errors.iter().map(ToString::to_string).collect()
+}
+
+/// The shipped skill documents (`ontology/skills/*.xml`) as (name, xml), checked as a set.
+fn shipped_sources() -> Result<Vec<NewVersion>, ServeError> {
+    let docs = skill::parse_dir(&skill::shipped_dir())
+        .map_err(|e| ServeError::InvalidShippedSet(strings(&e)))?;
+    skill::shipped().map_err(|e| ServeError::InvalidShippedSet(strings(&e)))?;
+    docs.iter()
+        .map(|d| {
+            let path = d.loc.file.clone();
+            let xml = std::fs::read_to_string(&path).map_err(|e| {
+                ServeError::InvalidShippedSet(vec![format!("{path}: cannot read: {e}")])
+            })?;
+            Ok(NewVersion {
+                name: d.name.clone(),
+                content_hash: content_hash(&xml),
+                xml,
+            })
+        })
+        .collect()
+}
+
+/// Seed an empty store with the shipped skill set, so that a fresh fleet works; a store that
+/// has any skill is left alone. Returns what was stored.
+pub async fn seed(store: &Store) -> Result<Vec<StoredSkill>, ServeError> {
+    if !store.latest().await?.is_empty() {
+        return Ok(Vec::new());
+    }
+    let docs = shipped_sources()?;
+    let hash = crate::skillset::set_hash(
+        docs.iter()
+            .map(|d| (d.name.as_str(), d.content_hash.as_str())),
+    );
+    let members: Vec<(String, u64)> = docs.iter().map(|d| (d.name.clone(), 1)).collect();
+    Ok(store.insert(&docs, "shipped", &hash, &members).await?)
+}
+
+/// Register every `*.xml` workstation file directly in `dir` under its file stem; each must
+/// load. Returns the names registered.
+pub async fn register_dir(store: &Store, dir: &Path) -> Result<Vec<String>, ServeError> {
+    let bad = |file: &Path, reason: String| ServeError::Workstation {
+        file: file.display().to_string(),
+        reason,
+    };
+    let entries = std::fs::read_dir(dir).map_err(|e| bad(dir, e.to_string()))?;
+    let mut paths: Vec<_> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "xml"))
+        .collect();
+    paths.sort();
+    let mut names = Vec::new();
+    for path in paths {
+        let xml = std::fs::read_to_string(&path).map_err(|e| bad(&path, e.to_string()))?;
+        ontology::workstation::load_str(&path.display().to_string(), &xml)
+            .map_err(|e| bad(&path, e.to_string()))?;
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        store.put_workstation(&name, &xml).await?;
+        names.push(name);
+    }
+    Ok(names)
+}
+
+async fn load_registered(store: &Store) -> Result<Vec<Registered>, ServeError> {
+    let mut out = Vec::new();
+    for (name, xml) in store.workstations().await? {
+        let workstation =
+            ontology::workstation::load_str(&name, &xml).map_err(|e| ServeError::Workstation {
+                file: name.clone(),
+                reason: e.to_string(),
+            })?;
+        out.push(Registered { name, workstation });
+    }
+    Ok(out)
+}
+
+async fn current_set(store: &Store) -> Result<VersionedSet, ServeError> {
+    let latest = store.latest().await?;
+    VersionedSet::build(latest.iter().map(StoredSkill::to_msg))
+        .map_err(|e| ServeError::InvalidStoredSet(strings(&e)))
+}
+
+fn zenoh_err(what: String) -> impl FnOnce(zenoh::Error) -> ServeError {
+    move |e| ServeError::Wire(WireError::zenoh(what, e))
+}
+
+impl KbServer {
+    /// Seed the store if empty, load the current set, declare the queryables and the
+    /// liveliness token `alive/kb` (last, so that whoever sees it can query at once).
+    pub async fn start(
+        session: Session,
+        keys: FleetKeys,
+        store: Store,
+        options: ServeOptions,
+    ) -> Result<KbServer, ServeError> {
+        seed(&store).await?;
+        let current = current_set(&store).await?;
+        let registered = load_registered(&store).await?;
+        tracing::info!(
+            skills = current.documents.len(),
+            set = %current.hash,
+            workstations = registered.len(),
+            "kb-store starting"
+        );
+        let inner = Arc::new(Inner {
+            session,
+            keys,
+            store,
+            options,
+            current: RwLock::new(Arc::new(current)),
+            registered: Arc::new(registered),
+            push_lock: Mutex::new(()),
+        });
+        let tasks = vec![
+            Self::serve(&inner, inner.keys.push(), Inner::on_push).await?,
+            Self::serve(&inner, inner.keys.skills_all(), Inner::on_skills).await?,
+            Self::serve(&inner, inner.keys.plans_all(), Inner::on_plan).await?,
+        ];
+        let alive = inner.keys.alive_kb();
+        let token = inner
+            .session
+            .liveliness()
+            .declare_token(&alive)
+            .await
+            .map_err(zenoh_err(format!("liveliness token {alive}")))?;
+        Ok(KbServer {
+            inner,
+            tasks,
+            token,
+        })
+    }
+
+    /// Declare a queryable on `key` and answer each query with `handle` in its own task, so a
+    /// slow plan does not hold up a push.
+    async fn serve<F, Fut>(
+        inner: &Arc<Inner>,
+        key: String,
+        handle: F,
+    ) -> Result<JoinHandle<()>, ServeError>
+    where
+        F: Fn(Arc<Inner>, Query) -> Fut + Send + Sync + 'static,
+        Fut: std::future::Future<Output = ()> + Send + 'static,
+    {
+        let queryable = inner
+            .session
+            .declare_queryable(&key)
+            .await
+            .map_err(zenoh_err(format!("queryable on {key}")))?;
+        let inner = Arc::clone(inner);
+        Ok(tokio::spawn(async move {
+            while let Ok(query) = queryable.recv_async().await {
+                tokio::spawn(handle(Arc::clone(&inner), query));
+            }
+        }))
+    }
+
+    /// The set being served now.
+    pub async fn current(&self) -> Arc<VersionedSet> {
+        Arc::clone(&*self.inner.current.read().await)
+    }
+
+    /// The store behind this server.
+    pub fn store(&self) -> &Store {
+        &self.inner.store
+    }
+
+    /// Check and, if valid, store and publish a push (what the `kb/push` queryable does).
+    pub async fn push(&self, push: &msg::SkillPush) -> msg::SkillPushReply {
+        self.inner.push(push).await
+    }
+
+    /// Undeclare the token and queryables; the session stays open for the caller to close.
+    pub async fn stop(self) {
+        if let Err(e) = self.token.undeclare().await {
+            tracing::warn!("undeclaring alive/kb: {e}");
+        }
+        for task in self.tasks {
+            task.abort();
+            // An aborted task ends with a cancellation error; that is the point.
+            let _ = task.await;
+        }
+    }
+}
+
+fn rejected(errors: Vec<msg::ValidationError>) -> msg::SkillPushReply {
+    msg::SkillPushReply {
+        outcome: Some(msg::skill_push_reply::Outcome::Rejected(
+            msg::SkillPushRejected { errors },
+        )),
+    }
+}
+
+fn internal(message: String) -> msg::SkillPushReply {
+    rejected(vec![msg::ValidationError {
+        message: format!("kb-store could not store the push: {message}"),
+        ..Default::default()
+    }])
+}
+
+impl Inner {
+    async fn push(&self, push: &msg::SkillPush) -> msg::SkillPushReply {
+        let _serial = self.push_lock.lock().await;
+        let current = Arc::clone(&*self.current.read().await);
+        let accepted = match push::check(&current, &push.sources) {
+            Ok(a) => a,
+            Err(errors) => return rejected(errors),
+        };
+        let origin = if push.origin.is_empty() {
+            "unknown"
+        } else {
+            push.origin.as_str()
+        };
+        let mut hashes = current.documents.clone();
+        let mut members: Vec<(String, u64)> = current.versions().into_iter().collect();
+        for new in &accepted.new {
+            if let Some(d) = hashes.get_mut(&new.name) {
+                d.content_hash = new.content_hash.clone();
+            } else {
+                members.push((new.name.clone(), 0));
+                hashes.insert(
+                    new.name.clone(),
+                    msg::SkillDocument {
+                        content_hash: new.content_hash.clone(),
+                        ..Default::default()
+                    },
+                );
+            }
+        }
+        let set_hash = crate::skillset::set_hash(
+            hashes
+                .iter()
+                .map(|(n, d)| (n.as_str(), d.content_hash.as_str())),
+        );
+        let stored = if accepted.new.is_empty() {
+            Vec::new()
+        } else {
+            match self
+                .store
+                .insert(&accepted.new, origin, &set_hash, &members)
+                .await
+            {
+                Ok(s) => s,
+                Err(e) => return internal(e.to_string()),
+            }
+        };
+        if !stored.is_empty() {
+            match current_set(&self.store).await {
+                Ok(next) => *self.current.write().await = Arc::new(next),
+                Err(e) => return internal(e.to_string()),
+            }
+            if let Err(e) = publish::put_versions(&self.session, &self.keys, &stored).await {
+                tracing::warn!("publishing accepted skills: {e}");
+            }
+        }
+        let now = Arc::clone(&*self.current.read().await);
+        let skills = stored
+            .iter()
+            .map(StoredSkill::to_msg)
+            .chain(
+                accepted
+                    .unchanged
+                    .iter()
+                    .filter_map(|n| now.documents.get(n).cloned()),
+            )
+            .map(|d| msg::SkillDocument {
+                xml: String::new(),
+                ..d
+            })
+            .collect();
+        tracing::info!(origin, set = %now.hash, "push accepted");
+        msg::SkillPushReply {
+            outcome: Some(msg::skill_push_reply::Outcome::Accepted(
+                msg::SkillPushAccepted { skills },
+            )),
+        }
+    }
+
+    async fn on_push(self: Arc<Self>, query: Query) {
+        let reply = match query.payload().map(msg::decode_payload::<msg::SkillPush>) {
+            Some(Ok(push)) => self.push(&push).await,
+            Some(Err(e)) => internal(e.to_string()),
+            None => internal("the query carries no SkillPush payload".into()),
+        };
+        if let Err(e) = query
+            .reply(query.key_expr().clone(), msg::encode(&reply))
+            .await
+        {
+            tracing::warn!("replying to a push: {e}");
+        }
+    }
+
+    async fn on_skills(self: Arc<Self>, query: Query) {
+        let current = Arc::clone(&*self.current.read().await);
+        if let Err(e) = publish::answer(&query, &self.keys, &self.store, &current).await {
+            tracing::warn!("answering {}: {e}", query.selector());
+            if let Err(e) = query.reply_err(e).await {
+                tracing::warn!("replying an error: {e}");
+            }
+        }
+    }
+
+    /// The set a plan request names: the current one, or an earlier one rebuilt from the
+    /// versions recorded under its hash.
+    async fn skills_for(&self, hash: &str) -> Result<Arc<VersionedSet>, PlanFailure> {
+        let current = Arc::clone(&*self.current.read().await);
+        if hash.is_empty() || hash == current.hash {
+            return Ok(current);
+        }
+        let store_err = |e: crate::error::StoreError| PlanFailure::Store(e.to_string());
+        let members = self
+            .store
+            .skill_set(hash)
+            .await
+            .map_err(store_err)?
+            .ok_or_else(|| PlanFailure::UnknownSkillSet(hash.to_string()))?;
+        let mut docs = Vec::new();
+        for (name, version) in members {
+            let doc = self
+                .store
+                .version(&name, version)
+                .await
+                .map_err(store_err)?
+                .ok_or_else(|| PlanFailure::UnknownSkillSet(hash.to_string()))?;
+            docs.push(doc.to_msg());
+        }
+        VersionedSet::build(docs).map(Arc::new).map_err(|e| {
+            PlanFailure::Store(format!("stored set {hash} no longer validates: {e:?}"))
+        })
+    }
+
+    async fn on_plan(self: Arc<Self>, query: Query) {
+        let reply = self.plan_reply(&query).await;
+        if let Err(e) = query
+            .reply(query.key_expr().clone(), msg::encode(&reply))
+            .await
+        {
+            tracing::warn!("replying to a plan request: {e}");
+        }
+    }
+
+    async fn plan_reply(&self, query: &Query) -> msg::PlanReply {
+        let design = match self.keys.parse(query.key_expr().as_str()) {
+            Ok(FleetKey::Plan(d)) => d,
+            _ => String::new(),
+        };
+        let mut request = match query.payload().map(msg::decode_payload::<msg::PlanRequest>) {
+            Some(Ok(r)) => r,
+            Some(Err(e)) => {
+                return plans::reply_error(&design, "", &PlanFailure::Problem(e.to_string()));
+            }
+            None => return plans::reply_error(&design, "", &PlanFailure::NoState),
+        };
+        if request.kit_design.is_empty() {
+            request.kit_design = design;
+        }
+        let design = request.kit_design.clone();
+        let skills = match self.skills_for(&request.skill_set_hash).await {
+            Ok(s) => s,
+            Err(f) => return plans::reply_error(&design, &request.skill_set_hash, &f),
+        };
+        let hash = skills.hash.clone();
+        let registered = Arc::clone(&self.registered);
+        match plans::plan(
+            &self.store,
+            registered,
+            skills,
+            request,
+            self.options.plan_timeout,
+        )
+        .await
+        {
+            Ok((plan, from_library)) => plans::reply_with(&design, &hash, &plan, from_library),
+            Err(f) => plans::reply_error(&design, &hash, &f),
+        }
+    }
+}
