@@ -139,6 +139,8 @@ pub struct ArmStatus {
     pub limits: Limits,
     /// Whether InitCanon has been received (and no EndCanon since).
     pub initialized: bool,
+    /// The bounding box of the work volume (the Cartesian limits).
+    pub reach: Option<Aabb3>,
 }
 
 struct State {
@@ -265,6 +267,7 @@ impl SimCell {
             holding: w.held().map(|h| h.name.clone()),
             limits: s.limits,
             initialized: s.initialized,
+            reach: w.volume.bounds(),
         }
     }
 

@@ -223,6 +223,8 @@ pub fn status_of(
         trans_accel_absolute: abs(arm.limits.trans_accel),
         rot_speed_absolute: abs(arm.limits.rot_speed),
         rot_accel_absolute: abs(arm.limits.rot_accel),
+        min_cartesian_limit: arm.reach.map(|b| Point::new(b.min[0], b.min[1], b.min[2])),
+        max_cartesian_limit: arm.reach.map(|b| Point::new(b.max[0], b.max[1], b.max[2])),
         ..SettingsStatus::default()
     };
     CrclStatus {

@@ -50,6 +50,16 @@ pub struct WorkVolume {
 }
 
 impl WorkVolume {
+    /// The smallest box holding every box of the volume.
+    pub fn bounds(&self) -> Option<Aabb3> {
+        let mut boxes = self.boxes.iter();
+        let first = *boxes.next()?;
+        Some(boxes.fold(first, |acc, b| {
+            acc.including(&Point3::from(b.min))
+                .including(&Point3::from(b.max))
+        }))
+    }
+
     /// Whether the controlled point may go to `p`.
     pub fn contains(&self, p: &Point3<f64>) -> bool {
         self.boxes.iter().any(|b| b.contains(p))
