@@ -226,19 +226,14 @@ fn params(ps: &[TypedParam]) -> String {
         .join(" ")
 }
 
+/// Always `(and ...)`, even for one item: VAL rejects a bare numeric effect.
 fn conjunction<T: Display>(items: &[T], indent: &str) -> String {
-    match items {
-        [] => "()".to_string(),
-        [one] => one.to_string(),
-        many => {
-            let mut s = String::from("(and");
-            for i in many {
-                let _ = write!(s, "\n{indent}{i}");
-            }
-            s.push(')');
-            s
-        }
+    let mut s = String::from("(and");
+    for i in items {
+        let _ = write!(s, "\n{indent}{i}");
     }
+    s.push(')');
+    s
 }
 
 fn signatures(f: &mut Formatter<'_>, section: &str, sigs: &[Signature]) -> fmt::Result {
