@@ -54,7 +54,12 @@ pub struct Heuristic<'t> {
     kind: Kind,
     ops: Vec<ROp>,
     /// Operators having each node as precondition.
-    node_ops: Vec<Vec<u32>>,
+    node_ops_start: Vec<u32>,
+    node_ops_list: Vec<u32>,
+    /// Initial precondition counters, copied in at each evaluation.
+    pre_count: Vec<u32>,
+    /// Whether callers want the relaxed plan in level order (for lookahead).
+    pub want_order: bool,
     /// Operators with no precondition.
     free_ops: Vec<u32>,
     goal_nodes: Vec<u32>,
@@ -131,6 +136,7 @@ impl<'t> Heuristic<'t> {
         }
         let mut node_ops = vec![Vec::new(); n_nodes];
         let mut free_ops = Vec::new();
+        let pre_count: Vec<u32> = ops.iter().map(|o| o.pre_nodes.len() as u32).collect();
         for (i, op) in ops.iter().enumerate() {
             if op.pre_nodes.is_empty() {
                 free_ops.push(i as u32);
@@ -139,6 +145,14 @@ impl<'t> Heuristic<'t> {
                 node_ops[n as usize].push(i as u32);
             }
         }
+        let mut node_ops_start = Vec::with_capacity(n_nodes + 1);
+        let mut node_ops_list = Vec::new();
+        for list in &node_ops {
+            node_ops_start.push(node_ops_list.len() as u32);
+            node_ops_list.extend_from_slice(list);
+        }
+        node_ops_start.push(node_ops_list.len() as u32);
+        drop(node_ops);
         let mut best_step = vec![(0.0f64, 0.0f64, INF); task.num_conds.len()];
         for op in &ops {
             for &(c, d) in &op.moves {
@@ -169,7 +183,10 @@ impl<'t> Heuristic<'t> {
             task,
             kind,
             ops,
-            node_ops,
+            node_ops_start,
+            node_ops_list,
+            pre_count,
+            want_order: false,
             free_ops,
             goal_nodes,
             n_facts,
@@ -239,10 +256,8 @@ impl<'t> Heuristic<'t> {
         self.cost.fill(INF);
         self.level.fill(INF);
         self.queue.clear();
-        for (i, op) in self.ops.iter().enumerate() {
-            self.counter[i] = op.pre_nodes.len() as u32;
-            self.acc[i] = 0.0;
-        }
+        self.counter.copy_from_slice(&self.pre_count);
+        self.acc.fill(0.0);
         for f in s.true_facts() {
             if (f as usize) < self.n_facts {
                 self.push(f, 0.0);
@@ -250,7 +265,7 @@ impl<'t> Heuristic<'t> {
             }
         }
         for (c, nc) in self.task.num_conds.iter().enumerate() {
-            if nc.holds(&s.vals) {
+            if nc.holds_fast(&s.vals) {
                 let n = (self.n_facts + c) as u32;
                 self.push(n, 0.0);
                 self.supp[n as usize] = (NONE, 0);
@@ -274,8 +289,12 @@ impl<'t> Heuristic<'t> {
                     break;
                 }
             }
-            for k in 0..self.node_ops[node as usize].len() {
-                let op = self.node_ops[node as usize][k] as usize;
+            let (from, to) = (
+                self.node_ops_start[node as usize] as usize,
+                self.node_ops_start[node as usize + 1] as usize,
+            );
+            for k in from..to {
+                let op = self.node_ops_list[k] as usize;
                 // Levels as in FF's planning graph: an operator is as deep as its deepest precondition.
                 self.acc[op] = self.acc[op].max(c);
                 self.counter[op] -= 1;
@@ -407,7 +426,11 @@ impl<'t> Heuristic<'t> {
         }
         preferred.sort_unstable();
         preferred.dedup();
-        levels.sort_unstable();
+        if self.want_order {
+            levels.sort_unstable();
+        } else {
+            levels.clear();
+        }
         Estimate {
             h,
             preferred,

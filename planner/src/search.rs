@@ -103,9 +103,34 @@ impl Successors {
 }
 
 /// States stored once each, numbered in order of discovery.
+/// A multiply-rotate hasher: state keys are long word arrays, SipHash is needlessly slow on them.
+#[derive(Default, Clone, Copy)]
+struct WordHasher(u64);
+
+impl std::hash::Hasher for WordHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut w = [0u8; 8];
+            w[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(w));
+        }
+    }
+    fn write_u64(&mut self, w: u64) {
+        self.0 = (self.0.rotate_left(5) ^ w).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_usize(&mut self, w: usize) {
+        self.write_u64(w as u64);
+    }
+}
+
+type WordMap<V> = HashMap<Box<[u64]>, V, std::hash::BuildHasherDefault<WordHasher>>;
+
 struct Registry {
     keys: Vec<Box<[u64]>>,
-    index: HashMap<Box<[u64]>, u32>,
+    index: WordMap<u32>,
     n_words: usize,
 }
 
@@ -113,7 +138,7 @@ impl Registry {
     fn new(n_words: usize) -> Self {
         Registry {
             keys: Vec::new(),
-            index: HashMap::new(),
+            index: WordMap::default(),
             n_words,
         }
     }
@@ -309,6 +334,7 @@ fn gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
         ticks: 0,
     };
     let mut h = Heuristic::new(task, Kind::Ff, true);
+    h.want_order = opts.lookahead;
     let succ = Successors::new(task);
     let mut reg = Registry::new(task.init.bits.len());
     let (root, _) = reg.insert(&task.init);

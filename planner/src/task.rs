@@ -128,6 +128,23 @@ impl NumCond {
     pub fn holds(&self, vals: &[f64]) -> bool {
         self.op.holds(self.lhs.eval(vals), self.rhs.eval(vals))
     }
+
+    /// [`Self::holds`] through the linear form when there is one (no tree walk).
+    #[inline]
+    pub fn holds_fast(&self, vals: &[f64]) -> bool {
+        match &self.diff {
+            Some(lin) => {
+                let v = lin
+                    .terms
+                    .iter()
+                    .map(|&(x, w)| w * vals[x as usize])
+                    .sum::<f64>()
+                    + lin.constant;
+                self.op.holds(v, 0.0)
+            }
+            None => self.holds(vals),
+        }
+    }
 }
 
 /// A ground numeric effect.
