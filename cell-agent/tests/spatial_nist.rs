@@ -1,10 +1,10 @@
 //! The objects of NIST's kittingInstancesInit1.xml, related as the BuildKit would see them.
 //!
 //! The bodies are written out from the file's numbers (metres, world poses resolved through
-//! each PrimaryLocation chain) because `ontology::workstation::load_file` did not exist yet
-//! when this test was written; once it does, build them with `spatial::workstation_bodies`.
+//! each PrimaryLocation chain), and the same file is also loaded with
+//! `ontology::workstation::load_file`: the two must agree.
 
-use cell_agent::spatial::{Body, Isr, Solid, SpatialIndex};
+use cell_agent::spatial::{Body, Isr, Solid, SpatialIndex, workstation_bodies};
 use nalgebra::{Isometry3, Vector3};
 
 const TOL: f64 = 1e-3;
@@ -106,4 +106,32 @@ fn gripper_holders_sit_flush_against_the_changing_station_base() {
         index.in_contact_with("changing_station_base", TOL).unwrap(),
         ["part_gripper_holder", "tray_gripper_holder"]
     );
+}
+
+#[test]
+fn loaded_workstation_gives_the_same_bodies() {
+    let path =
+        test_peers::nist("xml/kittingWorkstation/xmlInstanceFiles/kittingInstancesInit1.xml");
+    let ws = ontology::workstation::load_file(&path).expect("Init1 loads");
+    let (bodies, without_geometry) = workstation_bodies(&ws);
+    // Robots, kits, the root and the cup effectors (no InternalShape) have no geometry.
+    assert!(without_geometry.iter().any(|n| n == "part_gripper"));
+    let loaded = SpatialIndex::build(bodies).expect("unique names");
+    let by_hand = cell();
+    for (name, ..) in OBJECTS {
+        let (l, h) = (loaded.body(name).unwrap(), by_hand.body(name).unwrap());
+        for (el, eh) in l.extents().iter().zip(h.extents()) {
+            assert!(
+                (el[0] - eh[0]).abs() < 1e-9 && (el[1] - eh[1]).abs() < 1e-9,
+                "{name}"
+            );
+        }
+    }
+    for part in ["part_a_1", "part_a_2", "part_b_1", "part_c_1"] {
+        let tray = format!("{}_tray", &part[..6]);
+        assert!(
+            Isr::ContainedIn.holds(&loaded.relate(part, &tray, TOL).unwrap()),
+            "{part}"
+        );
+    }
 }
