@@ -2,6 +2,7 @@
 
 mod orchestrate;
 mod planner;
+mod verify;
 
 use clap::Subcommand;
 use std::process::ExitCode;
@@ -13,6 +14,8 @@ pub enum BenchCommand {
     Planner(planner::PlannerBenchArgs),
     /// Kit assignment across cells in simulated time: quickest finish against round-robin.
     Orchestrate(orchestrate::OrchestrateBenchArgs),
+    /// Cost of verifying one action's preconditions and effects, BVH against all-pairs.
+    Verify(verify::VerifyBenchArgs),
 }
 
 /// Run a benchmark.
@@ -20,5 +23,6 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<ExitCode> {
     match cmd {
         BenchCommand::Planner(a) => planner::run(a),
         BenchCommand::Orchestrate(a) => orchestrate::run(a),
+        BenchCommand::Verify(a) => verify::run(a),
     }
 }
