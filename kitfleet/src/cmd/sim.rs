@@ -1,16 +1,86 @@
 //! `kitfleet sim ...`: the simulated kitting workcell.
 
-use clap::Subcommand;
+use anyhow::Context;
+use clap::{Args, Subcommand};
+use sim_cell::volume::VolumePolicy;
+use sim_cell::{FaultPlan, SimCell, SimConfig, TimeScale};
+use std::path::PathBuf;
 use std::process::ExitCode;
+
+use super::fleet_args::{FleetArgs, runtime};
 
 /// Simulator commands.
 #[derive(Subcommand)]
 pub enum SimCommand {
-    /// Serve CRCL over TCP for a simulated cell built from a workstation file.
-    Serve,
+    /// Serve CRCL over TCP and the vision queryable over Zenoh for a cell built from a
+    /// workstation file.
+    Serve(ServeArgs),
+}
+
+/// `kitfleet sim serve` arguments.
+#[derive(Args)]
+pub struct ServeArgs {
+    /// The NIST workstation instance file the cell is built from.
+    #[arg(long, value_name = "FILE")]
+    workstation: PathBuf,
+    /// The CRCL TCP port.
+    #[arg(long, default_value_t = crcl::DEFAULT_PORT)]
+    port: u16,
+    /// The address the CRCL server binds.
+    #[arg(long, default_value = "127.0.0.1")]
+    host: String,
+    /// A fault plan (JSON; see the sim-cell `faults` module).
+    #[arg(long, value_name = "FILE")]
+    faults: Option<PathBuf>,
+    /// Simulated seconds per wall second (1 = real time, 10 = ten times faster) or `instant`.
+    #[arg(long, default_value = "1")]
+    time_scale: TimeScale,
+    /// The cell's id: vision answers on `kitfleet/<fleet>/cells/<cell>/vision`.
+    #[arg(long, default_value = "cell-1")]
+    cell: String,
+    /// Enforce the file's WorkVolume exactly, even when it leaves the cell's objects out.
+    #[arg(long)]
+    exact_work_volume: bool,
+    #[command(flatten)]
+    fleet: FleetArgs,
 }
 
 /// Run a `sim` subcommand.
-pub fn run(_cmd: SimCommand) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not implemented yet")
+pub fn run(cmd: SimCommand) -> anyhow::Result<ExitCode> {
+    match cmd {
+        SimCommand::Serve(args) => runtime()?.block_on(serve(args)),
+    }
+}
+
+async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
+    let faults = match &args.faults {
+        Some(path) => FaultPlan::load(path)?,
+        None => FaultPlan::default(),
+    };
+    let config = SimConfig {
+        time_scale: args.time_scale,
+        faults,
+        volume_policy: if args.exact_work_volume {
+            VolumePolicy::Exact
+        } else {
+            VolumePolicy::CoverCell
+        },
+    };
+    let cell = SimCell::load(&args.workstation, config)?;
+    let addr = format!("{}:{}", args.host, args.port);
+    let listener = tokio::net::TcpListener::bind(&addr)
+        .await
+        .with_context(|| format!("binding the CRCL port {addr}"))?;
+    let (keys, session) = args.fleet.open().await?;
+    let key = keys.cell_vision(&args.cell).context("--cell")?;
+    let _vision = sim_cell::queryable::serve_vision(&session, &key, cell.vision()).await?;
+    eprintln!(
+        "kitfleet sim: {} serving CRCL on {addr}, vision on {key}",
+        args.workstation.display()
+    );
+    tokio::select! {
+        served = sim_cell::server::serve(listener, cell) => served?,
+        stop = tokio::signal::ctrl_c() => stop.context("waiting for Ctrl-C")?,
+    }
+    Ok(ExitCode::SUCCESS)
 }
