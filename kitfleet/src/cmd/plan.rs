@@ -34,6 +34,10 @@ pub struct PlanArgs {
     /// Give up after this many seconds.
     #[arg(long)]
     pub timeout: Option<f64>,
+    /// Greedy search also applies relaxed plans ahead (much faster on large problems, plans
+    /// may be longer).
+    #[arg(long)]
+    pub lookahead: bool,
 }
 
 /// Arguments of `kitfleet validate-plan`.

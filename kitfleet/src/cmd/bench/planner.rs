@@ -21,6 +21,9 @@ pub struct PlannerBenchArgs {
     /// Only run kitfleet (no Fast Downward or ENHSP).
     #[arg(long)]
     pub kitfleet_only: bool,
+    /// Also run kitfleet with `--lookahead`.
+    #[arg(long)]
+    pub lookahead: bool,
 }
 
 struct Row {
@@ -124,6 +127,18 @@ pub fn run(args: PlannerBenchArgs) -> anyhow::Result<ExitCode> {
                 .arg("--timeout")
                 .arg(args.timeout.to_string());
             runs.push(("kitfleet", ours, ours_plan));
+            if args.lookahead {
+                let la_plan = dir.path().join("kitfleet-lookahead.plan");
+                let mut la = Command::new(&me);
+                la.arg("plan")
+                    .arg(&dp)
+                    .arg(&pp)
+                    .arg("-o")
+                    .arg(&la_plan)
+                    .arg("--lookahead");
+                la.arg("--timeout").arg(args.timeout.to_string());
+                runs.push(("kitfleet-la", la, la_plan));
+            }
             if !args.kitfleet_only {
                 let peer_plan = dir.path().join("peer.plan");
                 if variant == Variant::Strips {
