@@ -143,11 +143,12 @@ impl WorldModel {
     }
 }
 
-async fn insert(
-    tx: &mut sqlx::Transaction<'_, sqlx::Any>,
-    row: &Row,
-) -> Result<(), sqlx::Error> {
-    let names: Vec<String> = row.columns.iter().map(|(c, _)| format!("\"{c}\"")).collect();
+async fn insert(tx: &mut sqlx::Transaction<'_, sqlx::Any>, row: &Row) -> Result<(), sqlx::Error> {
+    let names: Vec<String> = row
+        .columns
+        .iter()
+        .map(|(c, _)| format!("\"{c}\""))
+        .collect();
     let marks: Vec<String> = (1..=row.columns.len()).map(|i| format!("${i}")).collect();
     let sql = format!(
         "INSERT INTO \"{}\" ({}) VALUES ({})",

@@ -1,0 +1,1005 @@
+//! BuildKit (Figure 6): for each action of the plan, check every precondition, execute, check
+//! every effect; report each step as a structured event; recover from failures by re-sensing
+//! and replanning, within a bounded number of attempts.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::{Arc, RwLock};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use nalgebra::Isometry3;
+use ontology::pddl::ast::{Atom, Problem};
+use ontology::skill::basis::FunctionalPredicate;
+use ontology::skill::{ActionSignature, Definition, Operand, SkillSet, Statement};
+use ontology::workstation::{ObjectClass, Workstation};
+use wire::msg::{
+    self, ActionTimings, BuildKitEvent, CrclCommandRecord, EventPhase, PredicateResult,
+    RecoveryInfo, VisionQuery, locate::Target, vision_query::Query,
+};
+
+use crate::evaluate::PredicateEvaluation;
+use crate::events::EventSink;
+use crate::execute::{self, Binding, CellIo, ExecError};
+use crate::plan::{self, PlanError, PlanStep};
+use crate::robot::Robot;
+use crate::spatial::DEFAULT_TOLERANCE;
+use crate::state::{ConstantValue, Observation, Sighting, WorldState};
+use crate::vision::{VisionSource, checked, isometry_of};
+use crate::world_model::WorldModel;
+
+/// How BuildKit verifies and recovers.
+#[derive(Debug, Clone)]
+pub struct BuildKitConfig {
+    /// Contact tolerance of every RCC-8 relation, metres.
+    pub tolerance: f64,
+    /// How many times one kit may recover (re-sense and replan) before it is reported failed.
+    pub max_recoveries: u32,
+    /// Where a held part that fails an observable is put down; `None` leaves it held.
+    pub reject_pose: Option<Isometry3<f64>>,
+    /// How long the planner may search.
+    pub planner_timeout: Duration,
+    /// How close a built part must lie to its slot, metres.
+    pub slot_tolerance: f64,
+}
+
+impl Default for BuildKitConfig {
+    fn default() -> Self {
+        BuildKitConfig {
+            tolerance: DEFAULT_TOLERANCE,
+            max_recoveries: 3,
+            reject_pose: None,
+            planner_timeout: Duration::from_secs(60),
+            slot_tolerance: 0.01,
+        }
+    }
+}
+
+/// One kit to build.
+#[derive(Debug, Clone)]
+pub struct KitJob {
+    /// The order it belongs to (for events).
+    pub order_id: String,
+    /// Which kit of the order.
+    pub kit_index: u32,
+    /// The goal workstation: the kit built.
+    pub goal: Workstation,
+    /// The precomputed plan, if one came with the job (Figure 6, line 1); else it is planned.
+    pub plan: Option<Vec<PlanStep>>,
+}
+
+/// How a kit ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum KitOutcome {
+    /// Every action verified; the kit checked against its design.
+    Built {
+        /// The actions executed, recoveries included.
+        steps: Vec<PlanStep>,
+        /// The check against the KitDesign.
+        report: KitReport,
+        /// How many recoveries it took.
+        recoveries: u32,
+    },
+    /// The kit cannot be built with what the cell has.
+    Blocked {
+        /// SKUs short, with how many more parts each needs.
+        missing: BTreeMap<String, usize>,
+        /// Why.
+        reason: String,
+    },
+    /// The arm failed; the CRCL StateDescription says how.
+    Faulted {
+        /// The controller's StateDescription.
+        state_description: String,
+    },
+    /// A predicate failed and recovery ran out.
+    Failed {
+        /// The action.
+        action: String,
+        /// The predicate that failed, with its arguments.
+        predicate: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// A finished kit checked against its KitDesign.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KitReport {
+    /// The kit tray checked.
+    pub tray: String,
+    /// The design.
+    pub design: String,
+    /// Each slot: its name, SKU, the part found there and how far off it lies.
+    pub slots: Vec<SlotCheck>,
+}
+
+/// One slot of a kit checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlotCheck {
+    /// The design's PartRefAndPose.
+    pub slot: String,
+    /// The SKU it wants.
+    pub sku: String,
+    /// The part found there, if any.
+    pub part: Option<String>,
+    /// Its distance from the slot pose, metres.
+    pub offset: f64,
+}
+
+impl KitReport {
+    /// Whether every slot holds a part of the right SKU.
+    pub fn complete(&self) -> bool {
+        self.slots.iter().all(|s| s.part.is_some())
+    }
+}
+
+/// Why one step did not verify.
+enum StepFailure {
+    /// A precondition or effect did not hold (or execution could not bind or find).
+    Predicate {
+        predicate: String,
+        reason: String,
+        held: Option<String>,
+    },
+    /// The controller reported an error.
+    Fault(String),
+}
+
+/// The skill set a running agent uses, swapped between actions (never during one).
+pub type SkillHandle = Arc<RwLock<Arc<SkillSet>>>;
+
+/// The cell agent: a robot, a vision system, a world model and a skill set.
+pub struct CellAgent {
+    /// The cell's name (events carry it).
+    pub cell: String,
+    skills: SkillHandle,
+    robot: Robot,
+    vision: Box<dyn VisionSource>,
+    model: WorldModel,
+    sink: Arc<dyn EventSink>,
+    config: BuildKitConfig,
+    state: Option<WorldState>,
+    init: Workstation,
+}
+
+/// Milliseconds since the Unix epoch.
+fn now_ms() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as i64)
+}
+
+impl CellAgent {
+    /// An agent for a cell whose world model holds `init` (loaded by the caller).
+    pub fn new(
+        cell: impl Into<String>,
+        skills: Arc<SkillSet>,
+        robot: Robot,
+        vision: Box<dyn VisionSource>,
+        model: WorldModel,
+        init: Workstation,
+        sink: Arc<dyn EventSink>,
+        config: BuildKitConfig,
+    ) -> CellAgent {
+        CellAgent {
+            cell: cell.into(),
+            skills: Arc::new(RwLock::new(skills)),
+            robot,
+            vision,
+            model,
+            sink,
+            config,
+            state: None,
+            init,
+        }
+    }
+
+    /// The handle through which a new skill set reaches the running agent.
+    pub fn skill_handle(&self) -> SkillHandle {
+        Arc::clone(&self.skills)
+    }
+
+    /// The skill set for the next action.
+    pub fn skills(&self) -> Arc<SkillSet> {
+        self.skills
+            .read()
+            .map(|s| Arc::clone(&s))
+            .unwrap_or_else(|e| Arc::clone(&e.into_inner()))
+    }
+
+    /// Replace the skill set; the next action uses it.
+    pub fn set_skills(&self, skills: Arc<SkillSet>) {
+        match self.skills.write() {
+            Ok(mut s) => *s = skills,
+            Err(e) => *e.into_inner() = skills,
+        }
+    }
+
+    /// The execution state after the last kit, if any.
+    pub fn state(&self) -> Option<&WorldState> {
+        self.state.as_ref()
+    }
+
+    /// The world model.
+    pub fn world_model(&self) -> &WorldModel {
+        &self.model
+    }
+
+    /// Build one kit (Figure 6).
+    pub async fn build_kit(&mut self, job: &KitJob) -> KitOutcome {
+        let skills = self.skills();
+        let mut problem = match plan::problem(&skills, &self.init, &job.goal) {
+            Ok(p) => p,
+            Err(e) => return self.failed_outright("plan", e),
+        };
+        let bookkeeping = |p: &str| plan::is_bookkeeping(&skills, p);
+        let mut state = WorldState::new(self.init.clone(), Some(&job.goal), &problem, &bookkeeping);
+        for c in skills.constants() {
+            state.constants.insert(c.name.clone(), initial_value(c));
+        }
+        for f in skills.functions() {
+            if let (Some(c), Some(v)) = (&f.constant, f.initial) {
+                state.constants.insert(c.clone(), ConstantValue::Number(v));
+            }
+        }
+        let mut steps = match &job.plan {
+            Some(p) => p.clone(),
+            None => match plan::solve(&skills, &problem, self.config.planner_timeout) {
+                Ok(p) => p,
+                Err(e) => return self.failed_outright("plan", e),
+            },
+        };
+        let mut done = Vec::new();
+        let mut recoveries = 0u32;
+        let mut i = 0usize;
+        while i < steps.len() {
+            let skills = self.skills();
+            let step = steps[i].clone();
+            let index = done.len() as u32;
+            match self.step(&skills, &mut state, job, index, &step).await {
+                Ok(()) => {
+                    done.push(step);
+                    i += 1;
+                }
+                Err(StepFailure::Fault(why)) => {
+                    self.state = Some(state);
+                    return KitOutcome::Faulted {
+                        state_description: why,
+                    };
+                }
+                Err(StepFailure::Predicate {
+                    predicate,
+                    reason,
+                    held,
+                }) => {
+                    if recoveries >= self.config.max_recoveries {
+                        self.state = Some(state);
+                        return KitOutcome::Failed {
+                            action: step.to_string(),
+                            predicate,
+                            reason,
+                        };
+                    }
+                    recoveries += 1;
+                    let r = self
+                        .recover(
+                            &skills,
+                            &mut state,
+                            &mut problem,
+                            job,
+                            index,
+                            recoveries,
+                            held,
+                        )
+                        .await;
+                    match r {
+                        Ok(new) => {
+                            steps = new;
+                            i = 0;
+                        }
+                        Err(outcome) => {
+                            self.state = Some(state);
+                            return outcome;
+                        }
+                    }
+                }
+            }
+        }
+        let report = match self.sense(&mut state).await {
+            Ok(()) => kit_report(&state, &job.goal, self.config.slot_tolerance),
+            Err(e) => {
+                self.state = Some(state);
+                return self.failed_outright("final check", e);
+            }
+        };
+        self.state = Some(state);
+        KitOutcome::Built {
+            steps: done,
+            report,
+            recoveries,
+        }
+    }
+
+    fn failed_outright(&self, what: &str, e: impl std::fmt::Display) -> KitOutcome {
+        KitOutcome::Failed {
+            action: what.to_string(),
+            predicate: String::new(),
+            reason: e.to_string(),
+        }
+    }
+
+    /// Sense the whole cell: the robot from CRCL, every object from vision.
+    async fn sense(&mut self, state: &mut WorldState) -> Result<(), String> {
+        let robot = self.robot.report().await.map_err(|e| e.to_string())?;
+        let reply = self
+            .vision
+            .query(VisionQuery {
+                query: Some(Query::Locate(msg::Locate {
+                    target: None,
+                    region: None,
+                })),
+            })
+            .await
+            .and_then(checked)
+            .map_err(|e| e.to_string())?;
+        let at = reply.timestamp_ms as f64 / 1000.0;
+        let sightings: BTreeMap<String, Sighting> = reply
+            .objects
+            .iter()
+            .map(|o| {
+                let pose = isometry_of(&o.pose.clone().unwrap_or_default());
+                (
+                    o.name.clone(),
+                    Sighting {
+                        class: o.class_name.clone(),
+                        sku: o.sku.clone(),
+                        pose,
+                    },
+                )
+            })
+            .collect();
+        // Late binding: what moved is written into the world model with its sensing time.
+        let root = state.workstation.name.clone();
+        for (name, s) in &sightings {
+            let moved = state
+                .poses
+                .get(name)
+                .is_none_or(|p| (p.translation.vector - s.pose.translation.vector).norm() > 1e-4);
+            if moved {
+                self.model
+                    .late_bind(name, &root, &s.pose, at)
+                    .await
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        state.observe(&Observation {
+            sightings,
+            robot: Some(robot),
+            at,
+        });
+        Ok(())
+    }
+
+    fn event(
+        &self,
+        job: &KitJob,
+        index: u32,
+        step: &PlanStep,
+        phase: EventPhase,
+        skills: &SkillSet,
+    ) -> BuildKitEvent {
+        BuildKitEvent {
+            cell: self.cell.clone(),
+            order_id: job.order_id.clone(),
+            kit_index: job.kit_index,
+            step_index: index,
+            action: step.action.clone(),
+            args: step.args.clone(),
+            phase: phase as i32,
+            skill_set_hash: skill_hash(skills),
+            at_ms: now_ms(),
+            ..BuildKitEvent::default()
+        }
+    }
+
+    /// Evaluate statements against a freshly sensed state.
+    async fn check(
+        &mut self,
+        skills: &SkillSet,
+        state: &mut WorldState,
+        statements: &[Statement],
+        binding: &Binding,
+    ) -> Result<Vec<PredicateResult>, String> {
+        self.sense(state).await?;
+        let eval =
+            PredicateEvaluation::new(skills, state, self.vision.as_ref(), self.config.tolerance)
+                .map_err(|e| e.to_string())?;
+        let mut out = Vec::new();
+        for st in statements {
+            out.push(eval.statement(st, binding).await);
+        }
+        Ok(out)
+    }
+
+    /// One action: preconditions, execution, effects.
+    async fn step(
+        &mut self,
+        skills: &SkillSet,
+        state: &mut WorldState,
+        job: &KitJob,
+        index: u32,
+        step: &PlanStep,
+    ) -> Result<(), StepFailure> {
+        let t0 = Instant::now();
+        let started_at_ms = now_ms();
+        let Some(sig) = skills.action(&step.action).cloned() else {
+            let why = format!("no skill document defines action {}", step.action);
+            let mut ev = self.event(job, index, step, EventPhase::Failed, skills);
+            ev.failure_reason = why.clone();
+            self.sink.emit(ev);
+            return Err(StepFailure::Predicate {
+                predicate: step.action.clone(),
+                reason: why,
+                held: None,
+            });
+        };
+        let binding: Binding = sig
+            .params
+            .iter()
+            .map(|p| p.name.clone())
+            .zip(step.args.iter().cloned())
+            .collect();
+        // Line 3-6: every precondition.
+        let pre = self
+            .check(skills, state, &sig.preconditions, &binding)
+            .await;
+        let pre_us = t0.elapsed().as_micros() as u64;
+        let mut ev = self.event(job, index, step, EventPhase::Precondition, skills);
+        let pre = match pre {
+            Ok(p) => p,
+            Err(e) => return Err(self.fail(ev, "sensing", &e, state)),
+        };
+        ev.predicates = pre.clone();
+        self.sink.emit(ev);
+        if let Some(bad) = pre.iter().find(|r| !r.holds) {
+            let ev = self.event(job, index, step, EventPhase::Failed, skills);
+            return Err(self.fail(
+                ev,
+                &format!("precondition {} {}", bad.predicate, bad.args.join(" ")),
+                &bad.reason,
+                state,
+            ));
+        }
+        // Line 8: execute.
+        let t1 = Instant::now();
+        let mut records = Vec::new();
+        let exec = self
+            .execute(skills, state, &step.action, &binding, &mut records)
+            .await;
+        let exec_us = t1.elapsed().as_micros() as u64;
+        let mut ev = self.event(job, index, step, EventPhase::Execute, skills);
+        ev.crcl_commands = records;
+        self.sink.emit(ev);
+        if let Err(e) = exec {
+            let ev = self.event(job, index, step, EventPhase::Failed, skills);
+            return Err(match e {
+                ExecError::Command(c) if c.controller_error => {
+                    let mut ev = ev;
+                    ev.failure_reason = format!("arm fault: {}", c.description);
+                    self.sink.emit(ev);
+                    StepFailure::Fault(c.description)
+                }
+                ExecError::Command(c) => {
+                    let mut ev = ev;
+                    ev.failure_reason = format!("controller unreachable: {c}");
+                    self.sink.emit(ev);
+                    StepFailure::Fault(c.description)
+                }
+                other => self.fail(ev, "execution", &other.to_string(), state),
+            });
+        }
+        // Line 9-12: every effect, after the world model records the bookkeeping ones.
+        let t2 = Instant::now();
+        apply_effects(skills, state, &sig, &binding);
+        let post = self.check(skills, state, &sig.effects, &binding).await;
+        let effect_us = t2.elapsed().as_micros() as u64;
+        let mut ev = self.event(job, index, step, EventPhase::Effect, skills);
+        let post = match post {
+            Ok(p) => p,
+            Err(e) => return Err(self.fail(ev, "sensing", &e, state)),
+        };
+        ev.predicates = post.clone();
+        self.sink.emit(ev);
+        if let Some(bad) = post.iter().find(|r| !r.holds) {
+            let ev = self.event(job, index, step, EventPhase::Failed, skills);
+            return Err(self.fail(
+                ev,
+                &format!("effect {} {}", bad.predicate, bad.args.join(" ")),
+                &bad.reason,
+                state,
+            ));
+        }
+        // Line 14: action success.
+        let mut ev = self.event(job, index, step, EventPhase::Done, skills);
+        ev.timings = Some(ActionTimings {
+            started_at_ms,
+            precondition_us: pre_us,
+            execute_us: exec_us,
+            effect_us,
+            total_us: t0.elapsed().as_micros() as u64,
+        });
+        self.sink.emit(ev);
+        Ok(())
+    }
+
+    /// Report a failed step; remember what the gripper held, for recovery.
+    fn fail(
+        &self,
+        mut ev: BuildKitEvent,
+        predicate: &str,
+        reason: &str,
+        state: &WorldState,
+    ) -> StepFailure {
+        ev.phase = EventPhase::Failed as i32;
+        ev.failure_reason = format!("{predicate}: {reason}");
+        self.sink.emit(ev);
+        StepFailure::Predicate {
+            predicate: predicate.to_string(),
+            reason: reason.to_string(),
+            held: execute::held_object(state),
+        }
+    }
+
+    async fn execute(
+        &mut self,
+        skills: &SkillSet,
+        state: &mut WorldState,
+        action: &str,
+        binding: &Binding,
+        records: &mut Vec<CrclCommandRecord>,
+    ) -> Result<(), ExecError> {
+        let mut io = CellIo {
+            robot: &mut self.robot,
+            vision: self.vision.as_ref(),
+            model: &self.model,
+        };
+        if let Some(r) = skills.robot_action(action) {
+            execute::run_robot_action(&mut io, state, skills, &r.commands, binding, records).await
+        } else if let Some(v) = skills.vision_action(action) {
+            execute::run_vision_action(&mut io, state, &v.steps, binding).await
+        } else {
+            Err(ExecError::Unsupported(action.to_string()))
+        }
+    }
+
+    /// Recovery: set aside a held part that failed (put it at the reject pose), re-sense,
+    /// replan from the sensed state with another part of the same SKU where one was set
+    /// aside or is gone, and continue; a kit that cannot be planned is blocked.
+    #[allow(clippy::too_many_arguments)]
+    async fn recover(
+        &mut self,
+        skills: &SkillSet,
+        state: &mut WorldState,
+        problem: &mut Problem,
+        job: &KitJob,
+        index: u32,
+        attempt: u32,
+        held: Option<String>,
+    ) -> Result<Vec<PlanStep>, KitOutcome> {
+        let mut detail = String::new();
+        if let (Some(part), Some(reject)) = (held, self.config.reject_pose) {
+            if state.class_of(&part) == Some(&ObjectClass::Part) {
+                detail = format!("set {part} aside at the reject location; ");
+                self.reject(state, &part, reject).await?;
+            }
+        }
+        if let Err(e) = self.sense(state).await {
+            return Err(KitOutcome::Failed {
+                action: "recovery".into(),
+                predicate: String::new(),
+                reason: e,
+            });
+        }
+        let outcome = self.replan(skills, state, problem).await;
+        let mut ev = self.event(
+            job,
+            index,
+            &PlanStep {
+                action: "recovery".into(),
+                args: vec![],
+            },
+            EventPhase::Failed,
+            skills,
+        );
+        ev.recovery = Some(RecoveryInfo {
+            attempted: true,
+            strategy: "replan".into(),
+            attempt,
+            succeeded: outcome.is_ok(),
+            detail: match &outcome {
+                Ok(p) => format!(
+                    "{detail}replanned {} actions from the sensed state",
+                    p.len()
+                ),
+                Err(e) => format!("{detail}{e:?}"),
+            },
+        });
+        self.sink.emit(ev);
+        outcome
+    }
+
+    /// Put a held part down at the reject pose and never plan with it again.
+    async fn reject(
+        &mut self,
+        state: &mut WorldState,
+        part: &str,
+        at: Isometry3<f64>,
+    ) -> Result<(), KitOutcome> {
+        let release = if state.robot.as_ref().is_some_and(|r| r.vacuum) {
+            0.0
+        } else {
+            1.0
+        };
+        let commands = [
+            crcl::CrclCommand::MoveTo {
+                move_straight: false,
+                end_position: crate::vision::crcl_pose(&at),
+            },
+            crcl::CrclCommand::SetEndEffector { setting: release },
+        ];
+        for c in commands {
+            let (_, r) = self.robot.run(c).await;
+            if let Err(e) = r {
+                return Err(KitOutcome::Faulted {
+                    state_description: e.description,
+                });
+            }
+        }
+        state.rejected.insert(part.to_string());
+        Ok(())
+    }
+
+    /// A new plan from the sensed state; `Blocked` with the missing SKUs if there is none.
+    async fn replan(
+        &mut self,
+        skills: &SkillSet,
+        state: &mut WorldState,
+        problem: &mut Problem,
+    ) -> Result<Vec<PlanStep>, KitOutcome> {
+        substitute_missing_parts(state, problem);
+        let sensed = match self.sensed_problem(skills, state, problem).await {
+            Ok(p) => p,
+            Err(e) => {
+                return Err(KitOutcome::Failed {
+                    action: "replan".into(),
+                    predicate: String::new(),
+                    reason: e,
+                });
+            }
+        };
+        let short = missing_skus(state, problem);
+        if !short.is_empty() {
+            return Err(KitOutcome::Blocked {
+                reason: format!("not enough parts: {short:?}"),
+                missing: short,
+            });
+        }
+        match plan::solve(skills, &sensed, self.config.planner_timeout) {
+            Ok(p) => Ok(p),
+            Err(PlanError::Unsolvable(why)) => Err(KitOutcome::Blocked {
+                missing: missing_skus(state, problem),
+                reason: why,
+            }),
+            Err(e) => Err(KitOutcome::Failed {
+                action: "replan".into(),
+                predicate: String::new(),
+                reason: e.to_string(),
+            }),
+        }
+    }
+
+    /// The problem whose initial state is what PredicateEvaluation finds true now: every
+    /// predicate over typed objects present in the cell, and the current fluents.
+    async fn sensed_problem(
+        &mut self,
+        skills: &SkillSet,
+        state: &WorldState,
+        problem: &Problem,
+    ) -> Result<Problem, String> {
+        let eval =
+            PredicateEvaluation::new(skills, state, self.vision.as_ref(), self.config.tolerance)
+                .map_err(|e| e.to_string())?;
+        let present = |o: &str| {
+            !state.rejected.contains(o)
+                && (state.detected.contains(o) || state.class_of(o) != Some(&ObjectClass::Part))
+        };
+        let objects: Vec<(String, String)> = problem
+            .objects
+            .iter()
+            .filter(|(o, _)| present(o))
+            .cloned()
+            .collect();
+        let mut init = Vec::new();
+        for p in skills.predicates() {
+            let choices: Vec<Vec<&str>> = p
+                .params
+                .iter()
+                .map(|q| {
+                    objects
+                        .iter()
+                        .filter(|(_, t)| skills.types().is_a(t, &q.ty))
+                        .map(|(o, _)| o.as_str())
+                        .collect()
+                })
+                .collect();
+            for args in product(&choices) {
+                if eval.predicate(&p.name, &args).await.holds {
+                    init.push(Atom {
+                        name: p.name.clone(),
+                        args,
+                    });
+                }
+            }
+        }
+        let mut numeric_init: Vec<(Atom, f64)> = state
+            .fluents
+            .iter()
+            .map(|((n, a), v)| {
+                (
+                    Atom {
+                        name: n.clone(),
+                        args: a.clone(),
+                    },
+                    *v,
+                )
+            })
+            .collect();
+        for f in skills.functions() {
+            if let Some(c) = &f.constant {
+                if let Some(v) = state.fluent(&(f.name.clone(), vec![]), Some(c)) {
+                    numeric_init.push((
+                        Atom {
+                            name: f.name.clone(),
+                            args: vec![],
+                        },
+                        v,
+                    ));
+                }
+            }
+        }
+        Ok(Problem {
+            objects,
+            init,
+            numeric_init,
+            ..problem.clone()
+        })
+    }
+}
+
+/// Every combination of one choice per position.
+fn product(choices: &[Vec<&str>]) -> Vec<Vec<String>> {
+    let mut out: Vec<Vec<String>> = vec![vec![]];
+    for c in choices {
+        out = out
+            .into_iter()
+            .flat_map(|prefix| {
+                c.iter().map(move |x| {
+                    let mut p = prefix.clone();
+                    p.push((*x).to_string());
+                    p
+                })
+            })
+            .collect();
+    }
+    out
+}
+
+/// Goal parts that are set aside or not seen give way to unused seen parts of their SKU.
+fn substitute_missing_parts(state: &WorldState, problem: &mut Problem) {
+    let goal = plan::goal_objects(problem);
+    let gone: Vec<String> = goal
+        .iter()
+        .filter(|o| state.class_of(o) == Some(&ObjectClass::Part))
+        .filter(|o| state.rejected.contains(*o) || !state.detected.contains(*o))
+        .cloned()
+        .collect();
+    let mut used: BTreeSet<String> = goal.clone();
+    for old in gone {
+        let Some(sku) = state
+            .workstation
+            .objects
+            .get(&old)
+            .and_then(|o| o.sku.clone())
+        else {
+            continue;
+        };
+        let spare = state
+            .detected
+            .iter()
+            .find(|n| {
+                state.seen_skus.get(*n) == Some(&sku)
+                    && !used.contains(*n)
+                    && !state.rejected.contains(*n)
+                    && state.class_of(n) == Some(&ObjectClass::Part)
+            })
+            .cloned();
+        if let Some(new) = spare {
+            plan::substitute(problem, &old, &new);
+            used.insert(new);
+        }
+    }
+}
+
+/// SKUs the goal needs more parts of than the cell has: goal parts neither seen nor replaced.
+fn missing_skus(state: &WorldState, problem: &Problem) -> BTreeMap<String, usize> {
+    let mut out = BTreeMap::new();
+    for o in plan::goal_objects(problem) {
+        if state.class_of(&o) != Some(&ObjectClass::Part) {
+            continue;
+        }
+        if state.rejected.contains(&o) || !state.detected.contains(&o) {
+            let sku = state
+                .workstation
+                .objects
+                .get(&o)
+                .and_then(|x| x.sku.clone())
+                .unwrap_or_default();
+            *out.entry(sku).or_insert(0) += 1;
+        }
+    }
+    out
+}
+
+/// The bookkeeping effects, recorded before effects are verified: WorldModel facts added or
+/// removed, Bound SystemConstants consumed, fluents updated.
+fn apply_effects(
+    skills: &SkillSet,
+    state: &mut WorldState,
+    sig: &ActionSignature,
+    binding: &Binding,
+) {
+    for e in &sig.effects {
+        match e {
+            Statement::Predicate {
+                name, args, assert, ..
+            } => {
+                let args = crate::evaluate::resolve_all(args, binding);
+                match skills.predicate(name).map(|p| &p.definition) {
+                    Some(Definition::WorldModel(_)) => {
+                        let fact = (name.clone(), args);
+                        if *assert {
+                            state.facts.insert(fact);
+                        } else {
+                            state.facts.remove(&fact);
+                        }
+                    }
+                    Some(Definition::Bound { constant, .. }) if !assert => {
+                        if let Some(ConstantValue::Pose { located_for, .. }) =
+                            state.constants.get_mut(constant)
+                        {
+                            *located_for = None;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            Statement::Functional { op, lhs, rhs, .. } if !op.is_test() => {
+                let Operand::Function { name, args, .. } = lhs else {
+                    continue;
+                };
+                let atom = (name.clone(), crate::evaluate::resolve_all(args, binding));
+                let constant = skills.function(name).and_then(|f| f.constant.clone());
+                let old = state.fluent(&atom, constant.as_deref()).unwrap_or(0.0);
+                let by = match rhs {
+                    Operand::Number(n) => *n,
+                    Operand::Function { name, args, .. } => {
+                        let a = (name.clone(), crate::evaluate::resolve_all(args, binding));
+                        let c = skills.function(name).and_then(|f| f.constant.clone());
+                        state.fluent(&a, c.as_deref()).unwrap_or(0.0)
+                    }
+                };
+                let new = match op {
+                    FunctionalPredicate::SetValue => by,
+                    FunctionalPredicate::Increase => old + by,
+                    _ => old - by,
+                };
+                state.set_fluent(atom, constant.as_deref(), new);
+            }
+            Statement::Functional { .. } => {}
+        }
+    }
+}
+
+/// A SystemConstant's value before anything sets it.
+fn initial_value(c: &ontology::skill::SystemConstant) -> ConstantValue {
+    use ontology::skill::basis::ValueType as V;
+    match (&c.value_type, c.value.as_deref()) {
+        (V::Integer | V::Real, Some(v)) => v
+            .trim()
+            .parse()
+            .map_or(ConstantValue::Unset, ConstantValue::Number),
+        (V::Boolean, Some(v)) => ConstantValue::Boolean(v.trim() == "true"),
+        (V::String, Some(v)) => ConstantValue::Text(v.to_string()),
+        _ => ConstantValue::Unset,
+    }
+}
+
+/// The skill set's identity: its documents' hashes, in order.
+pub fn skill_hash(skills: &SkillSet) -> String {
+    skills
+        .hashes()
+        .iter()
+        .map(|(n, h)| format!("{n}:{}", &h[..h.len().min(12)]))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// Check the sensed kit trays against the goal's kit design: every slot should hold a
+/// detected part of its SKU within `tol` of the slot pose.
+pub fn kit_report(state: &WorldState, goal: &Workstation, tol: f64) -> KitReport {
+    let tray = goal
+        .objects
+        .values()
+        .find(|o| o.class == ObjectClass::KitTray && state.detected.contains(&o.name))
+        .map(|o| o.name.clone())
+        .unwrap_or_default();
+    let slots = execute::slots(state)
+        .into_iter()
+        .filter(|(t, ..)| *t == tray)
+        .map(|(_, slot, sku, at)| {
+            let best = state
+                .detected
+                .iter()
+                .filter(|n| state.seen_skus.get(*n) == Some(&sku))
+                .filter_map(|n| {
+                    let d = (state.poses.get(n)?.translation.vector - at.translation.vector).norm();
+                    Some((d, n.clone()))
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            match best {
+                Some((d, n)) if d <= tol => SlotCheck {
+                    slot,
+                    sku,
+                    part: Some(n),
+                    offset: d,
+                },
+                Some((d, _)) => SlotCheck {
+                    slot,
+                    sku,
+                    part: None,
+                    offset: d,
+                },
+                None => SlotCheck {
+                    slot,
+                    sku,
+                    part: None,
+                    offset: f64::INFINITY,
+                },
+            }
+        })
+        .collect();
+    let design = state
+        .workstation
+        .objects
+        .get(&tray)
+        .and_then(|o| o.sku.as_ref())
+        .and_then(|s| {
+            state
+                .workstation
+                .kit_designs
+                .values()
+                .find(|d| &d.kit_tray_sku == s)
+        })
+        .map(|d| d.name.clone())
+        .unwrap_or_default();
+    KitReport {
+        tray,
+        design,
+        slots,
+    }
+}
+
+/// Unused: keeps the Target import for future region queries honest.
+#[allow(dead_code)]
+fn by_name(n: &str) -> Target {
+    Target::Name(n.to_string())
+}

@@ -1,0 +1,218 @@
+//! The agent's execution state between BuildKit steps: where every object was last sensed,
+//! the robot as CRCL last reported it, the SystemConstants, the fluents and the facts the
+//! execution world model records (bookkeeping predicates of the skill documents).
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use nalgebra::Isometry3;
+use ontology::pddl::ast::Problem;
+use ontology::workstation::{ObjectClass, Workstation};
+
+/// A ground atom: a predicate or function name and its object arguments.
+pub type Ground = (String, Vec<String>);
+
+/// One object vision reported.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sighting {
+    /// Ontology class name.
+    pub class: String,
+    /// SKU name, empty if none.
+    pub sku: String,
+    /// Sensed pose (the object's origin: its bottom centre).
+    pub pose: Isometry3<f64>,
+}
+
+/// The robot as its controller reports it (CRCL PoseStatus and GripperStatus).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotReport {
+    /// The controlled point (the tip of the attached effector, else the flange).
+    pub tool: Isometry3<f64>,
+    /// The attached effector's name.
+    pub effector: Option<String>,
+    /// Whether the attached effector is a vacuum effector (its grasp setting is "powered").
+    pub vacuum: bool,
+    /// Whether the gripper reports holding an object.
+    pub holding: bool,
+}
+
+/// What one round of sensing saw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observation {
+    /// Every object vision located, by name.
+    pub sightings: BTreeMap<String, Sighting>,
+    /// The robot, if the controller answered.
+    pub robot: Option<RobotReport>,
+    /// Sensing time, seconds on the cell's clock.
+    pub at: f64,
+}
+
+/// A SystemConstant's current value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ConstantValue {
+    /// Not set yet.
+    Unset,
+    /// A pose, with the object it was located for and when.
+    Pose {
+        /// The pose (an object's origin, or a slot's).
+        pose: Isometry3<f64>,
+        /// The object the vision action located it for; cleared when it is consumed.
+        located_for: Option<String>,
+        /// The object the pose is of, when it is one (a slot pose is of none).
+        of_object: Option<String>,
+        /// When it was sensed.
+        sensed_at: f64,
+    },
+    /// A number (Integer or Real).
+    Number(f64),
+    /// True or false.
+    Boolean(bool),
+    /// Text.
+    Text(String),
+}
+
+/// The whole execution state of one cell.
+#[derive(Debug, Clone)]
+pub struct WorldState {
+    /// The workstation as loaded (shapes, SKUs, kit designs, properties).
+    pub workstation: Workstation,
+    /// Every object of the planning problem with its type.
+    pub objects: BTreeMap<String, String>,
+    /// For objects without a shape of their own (a Kit), the object whose body they occupy.
+    pub occupies: BTreeMap<String, String>,
+    /// Latest pose of every object, from vision or the world model.
+    pub poses: BTreeMap<String, Isometry3<f64>>,
+    /// The objects the latest observation located.
+    pub detected: BTreeSet<String>,
+    /// SKUs of detected objects, as vision reported them.
+    pub seen_skus: BTreeMap<String, String>,
+    /// The robot as last reported.
+    pub robot: Option<RobotReport>,
+    /// SystemConstants by name.
+    pub constants: BTreeMap<String, ConstantValue>,
+    /// Numeric fluents not held in a SystemConstant.
+    pub fluents: BTreeMap<Ground, f64>,
+    /// Facts of bookkeeping predicates, recorded by the execution world model.
+    pub facts: BTreeSet<Ground>,
+    /// Objects recovery has set aside (faulty or flipped parts); planning ignores them.
+    pub rejected: BTreeSet<String>,
+    /// The time of the latest observation.
+    pub observed_at: f64,
+}
+
+impl WorldState {
+    /// The state at the start of a kit: poses from the workstation, facts and fluents from
+    /// the problem's initial state, objects from the problem (the goal's new kit included);
+    /// `bookkeeping` says which predicates the world model records.
+    pub fn new(
+        workstation: Workstation,
+        goal: Option<&Workstation>,
+        problem: &Problem,
+        bookkeeping: &dyn Fn(&str) -> bool,
+    ) -> WorldState {
+        let poses = workstation
+            .objects
+            .iter()
+            .map(|(n, o)| (n.clone(), o.world_pose))
+            .collect();
+        let facts = problem
+            .init
+            .iter()
+            .filter(|a| bookkeeping(&a.name))
+            .map(|a| (a.name.clone(), a.args.clone()))
+            .collect();
+        let fluents = problem
+            .numeric_init
+            .iter()
+            .map(|(a, v)| ((a.name.clone(), a.args.clone()), *v))
+            .collect();
+        WorldState {
+            occupies: occupied_bodies(&workstation, goal),
+            objects: problem.objects.iter().cloned().collect(),
+            workstation,
+            poses,
+            detected: BTreeSet::new(),
+            seen_skus: BTreeMap::new(),
+            robot: None,
+            constants: BTreeMap::new(),
+            fluents,
+            facts,
+            rejected: BTreeSet::new(),
+            observed_at: 0.0,
+        }
+    }
+
+    /// Take in what sensing saw: sighted poses replace the old ones.
+    pub fn observe(&mut self, obs: &Observation) {
+        for (name, s) in &obs.sightings {
+            self.poses.insert(name.clone(), s.pose);
+            if !s.sku.is_empty() {
+                self.seen_skus.insert(name.clone(), s.sku.clone());
+            }
+        }
+        self.detected = obs.sightings.keys().cloned().collect();
+        if obs.robot.is_some() {
+            self.robot = obs.robot.clone();
+        }
+        self.observed_at = obs.at;
+    }
+
+    /// Objects of a type (or a subtype, as `is_a` decides), in name order, not set aside.
+    pub fn objects_of<'a>(
+        &'a self,
+        ty: &'a str,
+        is_a: &'a dyn Fn(&str, &str) -> bool,
+    ) -> impl Iterator<Item = &'a str> + 'a {
+        self.objects
+            .iter()
+            .filter(move |(n, t)| is_a(t, ty) && !self.rejected.contains(*n))
+            .map(|(n, _)| n.as_str())
+    }
+
+    /// The ontology class of an object, when the workstation knows it.
+    pub fn class_of(&self, object: &str) -> Option<&ObjectClass> {
+        self.workstation.objects.get(object).map(|o| &o.class)
+    }
+
+    /// A fluent's value: its SystemConstant's if the skill says so, else the problem's.
+    pub fn fluent(&self, atom: &Ground, constant: Option<&str>) -> Option<f64> {
+        match constant {
+            Some(c) => match self.constants.get(c)? {
+                ConstantValue::Number(v) => Some(*v),
+                ConstantValue::Boolean(b) => Some(f64::from(u8::from(*b))),
+                _ => None,
+            },
+            None => self.fluents.get(atom).copied(),
+        }
+    }
+
+    /// Set a fluent, in its SystemConstant if it has one.
+    pub fn set_fluent(&mut self, atom: Ground, constant: Option<&str>, value: f64) {
+        match constant {
+            Some(c) => {
+                self.constants
+                    .insert(c.to_string(), ConstantValue::Number(value));
+            }
+            None => {
+                self.fluents.insert(atom, value);
+            }
+        }
+    }
+}
+
+/// A Kit has no shape of its own: it occupies the kit tray the goal locates in it (the
+/// ontology's Kit is a KitTray with the parts in it).
+fn occupied_bodies(init: &Workstation, goal: Option<&Workstation>) -> BTreeMap<String, String> {
+    let mut out = BTreeMap::new();
+    for ws in [Some(init), goal].into_iter().flatten() {
+        for o in ws.objects.values() {
+            let Some(loc) = &o.primary else { continue };
+            let holder = ws.objects.get(&loc.ref_object);
+            if o.class == ObjectClass::KitTray
+                && holder.is_some_and(|h| h.class == ObjectClass::Kit)
+            {
+                out.insert(loc.ref_object.clone(), o.name.clone());
+            }
+        }
+    }
+    out
+}
