@@ -123,3 +123,80 @@ pub fn check(
         .map_err(|errs| errs.iter().map(validation_error).collect::<Vec<_>>())?;
     Ok(accepted)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shipped_file(name: &str) -> String {
+        std::fs::read_to_string(skill::shipped_dir().join(name)).unwrap()
+    }
+
+    fn source(file: &str, xml: String) -> msg::SkillSource {
+        msg::SkillSource {
+            file: file.into(),
+            xml,
+            ..Default::default()
+        }
+    }
+
+    fn shipped_set() -> VersionedSet {
+        let docs = skill::parse_dir(&skill::shipped_dir()).unwrap();
+        VersionedSet::build(docs.iter().map(|d| {
+            let xml = std::fs::read_to_string(&d.loc.file).unwrap();
+            msg::SkillDocument {
+                name: d.name.clone(),
+                version: 1,
+                content_hash: content_hash(&xml),
+                xml,
+                ..Default::default()
+            }
+        }))
+        .unwrap()
+    }
+
+    #[test]
+    fn an_unchanged_document_stores_nothing_and_a_new_one_is_new() {
+        let set = shipped_set();
+        let sources = [
+            source("constants.xml", shipped_file("constants.xml")),
+            source("inspect-part.xml", shipped_file("extra/inspect-part.xml")),
+        ];
+        let accepted = check(&set, &sources).unwrap();
+        assert_eq!(accepted.unchanged, ["constants"]);
+        assert_eq!(accepted.new.len(), 1);
+        assert_eq!(accepted.new[0].name, "inspect-part");
+    }
+
+    #[test]
+    fn one_name_twice_and_empty_pushes_are_rejected() {
+        let set = shipped_set();
+        let xml = shipped_file("constants.xml");
+        let errors =
+            check(&set, &[source("a.xml", xml.clone()), source("b.xml", xml)]).unwrap_err();
+        assert_eq!(errors[0].file, "b.xml");
+        assert!(
+            errors[0].message.contains("also pushed by a.xml"),
+            "{errors:?}"
+        );
+        assert!(check(&set, &[]).is_err());
+    }
+
+    #[test]
+    fn a_document_breaking_another_is_rejected_where_the_reference_is() {
+        let set = shipped_set();
+        // Without the FOUND_* constants the shipped actions that use them no longer validate.
+        let gutted = shipped_file("constants.xml")
+            .lines()
+            .filter(|l| !l.contains("FOUND_SLOT"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let errors = check(&set, &[source("constants.xml", gutted)]).unwrap_err();
+        assert!(
+            errors
+                .iter()
+                .any(|e| e.message.contains("FOUND_SLOT") && e.line > 0),
+            "{errors:?}"
+        );
+    }
+}
