@@ -26,6 +26,11 @@ use crate::state::{ConstantValue, Observation, Sighting, WorldState};
 use crate::vision::{VisionSource, checked, isometry_of};
 use crate::world_model::WorldModel;
 
+/// The contact tolerance BuildKit uses unless configured: half a millimetre, below the 1 mm
+/// of the thinnest fixture in NIST's cells (the effector holder plates), which the spatial
+/// default (`DEFAULT_TOLERANCE`, 1 mm) would flatten into mere contact on every plane.
+pub const CONTACT_TOLERANCE: f64 = DEFAULT_TOLERANCE / 2.0;
+
 /// How BuildKit verifies and recovers.
 #[derive(Debug, Clone)]
 pub struct BuildKitConfig {
@@ -44,7 +49,7 @@ pub struct BuildKitConfig {
 impl Default for BuildKitConfig {
     fn default() -> Self {
         BuildKitConfig {
-            tolerance: DEFAULT_TOLERANCE,
+            tolerance: CONTACT_TOLERANCE,
             max_recoveries: 3,
             reject_pose: None,
             planner_timeout: Duration::from_secs(60),
@@ -241,12 +246,22 @@ impl CellAgent {
                 state.constants.insert(c.clone(), ConstantValue::Number(v));
             }
         }
+        // Line 1: the precomputed plan, else one from the sensed state, so that predicates
+        // no workstation file states (a pushed skill's) have their initial truth.
         let mut steps = match &job.plan {
             Some(p) => p.clone(),
-            None => match plan::solve(&skills, &problem, self.config.planner_timeout) {
-                Ok(p) => p,
-                Err(e) => return self.failed_outright("plan", e),
-            },
+            None => {
+                if let Err(e) = self.sense(&mut state).await {
+                    return self.failed_outright("sensing", e);
+                }
+                match self.replan(&skills, &mut state, &mut problem).await {
+                    Ok(p) => p,
+                    Err(outcome) => {
+                        self.state = Some(state);
+                        return outcome;
+                    }
+                }
+            }
         };
         let mut done = Vec::new();
         let mut recoveries = 0u32;
@@ -864,7 +879,7 @@ fn apply_effects(
             } => {
                 let args = crate::evaluate::resolve_all(args, binding);
                 match skills.predicate(name).map(|p| &p.definition) {
-                    Some(Definition::WorldModel(_)) => {
+                    _ if plan::is_bookkeeping(skills, name) => {
                         let fact = (name.clone(), args);
                         if *assert {
                             state.facts.insert(fact);

@@ -92,7 +92,11 @@ fn fixed_pose(text: &str) -> Option<Isometry3<f64>> {
 
 /// A body for an object at a pose, if it has a shape (a kit takes its tray's).
 fn body_at(state: &WorldState, object: &str, pose: &Isometry3<f64>) -> Option<Body> {
-    let shape_owner = state.occupies.get(object).map_or(object, String::as_str);
+    let shape_owner = state
+        .occupies
+        .get(object)
+        .and_then(|v| v.first())
+        .map_or(object, String::as_str);
     let shape = state.workstation.shape_of(shape_owner)?;
     Body::from_shape(object.to_string(), *pose, shape).ok()
 }
@@ -119,7 +123,6 @@ pub fn held_object(state: &WorldState) -> Option<String> {
     state
         .detected
         .iter()
-        .filter(|n| state.occupies.values().all(|t| t != *n) || true)
         .filter_map(|n| {
             let pose = state.poses.get(n)?;
             let body = body_at(state, n, pose)?;
@@ -157,7 +160,7 @@ fn tool_target(
     let (object, pose) = match &arg.value {
         ArgValue::Param(p) => {
             let o = binding.get(p).ok_or_else(|| fail("unbound parameter"))?;
-            let at = state.occupies.get(o).unwrap_or(o);
+            let at = state.occupies.get(o).and_then(|v| v.first()).unwrap_or(o);
             let pose = state.poses.get(at).ok_or_else(|| fail("no pose known"))?;
             (Some(o.clone()), *pose)
         }
@@ -425,7 +428,12 @@ async fn primitive(
         | VisionPrimitive::LocateSku
         | VisionPrimitive::LocateClass => {
             // A kit is seen as the kit tray it occupies.
-            let seen_as = state.occupies.get(&first).cloned().unwrap_or(first.clone());
+            let seen_as = state
+                .occupies
+                .get(&first)
+                .and_then(|v| v.first())
+                .cloned()
+                .unwrap_or(first.clone());
             let target = match p {
                 VisionPrimitive::LocateObject => Target::Name(seen_as),
                 VisionPrimitive::LocateSku => Target::Sku(first.clone()),
@@ -440,7 +448,12 @@ async fn primitive(
         }
         VisionPrimitive::LocateSlot => {
             let (kit, sku) = (first.clone(), args.get(1).cloned().unwrap_or_default());
-            let tray = state.occupies.get(&kit).cloned().unwrap_or(kit.clone());
+            let tray = state
+                .occupies
+                .get(&kit)
+                .and_then(|v| v.first())
+                .cloned()
+                .unwrap_or(kit.clone());
             let (_, tray_pose, at) = locate(io.vision, state, Target::Name(tray.clone()))
                 .await?
                 .ok_or_else(not_found)?;

@@ -1,12 +1,12 @@
 //! One cell's agent: skill cache, SQL world model, BuildKit, CRCL execution and recovery.
 
-pub mod spatial;
-pub mod world_model;
 pub mod buildkit;
 pub mod evaluate;
 pub mod events;
 pub mod execute;
 pub mod plan;
 pub mod robot;
+pub mod spatial;
 pub mod state;
 pub mod vision;
+pub mod world_model;

@@ -74,7 +74,7 @@ pub fn solve(
             .steps
             .into_iter()
             .map(|s| PlanStep {
-                action: s.name,
+                action: canonical_action(skills, &s.name),
                 args: s.args,
             })
             .collect()),
@@ -83,12 +83,33 @@ pub fn solve(
     }
 }
 
-/// Whether a predicate is bookkeeping the execution world model records, rather than
-/// something sensed: its definition is `WorldModel`.
+/// The skill set's spelling of an action the planner wrote (PDDL names are case-insensitive).
+fn canonical_action(skills: &SkillSet, name: &str) -> String {
+    let robot = skills.robot_actions().map(|a| &a.action.name);
+    let vision = skills.vision_actions().map(|a| &a.action.name);
+    robot
+        .chain(vision)
+        .find(|n| n.eq_ignore_ascii_case(name))
+        .cloned()
+        .unwrap_or_else(|| name.to_string())
+}
+
+/// Whether the execution world model records a predicate's facts (as bookkeeping, or beside
+/// what is sensed): its definition uses `WorldModel`.
 pub fn is_bookkeeping(skills: &SkillSet, predicate: &str) -> bool {
     skills
         .predicate(predicate)
-        .is_some_and(|p| matches!(p.definition, Definition::WorldModel(_)))
+        .is_some_and(|p| records(&p.definition))
+}
+
+/// Whether a definition reads the world model's facts.
+fn records(d: &Definition) -> bool {
+    match d {
+        Definition::WorldModel(_) => true,
+        Definition::And(all) | Definition::Or(all) => all.iter().any(records),
+        Definition::Not(inner) => records(inner),
+        Definition::Relation(_) | Definition::Bound { .. } => false,
+    }
 }
 
 /// Goal atoms naming `old` rewritten to name `new` (a part of the same SKU taking the place

@@ -77,8 +77,9 @@ pub struct WorldState {
     pub workstation: Workstation,
     /// Every object of the planning problem with its type.
     pub objects: BTreeMap<String, String>,
-    /// For objects without a shape of their own (a Kit), the object whose body they occupy.
-    pub occupies: BTreeMap<String, String>,
+    /// For objects without a shape of their own (a Kit, a changing station), the objects
+    /// whose bodies they occupy: their container, else every shaped part located in them.
+    pub occupies: BTreeMap<String, Vec<String>>,
     /// Latest pose of every object, from vision or the world model.
     pub poses: BTreeMap<String, Isometry3<f64>>,
     /// The objects the latest observation located.
@@ -199,18 +200,36 @@ impl WorldState {
     }
 }
 
-/// A Kit has no shape of its own: it occupies the kit tray the goal locates in it (the
-/// ontology's Kit is a KitTray with the parts in it).
-fn occupied_bodies(init: &Workstation, goal: Option<&Workstation>) -> BTreeMap<String, String> {
+/// Composite objects have no shape of their own. One built on a container occupies it: a
+/// LargeBoxWith* is a LargeContainer with things in it, a Kit is a KitTray with parts in it
+/// (the goal locates the tray in the kit). Any other (a changing station) occupies the box
+/// around the shaped objects located in it.
+fn occupied_bodies(
+    init: &Workstation,
+    goal: Option<&Workstation>,
+) -> BTreeMap<String, Vec<String>> {
+    const CONTAINERS: [ObjectClass; 2] = [ObjectClass::LargeContainer, ObjectClass::KitTray];
     let mut out = BTreeMap::new();
     for ws in [Some(init), goal].into_iter().flatten() {
         for o in ws.objects.values() {
-            let Some(loc) = &o.primary else { continue };
-            let holder = ws.objects.get(&loc.ref_object);
-            if o.class == ObjectClass::KitTray
-                && holder.is_some_and(|h| h.class == ObjectClass::Kit)
-            {
-                out.insert(loc.ref_object.clone(), o.name.clone());
+            if ws.shape_of(&o.name).is_some() || out.contains_key(&o.name) {
+                continue;
+            }
+            let parts: Vec<_> = ws
+                .objects
+                .values()
+                .filter(|c| c.primary.as_ref().is_some_and(|l| l.ref_object == o.name))
+                .filter(|c| ws.shape_of(&c.name).is_some())
+                .collect();
+            let container = CONTAINERS
+                .iter()
+                .find_map(|k| parts.iter().find(|c| &c.class == k));
+            let names: Vec<String> = match container {
+                Some(c) => vec![c.name.clone()],
+                None => parts.iter().map(|c| c.name.clone()).collect(),
+            };
+            if !names.is_empty() && o.class != ObjectClass::KittingWorkstation {
+                out.insert(o.name.clone(), names);
             }
         }
     }

@@ -57,17 +57,43 @@ fn effector_body(
     Body::vacuum_cup(name, tip, d, l).ok()
 }
 
-/// A kit occupies the body of its kit tray.
+/// A composite object occupies its container's body, or the box around its parts.
 fn kit_bodies(state: &WorldState, bodies: &mut Vec<Body>) {
-    for (kit, tray) in &state.occupies {
-        let (Some(pose), Some(shape)) = (state.poses.get(tray), state.workstation.shape_of(tray))
-        else {
-            continue;
-        };
-        if let Ok(b) = Body::from_shape(kit.clone(), *pose, shape) {
-            bodies.push(b);
+    for (name, parts) in &state.occupies {
+        let shaped: Vec<Body> = parts
+            .iter()
+            .filter_map(|p| {
+                let pose = state.poses.get(p)?;
+                Body::from_shape(name.clone(), *pose, state.workstation.shape_of(p)?).ok()
+            })
+            .collect();
+        match &shaped[..] {
+            [] => {}
+            [one] => bodies.push(one.clone()),
+            many => bodies.extend(bounding_body(name, many)),
         }
     }
+}
+
+/// A world-aligned box around bodies.
+fn bounding_body(name: &str, bodies: &[Body]) -> Option<Body> {
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for b in bodies {
+        let e = b.extents();
+        for i in 0..3 {
+            lo[i] = lo[i].min(e[i][0]);
+            hi[i] = hi[i].max(e[i][1]);
+        }
+    }
+    let half_extents = (hi - lo) / 2.0;
+    let bottom = Vector3::new((lo.x + hi.x) / 2.0, (lo.y + hi.y) / 2.0, lo.z);
+    Body::new(
+        name,
+        Isometry3::translation(bottom.x, bottom.y, bottom.z),
+        Solid::Cuboid { half_extents },
+    )
+    .ok()
 }
 
 /// The robot's flange: above the attached effector, else at the tool point.

@@ -18,6 +18,8 @@ use ontology::skill::{
 };
 use wire::msg::{self, PredicateResult, RelationValue, VisionQuery, vision_query::Query};
 
+use ontology::workstation::ObjectClass;
+
 use crate::spatial::{Relation, SpatialIndex, holds};
 use crate::state::{ConstantValue, Ground, WorldState};
 use crate::vision::{VisionSource, checked};
@@ -411,9 +413,11 @@ impl<'a> PredicateEvaluation<'a> {
             .index
             .targets_of(&reference, expr, self.tol)
             .map_err(|e| format!("{}({reference}): {e}", call.relation))?;
+        // The robot's body is the flange CRCL reports, not something vision detected.
         Ok(found
             .into_iter()
             .filter(|n| self.state.detected.contains(*n))
+            .filter(|n| self.state.class_of(n) != Some(&ObjectClass::Robot))
             .map(str::to_string)
             .collect())
     }

@@ -1,0 +1,185 @@
+//! A cell for BuildKit tests: NIST's Init workstation in sim-cell (instant time), its CRCL
+//! server on a free loopback port, its vision queryable on a loopback Zenoh pair, and a real
+//! SQLite world model in a temp dir.
+
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Duration;
+
+use cell_agent::buildkit::{BuildKitConfig, CellAgent, KitJob, KitOutcome};
+use cell_agent::events::RecordingSink;
+use cell_agent::robot::Robot;
+use cell_agent::vision::{VisionSource, ZenohVision};
+use cell_agent::world_model::WorldModel;
+use ontology::skill::SkillSet;
+use ontology::workstation::Workstation;
+use sim_cell::queryable::VisionQueryable;
+use sim_cell::{FaultPlan, SimCell, SimConfig, TimeScale};
+use wire::msg::{self, VisionQuery, vision_query::Query};
+
+/// Generous: instant-mode commands finish at once; this only stops a hung test.
+pub const TIMEOUT: Duration = Duration::from_secs(30);
+
+/// A NIST instance file.
+pub fn nist_file(name: &str) -> PathBuf {
+    test_peers::nist(&format!("xml/kittingWorkstation/xmlInstanceFiles/{name}"))
+}
+
+/// A NIST workstation.
+pub fn workstation(name: &str) -> Workstation {
+    ontology::workstation::load_file(&nist_file(name)).expect("NIST workstation loads")
+}
+
+/// The cell-geometry corrections to the shipped ISRs (`cell-agent/skills`).
+pub fn cell_geometry() -> String {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("skills/cell-geometry.xml");
+    std::fs::read_to_string(path).expect("cell-geometry document")
+}
+
+/// The shipped skill set with the cell-geometry corrections, plus extra documents.
+pub fn skills(extra: &[&str]) -> SkillSet {
+    let mut set = ontology::skill::shipped().expect("shipped skills");
+    let fixes = ontology::skill::parse_str("cell-geometry.xml", &cell_geometry()).expect("parses");
+    set = set.with(fixes).expect("cell-geometry merges");
+    for text in extra {
+        let doc = ontology::skill::parse_str("test-document.xml", text).expect("document parses");
+        set = set.with(doc).expect("document merges");
+    }
+    set
+}
+
+/// Everything a test holds on to while its agent runs.
+pub struct Rig {
+    pub sim: SimCell,
+    pub agent: CellAgent,
+    pub events: Arc<RecordingSink>,
+    pub _vision: VisionQueryable,
+    pub _sessions: (zenoh::Session, zenoh::Session),
+    pub _dir: tempfile::TempDir,
+}
+
+/// Wait until the vision queryable answers (its declaration propagates asynchronously).
+async fn vision_ready(v: &dyn VisionSource) {
+    for _ in 0..200 {
+        let q = VisionQuery {
+            query: Some(Query::Locate(msg::Locate::default())),
+        };
+        if v.query(q).await.is_ok() {
+            return;
+        }
+        tokio::time::sleep(Duration::from_millis(25)).await;
+    }
+    panic!("the vision queryable never answered");
+}
+
+/// A rig on `init` with these faults, skills and config.
+pub async fn rig(init: &str, faults: FaultPlan, skills: SkillSet, config: BuildKitConfig) -> Rig {
+    let path = nist_file(init);
+    let sim = SimCell::load(
+        &path,
+        SimConfig {
+            time_scale: TimeScale::Instant,
+            faults,
+            ..SimConfig::default()
+        },
+    )
+    .expect("sim loads");
+    let port = test_peers::free_port();
+    let listener = tokio::net::TcpListener::bind(("127.0.0.1", port))
+        .await
+        .expect("bind CRCL");
+    tokio::spawn(sim_cell::server::serve(listener, sim.clone()));
+
+    let zport = test_peers::free_port();
+    let a = zenoh::open(wire::config::loopback(Some(zport), &[]).expect("config"))
+        .await
+        .expect("sim session");
+    let b = zenoh::open(
+        wire::config::loopback(None, &[wire::config::loopback_endpoint(zport)]).expect("config"),
+    )
+    .await
+    .expect("agent session");
+    let keys = wire::FleetKeys::new("buildkit-test").expect("keys");
+    let key = keys.cell_vision("cell-1").expect("key");
+    let served = sim_cell::queryable::serve_vision(&a, &key, sim.vision())
+        .await
+        .expect("vision queryable");
+    let vision = ZenohVision::new(b.clone(), key, Duration::from_secs(5));
+    vision_ready(&vision).await;
+
+    let dir = tempfile::tempdir().expect("temp dir");
+    let url = format!("sqlite://{}", dir.path().join("cell.sqlite").display());
+    let model = WorldModel::open(&url).await.expect("world model");
+    model.create_schema().await.expect("schema");
+    let ws = workstation(init);
+    model.load(&ws).await.expect("load");
+
+    let robot = Robot::connect(&format!("127.0.0.1:{port}"), TIMEOUT)
+        .await
+        .expect("CRCL connects");
+    let events = Arc::new(RecordingSink::default());
+    let agent = CellAgent::new(
+        "cell-1",
+        Arc::new(skills),
+        robot,
+        Box::new(vision),
+        model,
+        ws,
+        events.clone(),
+        config,
+    );
+    Rig {
+        sim,
+        agent,
+        events,
+        _vision: served,
+        _sessions: (a, b),
+        _dir: dir,
+    }
+}
+
+/// The kit job of a goal file, planned by the agent.
+pub fn job(goal: &str) -> KitJob {
+    KitJob {
+        order_id: "order-1".into(),
+        kit_index: 0,
+        goal: workstation(goal),
+        plan: None,
+    }
+}
+
+/// Print what the events say about failures, for a failing test's log.
+pub fn dump_failures(events: &RecordingSink) {
+    for e in events.events() {
+        if !e.failure_reason.is_empty() || e.recovery.is_some() {
+            eprintln!(
+                "step {} {} {:?}: {} {:?}",
+                e.step_index, e.action, e.args, e.failure_reason, e.recovery
+            );
+        }
+    }
+}
+
+/// Assert the kit was built, printing the failures if not.
+pub fn expect_built(outcome: &KitOutcome, events: &RecordingSink) {
+    if !matches!(outcome, KitOutcome::Built { .. }) {
+        dump_failures(events);
+        panic!("kit not built: {outcome:#?}");
+    }
+}
+
+/// The sim's vision answered in process, through the same messages as the queryable.
+pub struct SimVision(pub sim_cell::Vision);
+
+impl VisionSource for SimVision {
+    fn query(
+        &self,
+        q: VisionQuery,
+    ) -> futures::future::BoxFuture<'_, Result<msg::VisionReply, cell_agent::vision::VisionError>>
+    {
+        let reply = sim_cell::queryable::answer(&self.0, &q);
+        Box::pin(async move { Ok(reply) })
+    }
+}
