@@ -36,6 +36,8 @@ enum Command {
     /// Push, list and show skill documents in the fleet's knowledge base.
     #[command(subcommand)]
     Skill(cmd::skill::SkillCommand),
+    /// A live table of every cell: state, kit, action, last verification, skills, alive/lost.
+    Watch(cmd::watch::WatchArgs),
     /// Benchmarks that print their figures beside a baseline.
     #[command(subcommand)]
     Bench(cmd::bench::BenchCommand),
@@ -59,6 +61,7 @@ fn main() -> std::process::ExitCode {
         Command::Cell(c) => cmd::cell::run(c),
         Command::Kb(c) => cmd::kb::run(c),
         Command::Skill(c) => cmd::skill::run(c),
+        Command::Watch(a) => cmd::watch::run(a),
         Command::Bench(c) => cmd::bench::run(c),
     };
     match result {

@@ -1,16 +1,76 @@
-//! `kitfleet kb ...`.
+//! `kitfleet kb serve`: the knowledge-base store on the fleet.
 
-use clap::Subcommand;
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::Context;
+use clap::{Args, Subcommand};
+use kb_store::{KbServer, ServeOptions, Store};
+
+use super::fleet_args::{FleetArgs, runtime};
 
 /// Knowledge-base commands.
 #[derive(Subcommand)]
 pub enum KbCommand {
-    /// Not implemented yet.
-    Serve,
+    /// Serve skills, ontology and plans to the fleet until interrupted.
+    Serve(ServeArgs),
+}
+
+/// Arguments of `kitfleet kb serve`.
+#[derive(Args)]
+pub struct ServeArgs {
+    /// The store: a SQLite file path or `sqlite:` URL, or a `postgres://` URL.
+    #[arg(long, value_name = "URL", default_value = "kitfleet-kb.db")]
+    pub db: String,
+    /// A folder of workstation files to register (goals for plan requests); none by default.
+    #[arg(long, value_name = "DIR")]
+    pub ontology: Option<PathBuf>,
+    /// How long the planner may search for one plan, in seconds.
+    #[arg(long, value_name = "SECS", default_value_t = 120)]
+    pub plan_timeout: u64,
+    /// Which fleet and how to reach it.
+    #[command(flatten)]
+    pub fleet: FleetArgs,
 }
 
 /// Run a `kb` subcommand.
-pub fn run(_cmd: KbCommand) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not implemented yet")
+pub fn run(cmd: KbCommand) -> anyhow::Result<ExitCode> {
+    match cmd {
+        KbCommand::Serve(args) => runtime()?.block_on(serve(args)),
+    }
+}
+
+async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
+    let store = Store::open(&args.db).await?;
+    if let Some(dir) = &args.ontology {
+        let names = kb_store::server::register_dir(&store, dir).await?;
+        eprintln!(
+            "registered {} workstation(s): {}",
+            names.len(),
+            names.join(", ")
+        );
+    }
+    let (keys, session) = args.fleet.open().await?;
+    let options = ServeOptions {
+        plan_timeout: Duration::from_secs(args.plan_timeout),
+    };
+    let server = KbServer::start(session.clone(), keys.clone(), store, options).await?;
+    let current = server.current().await;
+    eprintln!(
+        "kb-store serving fleet {} from {}: {} skill document(s), set {}",
+        keys.fleet(),
+        args.db,
+        current.documents.len(),
+        &current.hash[..12]
+    );
+    tokio::signal::ctrl_c()
+        .await
+        .context("waiting for Ctrl-C")?;
+    server.stop().await;
+    session
+        .close()
+        .await
+        .map_err(|e| anyhow::anyhow!("closing the Zenoh session: {e}"))?;
+    Ok(ExitCode::SUCCESS)
 }

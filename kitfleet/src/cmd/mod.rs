@@ -2,9 +2,11 @@
 
 pub mod bench;
 pub mod cell;
+pub mod fleet_args;
 pub mod kb;
 pub mod ontology;
 pub mod pddl;
 pub mod plan;
 pub mod sim;
 pub mod skill;
+pub mod watch;

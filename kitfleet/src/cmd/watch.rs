@@ -1,0 +1,180 @@
+//! `kitfleet watch`: a live table of every cell, fed only by Zenoh subscriptions to
+//! `cells/*/status` and `cells/*/events` and by the cells' liveliness tokens.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::Args;
+use wire::{FleetKey, FleetKeys, msg};
+use zenoh::sample::{Sample, SampleKind};
+
+use super::fleet_args::{FleetArgs, runtime};
+
+/// Arguments of `kitfleet watch`.
+#[derive(Args)]
+pub struct WatchArgs {
+    /// Print the table only when it changes, without clearing the screen (for logs).
+    #[arg(long)]
+    pub plain: bool,
+    /// Which fleet and how to reach it.
+    #[command(flatten)]
+    pub fleet: FleetArgs,
+}
+
+/// What is known of one cell.
+#[derive(Default)]
+struct Row {
+    status: Option<msg::CellStatus>,
+    last_event: Option<msg::BuildKitEvent>,
+    alive: bool,
+}
+
+/// Run `kitfleet watch` until interrupted.
+pub fn run(args: WatchArgs) -> anyhow::Result<ExitCode> {
+    runtime()?.block_on(watch(args))
+}
+
+fn state_name(s: msg::CellState) -> &'static str {
+    match s {
+        msg::CellState::Unspecified => "?",
+        msg::CellState::Idle => "idle",
+        msg::CellState::Building => "building",
+        msg::CellState::Faulted => "FAULTED",
+        msg::CellState::Blocked => "BLOCKED",
+        msg::CellState::Offline => "offline",
+    }
+}
+
+fn verification(row: &Row) -> String {
+    // A failed event is newer news than the status's summary, which lags by one publication.
+    if let Some(e) = &row.last_event
+        && e.phase() == msg::EventPhase::Failed
+    {
+        return format!("FAIL {}: {}", e.action, e.failure_reason);
+    }
+    match row
+        .status
+        .as_ref()
+        .and_then(|s| s.last_verification.as_ref())
+    {
+        Some(v) if v.passed => format!("ok {}", v.action),
+        Some(v) => format!("FAIL {}: {}", v.action, v.reason),
+        None => "-".into(),
+    }
+}
+
+fn skills(status: &msg::CellStatus) -> String {
+    let versions: Vec<String> = status
+        .skill_versions
+        .iter()
+        .map(|(n, v)| format!("{n}@{v}"))
+        .collect();
+    let hash = &status.skill_set_hash[..status.skill_set_hash.len().min(8)];
+    format!("{hash} {}", versions.join(","))
+}
+
+fn table(rows: &BTreeMap<String, Row>) -> String {
+    let mut out = format!(
+        "{:<12} {:<6} {:<9} {:<22} {:<28} {:<30} SKILLS\n",
+        "CELL", "ALIVE", "STATE", "KIT", "ACTION", "LAST VERIFICATION"
+    );
+    for (cell, row) in rows {
+        let alive = if row.alive { "alive" } else { "LOST" };
+        let (state, kit, action, skill) = match &row.status {
+            Some(s) => (
+                state_name(s.state()).to_string(),
+                if s.kit_design.is_empty() {
+                    "-".to_string()
+                } else {
+                    format!("{} {}#{}", s.kit_design, s.order_id, s.kit_index)
+                },
+                if s.current_action.is_empty() {
+                    "-".to_string()
+                } else {
+                    s.current_action.clone()
+                },
+                skills(s),
+            ),
+            None => ("?".into(), "-".into(), "-".into(), "-".into()),
+        };
+        out.push_str(&format!(
+            "{cell:<12} {alive:<6} {state:<9} {kit:<22} {action:<28} {:<30} {skill}\n",
+            verification(row)
+        ));
+    }
+    out
+}
+
+/// Fold one sample into the rows; true when anything shown may have changed.
+fn apply(keys: &FleetKeys, rows: &mut BTreeMap<String, Row>, sample: &Sample) -> bool {
+    let Ok(key) = keys.parse(sample.key_expr().as_str()) else {
+        return false;
+    };
+    let Some(cell) = key.cell().map(str::to_string) else {
+        return false;
+    };
+    let row = rows.entry(cell).or_default();
+    match key {
+        FleetKey::AliveCell(_) => row.alive = sample.kind() == SampleKind::Put,
+        FleetKey::CellStatus(_) => match msg::decode_payload(sample.payload()) {
+            Ok(s) => row.status = Some(s),
+            Err(e) => tracing::warn!("{e}"),
+        },
+        FleetKey::CellEvents(_) => match msg::decode_payload(sample.payload()) {
+            Ok(e) => row.last_event = Some(e),
+            Err(e) => tracing::warn!("{e}"),
+        },
+        _ => return false,
+    }
+    true
+}
+
+async fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
+    let (keys, session) = args.fleet.open().await?;
+    let zerr = |what: String| move |e: zenoh::Error| anyhow::anyhow!("{what}: {e}");
+    let status = session
+        .declare_subscriber(keys.cells_status())
+        .await
+        .map_err(zerr(keys.cells_status()))?;
+    let events = session
+        .declare_subscriber(keys.cells_events())
+        .await
+        .map_err(zerr(keys.cells_events()))?;
+    let alive = session
+        .liveliness()
+        .declare_subscriber(keys.alive_cells())
+        .history(true)
+        .await
+        .map_err(zerr(keys.alive_cells()))?;
+    let mut rows: BTreeMap<String, Row> = BTreeMap::new();
+    let mut tick = tokio::time::interval(Duration::from_millis(250));
+    let mut dirty = true;
+    loop {
+        tokio::select! {
+            s = status.recv_async() => if let Ok(s) = s { dirty |= apply(&keys, &mut rows, &s) },
+            s = events.recv_async() => if let Ok(s) = s { dirty |= apply(&keys, &mut rows, &s) },
+            s = alive.recv_async() => if let Ok(s) = s { dirty |= apply(&keys, &mut rows, &s) },
+            _ = tick.tick() => {
+                if dirty {
+                    let text = table(&rows);
+                    let mut out = std::io::stdout().lock();
+                    if !args.plain {
+                        // Clear the screen and home the cursor.
+                        write!(out, "\x1b[2J\x1b[H")?;
+                    }
+                    write!(out, "fleet {}: {} cell(s)\n{text}", keys.fleet(), rows.len())?;
+                    out.flush()?;
+                    dirty = false;
+                }
+            }
+            _ = tokio::signal::ctrl_c() => break,
+        }
+    }
+    session
+        .close()
+        .await
+        .map_err(|e| anyhow::anyhow!("closing the Zenoh session: {e}"))?;
+    Ok(ExitCode::SUCCESS)
+}
