@@ -97,17 +97,16 @@ fn guarded_contact_finds_only_the_held_part_and_prunes() {
 }
 
 #[test]
-fn shipped_in_contact_with_also_counts_the_neighbouring_part() {
-    // The shipped document writes In-Contact-With as the bare EC xy ∨ EC xz ∨ EC yz. The cup
-    // on part_a_1 and part_a_2, 20 cm away along y, have touching x-z shadows, so the bare
-    // form returns both and MatchSKU would see two objects. Pinned here so that the
-    // document's fix (the guarded form above) shows up as a deliberate change.
+fn shipped_in_contact_with_counts_only_the_touching_part() {
+    // The cup on part_a_1 and part_a_2, 20 cm away along y, have touching x-z shadows; the
+    // shipped In-Contact-With also requires no plane to be DC, so only part_a_1 is in contact
+    // and MatchSKU sees exactly one object (Figure 10).
     let index = SpatialIndex::build(tray_with_gripper()).expect("index");
-    let bare = shipped("In-Contact-With");
+    let shipped_form = shipped("In-Contact-With");
     assert_eq!(
-        index.targets_of("part_gripper", &bare, TOL).unwrap(),
-        ["part_a_1", "part_a_2"]
+        index.targets_of("part_gripper", &shipped_form, TOL).unwrap(),
+        ["part_a_1"]
     );
     let gripper = index.body("part_gripper").unwrap();
-    assert!(!reach(&bare, &gripper.extents(), TOL).is_bounded());
+    assert!(reach(&shipped_form, &gripper.extents(), TOL).is_bounded());
 }

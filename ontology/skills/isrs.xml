@@ -7,11 +7,23 @@
   <MeasurableRelation name="In-Contact-With">
     <Parameter name="RelationInContactWithP1" type="SolidObject"/>
     <TargetParameter name="RelationInContactWithP2" type="SolidObject"/>
-    <Or>
-      <RCC8 relation="EC" plane="xy"/>
-      <RCC8 relation="EC" plane="xz"/>
-      <RCC8 relation="EC" plane="yz"/>
-    </Or>
+    <!-- Section 4.1.1's x-EC or y-EC or z-EC, read on the planes. A plane projection drops one
+         axis, so objects apart along that axis can still touch on it: contact also needs the
+         regions to meet on every plane (no plane DC). -->
+    <And>
+      <Or>
+        <RCC8 relation="EC" plane="xy"/>
+        <RCC8 relation="EC" plane="xz"/>
+        <RCC8 relation="EC" plane="yz"/>
+      </Or>
+      <Not>
+        <Or>
+          <RCC8 relation="DC" plane="xy"/>
+          <RCC8 relation="DC" plane="xz"/>
+          <RCC8 relation="DC" plane="yz"/>
+        </Or>
+      </Not>
+    </And>
   </MeasurableRelation>
 
   <!-- soap.owl Contained_In: a proper part on every plane. -->
