@@ -167,12 +167,16 @@ impl<'a> Parser<'a> {
 
     /// Fail if `req` is not supported: used where the file needs it.
     fn needs_unsupported(&self, req: &str, pos: Pos) -> PlanError {
+        let detail = match self.declared_unsupported.iter().find(|(n, _)| n == req) {
+            Some((_, at)) => format!(" (declared at line {}, used here)", at.line),
+            None => " (used here)".to_string(),
+        };
         PlanError::Unsupported {
             file: self.label.to_string(),
             line: pos.line,
             col: pos.col,
             name: req.to_string(),
-            detail: String::new(),
+            detail,
         }
     }
 

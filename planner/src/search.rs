@@ -423,14 +423,11 @@ fn gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
         };
         stats.expanded += 1;
         if est.h < best {
-            if std::env::var_os("PLANNER_TRACE").is_some() {
-                eprintln!(
-                    "h={} after {} expansions, g={}",
-                    est.h,
-                    stats.expanded,
-                    extract_macro(&parent, &macros, n_actions, id).len()
-                );
-            }
+            tracing::debug!(
+                h = est.h,
+                expanded = stats.expanded,
+                "new best heuristic value"
+            );
             best = est.h;
             boost += 1000;
         }

@@ -84,6 +84,7 @@ pub fn run_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
         let opts = SearchOptions {
             optimal: args.optimal,
             timeout,
+            lookahead: args.lookahead,
             ..Default::default()
         };
         let (outcome, stats) = planner::solve_with_stats(&domain, &problem, &opts)?;

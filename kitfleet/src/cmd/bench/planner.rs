@@ -172,10 +172,11 @@ pub fn run(args: PlannerBenchArgs) -> anyhow::Result<ExitCode> {
                     "{n:>6} {name:>8} {who:>14} {:>9.3} {len:>7} {:>9.1}  {}",
                     r.wall, r.rss_mib, r.status
                 );
-                if who == "kitfleet" {
-                    ours_worst = ours_worst.max(r.wall);
-                } else if r.length.is_some() {
-                    best_peer = best_peer.min(r.wall);
+                match who {
+                    "kitfleet" => ours_worst = ours_worst.max(r.wall),
+                    "kitfleet-la" => {}
+                    _ if r.length.is_some() => best_peer = best_peer.min(r.wall),
+                    _ => {}
                 }
             }
         }
