@@ -102,8 +102,9 @@ impl WorldModel {
                 .await
                 .map_err(self.db())?;
         }
+        let tables = ontology::sql::tables();
         for row in ontology::sql::rows(ws) {
-            insert(&mut tx, &row).await.map_err(self.db())?;
+            insert(&mut tx, &tables, &row).await.map_err(self.db())?;
         }
         tx.commit().await.map_err(self.db())
     }
@@ -143,7 +144,20 @@ impl WorldModel {
     }
 }
 
-async fn insert(tx: &mut sqlx::Transaction<'_, sqlx::Any>, row: &Row) -> Result<(), sqlx::Error> {
+/// Insert one row. A NULL is bound with its column's type: PostgreSQL refuses a text NULL for a
+/// double precision column.
+async fn insert(
+    tx: &mut sqlx::Transaction<'_, sqlx::Any>,
+    tables: &[Table],
+    row: &Row,
+) -> Result<(), sqlx::Error> {
+    let column_type = |name: &str| {
+        tables
+            .iter()
+            .find(|t| t.name == row.table)
+            .and_then(|t| t.columns.iter().find(|c| c.name == name))
+            .map_or(ColumnType::Text, |c| c.ty)
+    };
     let names: Vec<String> = row
         .columns
         .iter()
@@ -157,9 +171,13 @@ async fn insert(tx: &mut sqlx::Transaction<'_, sqlx::Any>, row: &Row) -> Result<
         marks.join(", ")
     );
     let mut q = sqlx::query(AssertSqlSafe(sql));
-    for (_, v) in &row.columns {
+    for (name, v) in &row.columns {
         q = match v {
-            SqlValue::Null => q.bind(Option::<String>::None),
+            SqlValue::Null => match column_type(name) {
+                ColumnType::Text => q.bind(Option::<String>::None),
+                ColumnType::Real => q.bind(Option::<f64>::None),
+                ColumnType::Integer => q.bind(Option::<i64>::None),
+            },
             SqlValue::Integer(i) => q.bind(*i),
             SqlValue::Real(r) => q.bind(*r),
             SqlValue::Text(t) => q.bind(t.clone()),
