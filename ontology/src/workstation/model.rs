@@ -269,9 +269,11 @@ impl Workstation {
     /// The shape of an object: its own, else its SKU's.
     pub fn shape_of(&self, object: &str) -> Option<&Shape> {
         let o = self.objects.get(object)?;
-        o.shape
-            .as_ref()
-            .or_else(|| o.sku.as_ref().and_then(|s| self.skus.get(s)?.shape.as_ref()))
+        o.shape.as_ref().or_else(|| {
+            o.sku
+                .as_ref()
+                .and_then(|s| self.skus.get(s)?.shape.as_ref())
+        })
     }
 
     /// End effectors able to handle a SKU.
