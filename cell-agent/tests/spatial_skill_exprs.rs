@@ -104,7 +104,9 @@ fn shipped_in_contact_with_counts_only_the_touching_part() {
     let index = SpatialIndex::build(tray_with_gripper()).expect("index");
     let shipped_form = shipped("In-Contact-With");
     assert_eq!(
-        index.targets_of("part_gripper", &shipped_form, TOL).unwrap(),
+        index
+            .targets_of("part_gripper", &shipped_form, TOL)
+            .unwrap(),
         ["part_a_1"]
     );
     let gripper = index.body("part_gripper").unwrap();

@@ -5,7 +5,8 @@ use cell_agent::world_model::WorldModel;
 use ontology::workstation::Workstation;
 
 fn init1() -> Workstation {
-    let path = test_peers::nist("xml/kittingWorkstation/xmlInstanceFiles/kittingInstancesInit1.xml");
+    let path =
+        test_peers::nist("xml/kittingWorkstation/xmlInstanceFiles/kittingInstancesInit1.xml");
     ontology::workstation::load_file(&path).expect("NIST Init1 loads")
 }
 

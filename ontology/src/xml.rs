@@ -185,15 +185,21 @@ pub fn parse(file: &str, text: &str) -> Result<Document, XmlError> {
                 let s = t
                     .xml10_content()
                     .map_err(|e| err(before, format!("bad text encoding: {e}")))?;
-                push_text(&mut stack, &s, || err(before, "text outside the root element".into()))?;
+                push_text(&mut stack, &s, || {
+                    err(before, "text outside the root element".into())
+                })?;
             }
             Event::CData(c) => {
                 let s = String::from_utf8_lossy(&c.into_inner()).into_owned();
-                push_text(&mut stack, &s, || err(before, "text outside the root element".into()))?;
+                push_text(&mut stack, &s, || {
+                    err(before, "text outside the root element".into())
+                })?;
             }
             Event::GeneralRef(r) => {
                 let s = resolve_ref(&r).map_err(|m| err(before, m))?;
-                push_text(&mut stack, &s, || err(before, "text outside the root element".into()))?;
+                push_text(&mut stack, &s, || {
+                    err(before, "text outside the root element".into())
+                })?;
             }
             Event::Eof => break,
             Event::Comment(_) | Event::Decl(_) | Event::PI(_) | Event::DocType(_) => {}
@@ -305,7 +311,11 @@ mod tests {
 
     #[test]
     fn positions_point_at_tags() {
-        let doc = parse("t.xml", "<?xml version=\"1.0\"?>\n<a x=\"1\">\n  <b>hi &amp; bye</b>\n</a>").unwrap();
+        let doc = parse(
+            "t.xml",
+            "<?xml version=\"1.0\"?>\n<a x=\"1\">\n  <b>hi &amp; bye</b>\n</a>",
+        )
+        .unwrap();
         assert_eq!(doc.root.name, "a");
         assert_eq!(doc.root.pos, Pos { line: 2, col: 1 });
         let b = doc.root.child("b").unwrap();

@@ -45,7 +45,10 @@ pub fn crcl_dir() -> PathBuf {
 /// Python's site-packages directory, where the pip-installed planners live.
 pub fn site_packages() -> PathBuf {
     let out = Command::new("python3")
-        .args(["-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"])
+        .args([
+            "-c",
+            "import sysconfig; print(sysconfig.get_paths()['purelib'])",
+        ])
         .output()
         .expect("python3 is on every kitfleet machine");
     PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
@@ -86,7 +89,10 @@ pub fn enhsp_jar() -> PathBuf {
 
 /// `xmllint` (Debian `libxml2-utils`).
 pub fn xmllint() -> PathBuf {
-    require(PathBuf::from("/usr/bin/xmllint"), "apt-get install libxml2-utils")
+    require(
+        PathBuf::from("/usr/bin/xmllint"),
+        "apt-get install libxml2-utils",
+    )
 }
 
 /// Run VAL on a domain, problem and plan; `Ok` with VAL's output when it accepts the plan.
