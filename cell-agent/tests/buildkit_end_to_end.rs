@@ -56,7 +56,7 @@ async fn builds_a2b1c1_from_init1_goal1() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "not yet: with two kits, place-part of kit_2 fails part-has-physicalLocation-refObject-kit"]
+#[ignore = "not yet: NIST's kit_design_a3b6c4 (Init2/Goal2) puts 9 of its 13 slots outside the 0.5 x 0.4 m kit tray of its own KitTraySku (e.g. b_6 at (0.152, -0.306)); sim-cell places parts at the design's slots, so place-part's effect part-has-physicalLocation-refObject-kit is correctly refused (xy DC from kit_2). Goal2's own part poses fit the tray; the design data needs correcting, not the agent"]
 async fn builds_from_init2_goal2() {
     build(
         "kittingInstancesInit2.xml",
@@ -64,4 +64,42 @@ async fn builds_from_init2_goal2() {
         FaultPlan::default(),
     )
     .await;
+}
+
+/// A failed predicate says why: Init2/Goal2's out-of-tray slots make place-part's effect
+/// fail, and every failure names the relations measured (RCC-8 per plane), never nothing.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_failed_effect_names_what_was_measured() {
+    let mut rig = rig(
+        "kittingInstancesInit2.xml",
+        FaultPlan::default(),
+        skills(&[]),
+        BuildKitConfig::default(),
+    )
+    .await;
+    let outcome = rig.agent.build_kit(&job("kittingInstancesGoal2.xml")).await;
+    let KitOutcome::Failed {
+        predicate, reason, ..
+    } = &outcome
+    else {
+        panic!("expected the out-of-tray slots to fail: {outcome:#?}");
+    };
+    assert!(
+        predicate.contains("part-has-physicalLocation-refObject-kit"),
+        "{predicate}"
+    );
+    assert!(
+        reason.contains("Contained-In") && reason.contains("x-y-"),
+        "{reason}"
+    );
+    let events = rig.events.events();
+    let failed: Vec<_> = events
+        .iter()
+        .flat_map(|e| e.predicates.iter())
+        .filter(|p| !p.holds)
+        .collect();
+    assert!(!failed.is_empty());
+    for p in failed {
+        assert!(!p.reason.is_empty(), "{p:#?}");
+    }
 }

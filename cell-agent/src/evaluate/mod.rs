@@ -207,15 +207,22 @@ impl<'a> PredicateEvaluation<'a> {
                 }
                 Definition::And(all) => {
                     let mut out = Verdict::yes("");
+                    let mut reasons = Vec::new();
                     for d in all {
                         let v = self.definition(name, args, d, env).await;
                         out.relations.extend(v.relations);
                         if !v.holds {
                             out.holds = false;
                             out.reason = v.reason;
-                            break;
+                            return out;
                         }
+                        reasons.push(v.reason);
                     }
+                    out.reason = if reasons.is_empty() {
+                        "an empty conjunction holds".to_string()
+                    } else {
+                        reasons.join("; ")
+                    };
                     out
                 }
                 Definition::Or(any) => {
@@ -329,8 +336,11 @@ impl<'a> PredicateEvaluation<'a> {
         })
     }
 
+    /// An AND or OR join. The verdict always says why: the operand that decided it, or,
+    /// when every operand agreed (all held for AND, none for OR), what each one measured.
     async fn bool_join(&self, all: bool, operands: &[RelationCall], env: &Env) -> Verdict {
         let mut relations = Vec::new();
+        let mut reasons = Vec::new();
         for op in operands {
             let v = self.call(op, env).await;
             relations.extend(v.relations);
@@ -341,10 +351,17 @@ impl<'a> PredicateEvaluation<'a> {
                     relations,
                 };
             }
+            reasons.push(format!("{}: {}", op.relation, v.reason));
         }
+        let reason = match (all, reasons.is_empty()) {
+            (true, true) => "an AND join without operands holds".to_string(),
+            (false, true) => "an OR join without operands does not hold".to_string(),
+            (true, false) => format!("every operand holds ({})", reasons.join("; ")),
+            (false, false) => format!("no operand holds ({})", reasons.join("; ")),
+        };
         Verdict {
             holds: all,
-            reason: String::new(),
+            reason,
             relations,
         }
     }
@@ -488,9 +505,17 @@ impl<'a> PredicateEvaluation<'a> {
         match reply {
             Ok(r) => {
                 let c = r.check.unwrap_or_default();
+                let reason = if c.detail.is_empty() {
+                    format!(
+                        "vision's check {}",
+                        if c.passed { "passed" } else { "failed" }
+                    )
+                } else {
+                    c.detail
+                };
                 Verdict {
                     holds: c.passed != invert,
-                    reason: c.detail,
+                    reason,
                     relations: vec![],
                 }
             }
