@@ -847,6 +847,21 @@ fn substitute_missing_parts(state: &WorldState, problem: &mut Problem) {
 /// SKUs the goal needs more parts of than the cell has: goal parts neither seen nor replaced.
 fn missing_skus(state: &WorldState, problem: &Problem) -> BTreeMap<String, usize> {
     let mut out = BTreeMap::new();
+    // What the goal's kits hold, against the usable parts of each SKU sensing sees.
+    for (sku, need) in &state.needed {
+        let have = state
+            .detected
+            .iter()
+            .filter(|n| state.class_of(n) == Some(&ObjectClass::Part))
+            .filter(|n| !state.rejected.contains(*n))
+            .filter(|n| state.seen_skus.get(*n) == Some(sku))
+            .count();
+        if have < *need {
+            out.insert(sku.clone(), need - have);
+        }
+    }
+    // Parts the PDDL goal names itself that are gone.
+    let mut named: BTreeMap<String, usize> = BTreeMap::new();
     for o in plan::goal_objects(problem) {
         if state.class_of(&o) != Some(&ObjectClass::Part) {
             continue;
@@ -858,8 +873,12 @@ fn missing_skus(state: &WorldState, problem: &Problem) -> BTreeMap<String, usize
                 .get(&o)
                 .and_then(|x| x.sku.clone())
                 .unwrap_or_default();
-            *out.entry(sku).or_insert(0) += 1;
+            *named.entry(sku).or_insert(0) += 1;
         }
+    }
+    for (sku, n) in named {
+        let e = out.entry(sku).or_insert(0);
+        *e = (*e).max(n);
     }
     out
 }

@@ -98,6 +98,9 @@ pub struct WorldState {
     pub rejected: BTreeSet<String>,
     /// The time of the latest observation.
     pub observed_at: f64,
+    /// Parts of each SKU the goal puts in the objects its goal names (a kit's contents, as
+    /// the goal workstation locates them), whatever form the PDDL goal takes.
+    pub needed: BTreeMap<String, usize>,
 }
 
 impl WorldState {
@@ -127,6 +130,7 @@ impl WorldState {
             .map(|(a, v)| ((a.name.clone(), a.args.clone()), *v))
             .collect();
         WorldState {
+            needed: goal.map_or_else(BTreeMap::new, |g| needed_parts(g, problem)),
             occupies: occupied_bodies(&workstation, goal),
             objects: problem.objects.iter().cloned().collect(),
             workstation,
@@ -198,6 +202,36 @@ impl WorldState {
             }
         }
     }
+}
+
+/// The SKU counts of the parts the goal workstation locates in an object its PDDL goal
+/// names (or in one located in such an object).
+fn needed_parts(goal: &Workstation, problem: &Problem) -> BTreeMap<String, usize> {
+    let named: BTreeSet<String> = crate::plan::goal_objects(problem);
+    let within = |name: &str| {
+        let mut at = goal.objects.get(name).and_then(|o| o.primary.as_ref());
+        for _ in 0..goal.objects.len() {
+            let Some(l) = at else { return false };
+            if named.contains(&l.ref_object) {
+                return true;
+            }
+            at = goal
+                .objects
+                .get(&l.ref_object)
+                .and_then(|o| o.primary.as_ref());
+        }
+        false
+    };
+    let mut out = BTreeMap::new();
+    for o in goal.objects.values() {
+        if o.class != ObjectClass::Part || !within(&o.name) {
+            continue;
+        }
+        if let Some(sku) = &o.sku {
+            *out.entry(sku.clone()).or_insert(0) += 1;
+        }
+    }
+    out
 }
 
 /// Composite objects have no shape of their own. One built on a container occupies it: a

@@ -85,7 +85,6 @@ async fn moved_trays_and_parts_are_found_by_late_binding() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "not yet: the missing SKU is not reported before the replan fails"]
 async fn too_few_parts_block_the_kit_with_the_missing_sku() {
     let faults = FaultPlan {
         remove_parts: vec![Removal {
@@ -103,7 +102,7 @@ async fn too_few_parts_block_the_kit_with_the_missing_sku() {
     assert_eq!(
         missing.get("stock_keeping_unit_part_b"),
         Some(&1),
-        "{missing:?}"
+        "{outcome:#?}"
     );
 }
 
