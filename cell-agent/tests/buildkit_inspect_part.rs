@@ -12,7 +12,7 @@ use sim_cell::FaultPlan;
 use wire::msg::EventPhase;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "not yet: plan runs until locate-slot finds no free slot after a replan"]
+#[ignore = "not yet: with inspect-part pushed, build_kit returns Built with zero steps (the initial plan from the sensed state is empty, so the sensed goal already holds) and report.complete() passes, apparently vacuously; the old locate-slot symptom no longer shows"]
 async fn a_pushed_inspect_part_document_is_planned_executed_and_verified() {
     let mut rig = rig(
         "kittingInstancesInit1.xml",
