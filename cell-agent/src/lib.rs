@@ -4,6 +4,7 @@ pub mod buildkit;
 pub mod evaluate;
 pub mod events;
 pub mod execute;
+pub mod fleet;
 pub mod plan;
 pub mod robot;
 pub mod spatial;
