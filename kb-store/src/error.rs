@@ -3,28 +3,9 @@
 /// A store error.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
-    /// The URL names no supported database.
-    #[error("unsupported database URL {url:?}: use sqlite:PATH, a file path, or postgres://")]
-    UnsupportedUrl {
-        /// The URL given.
-        url: String,
-    },
-    /// Could not connect.
-    #[error("opening {url}: {source}")]
-    Open {
-        /// The URL, without password.
-        url: String,
-        /// The driver's error.
-        source: sqlx::Error,
-    },
-    /// A migration failed.
-    #[error("migrating {url}: {source}")]
-    Migrate {
-        /// The URL, without password.
-        url: String,
-        /// The migrator's error.
-        source: sqlx::migrate::MigrateError,
-    },
+    /// The database could not be opened or migrated.
+    #[error(transparent)]
+    Open(#[from] sql_store::OpenError),
     /// A query failed.
     #[error("{what}: {source}")]
     Query {

@@ -5,29 +5,19 @@
 //! `BIGINT`), so one migration (`migrations/0001_kb.sql`) serves both dialects. Versions are
 //! append-only: a push adds rows, nothing is ever rewritten, so every version stays showable.
 
-use std::time::{SystemTime, UNIX_EPOCH};
-
-use sqlx::any::{AnyPoolOptions, AnyRow};
+use sqlx::any::AnyRow;
 use sqlx::migrate::{Migration, MigrationType, Migrator};
 use sqlx::{AnyPool, Row, SqlSafeStr};
 use wire::msg;
 
 use crate::error::StoreError;
+pub use sql_store::{Dialect, now_ms};
 
 type Result<T> = std::result::Result<T, StoreError>;
 
 fn query_err(what: impl Into<String>) -> impl FnOnce(sqlx::Error) -> StoreError {
     let what = what.into();
     move |source| StoreError::Query { what, source }
-}
-
-/// Which SQL dialect a URL selects.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Dialect {
-    /// A SQLite file, created if missing.
-    Sqlite,
-    /// A PostgreSQL server.
-    Postgres,
 }
 
 /// One stored version of one skill document.
@@ -89,40 +79,7 @@ pub struct Store {
     dialect: Dialect,
 }
 
-/// `sqlite:` URLs and bare paths are SQLite (the file is created), `postgres://` is PostgreSQL.
-fn normalise(url: &str) -> Result<(String, Dialect)> {
-    if url.starts_with("postgres://") || url.starts_with("postgresql://") {
-        return Ok((url.to_string(), Dialect::Postgres));
-    }
-    let sqlite = if url.starts_with("sqlite:") {
-        url.to_string()
-    } else if url.contains("://") {
-        return Err(StoreError::UnsupportedUrl {
-            url: url.to_string(),
-        });
-    } else {
-        format!("sqlite://{url}")
-    };
-    if sqlite.contains("mode=") {
-        return Ok((sqlite, Dialect::Sqlite));
-    }
-    let sep = if sqlite.contains('?') { '&' } else { '?' };
-    Ok((format!("{sqlite}{sep}mode=rwc"), Dialect::Sqlite))
-}
-
-/// The URL with any password replaced, for error messages.
-fn redacted(url: &str) -> String {
-    match (url.find("://"), url.rfind('@')) {
-        (Some(scheme), Some(at)) if at > scheme => {
-            let userinfo = &url[scheme + 3..at];
-            let user = userinfo.split(':').next().unwrap_or("");
-            format!("{}{user}:***{}", &url[..scheme + 3], &url[at..])
-        }
-        _ => url.to_string(),
-    }
-}
-
-fn migrator() -> Migrator {
+fn migrator(_: Dialect) -> Migrator {
     Migrator::with_migrations(vec![Migration::new(
         1,
         "kb".into(),
@@ -130,13 +87,6 @@ fn migrator() -> Migrator {
         include_str!("../migrations/0001_kb.sql").into_sql_str(),
         false,
     )])
-}
-
-/// Now, in Unix milliseconds.
-pub fn now_ms() -> i64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| i64::try_from(d.as_millis()).unwrap_or(i64::MAX))
 }
 
 fn to_u64(v: i64, table: &'static str, column: &str) -> Result<u64> {
@@ -195,29 +145,8 @@ const SKILL_COLUMNS: &str = "name, version, content_hash, xml, origin, pushed_ms
 impl Store {
     /// Open (creating if needed) and migrate the store at `url`.
     pub async fn open(url: &str) -> Result<Store> {
-        sqlx::any::install_default_drivers();
-        let (url, dialect) = normalise(url)?;
-        // One SQLite connection serialises writers instead of failing them with SQLITE_BUSY;
-        // pushes are serialised by the server anyway.
-        let connections = match dialect {
-            Dialect::Sqlite => 1,
-            Dialect::Postgres => 4,
-        };
-        let pool = AnyPoolOptions::new()
-            .max_connections(connections)
-            .connect(&url)
-            .await
-            .map_err(|source| StoreError::Open {
-                url: redacted(&url),
-                source,
-            })?;
-        migrator()
-            .run(&pool)
-            .await
-            .map_err(|source| StoreError::Migrate {
-                url: redacted(&url),
-                source,
-            })?;
+        // One migration serves both dialects (portable SQL).
+        let (pool, dialect) = sql_store::open(url, migrator).await?;
         Ok(Store { pool, dialect })
     }
 
@@ -451,15 +380,6 @@ impl Store {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn urls_select_the_dialect() {
-        assert_eq!(normalise("kb.db").unwrap().1, Dialect::Sqlite);
-        assert_eq!(normalise("kb.db").unwrap().0, "sqlite://kb.db?mode=rwc");
-        assert_eq!(normalise("postgres://u@h/db").unwrap().1, Dialect::Postgres);
-        assert!(normalise("mysql://h/db").is_err());
-        assert_eq!(redacted("postgres://u:pw@h/db"), "postgres://u:***@h/db");
-    }
 
     #[test]
     fn members_and_steps_round_trip() {

@@ -15,36 +15,16 @@
 
 use crate::assign::Change;
 use crate::order::{CellId, Kit, KitId, KitState, Order, OrderId, OrderRequest, Priority};
-use sqlx::any::{AnyPoolOptions, AnyRow};
+use sqlx::any::AnyRow;
 use sqlx::migrate::{Migration, MigrationType, Migrator};
 use sqlx::{AnyPool, Row, SqlSafeStr};
-use std::time::{SystemTime, UNIX_EPOCH};
 
 /// A store error, with what was being done.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
-    /// The URL names no supported database.
-    #[error("unsupported database URL {url:?}: use sqlite:PATH, a file path, or postgres://")]
-    UnsupportedUrl {
-        /// The URL given.
-        url: String,
-    },
-    /// Could not connect.
-    #[error("opening {url}: {source}")]
-    Open {
-        /// The URL, without password.
-        url: String,
-        /// The driver's error.
-        source: sqlx::Error,
-    },
-    /// A migration failed.
-    #[error("migrating {url}: {source}")]
-    Migrate {
-        /// The URL, without password.
-        url: String,
-        /// The migrator's error.
-        source: sqlx::migrate::MigrateError,
-    },
+    /// The database could not be opened or migrated.
+    #[error(transparent)]
+    Open(#[from] sql_store::OpenError),
     /// A query failed.
     #[error("{what}: {source}")]
     Query {
@@ -87,14 +67,7 @@ fn query_err(what: impl Into<String>) -> impl FnOnce(sqlx::Error) -> StoreError 
     move |source| StoreError::Query { what, source }
 }
 
-/// Which SQL dialect a URL selects.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Dialect {
-    /// A SQLite file, created if missing.
-    Sqlite,
-    /// A PostgreSQL server.
-    Postgres,
-}
+pub use sql_store::Dialect;
 
 /// Result of [`Store::submit`].
 #[derive(Clone, Debug, PartialEq)]
@@ -147,41 +120,6 @@ pub struct Store {
     dialect: Dialect,
 }
 
-/// `sqlite:` URLs and bare paths are SQLite (the file is created), `postgres://` is PostgreSQL.
-fn normalise(url: &str) -> Result<(String, Dialect)> {
-    if url.starts_with("postgres://") || url.starts_with("postgresql://") {
-        return Ok((url.to_string(), Dialect::Postgres));
-    }
-    let sqlite = if url.starts_with("sqlite:") {
-        url.to_string()
-    } else if url.contains("://") {
-        return Err(StoreError::UnsupportedUrl {
-            url: url.to_string(),
-        });
-    } else {
-        format!("sqlite://{url}")
-    };
-    let sep = if sqlite.contains('?') { '&' } else { '?' };
-    let sqlite = if sqlite.contains("mode=") {
-        sqlite
-    } else {
-        format!("{sqlite}{sep}mode=rwc")
-    };
-    Ok((sqlite, Dialect::Sqlite))
-}
-
-/// The URL with any password replaced, for error messages.
-fn redacted(url: &str) -> String {
-    match (url.find("://"), url.rfind('@')) {
-        (Some(scheme), Some(at)) if at > scheme => {
-            let userinfo = &url[scheme + 3..at];
-            let user = userinfo.split(':').next().unwrap_or("");
-            format!("{}{user}:***{}", &url[..scheme + 3], &url[at..])
-        }
-        _ => url.to_string(),
-    }
-}
-
 fn migrator(dialect: Dialect) -> Migrator {
     let sql = match dialect {
         Dialect::Sqlite => include_str!("../migrations/sqlite/0001_orders.sql"),
@@ -196,38 +134,12 @@ fn migrator(dialect: Dialect) -> Migrator {
     )])
 }
 
-fn now_ms() -> i64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| i64::try_from(d.as_millis()).unwrap_or(i64::MAX))
-}
+use sql_store::now_ms;
 
 impl Store {
     /// Open (creating if needed) and migrate the store at `url`.
     pub async fn open(url: &str) -> Result<Store> {
-        sqlx::any::install_default_drivers();
-        let (url, dialect) = normalise(url)?;
-        // One SQLite connection serialises writers instead of failing them with SQLITE_BUSY;
-        // the orchestrator is the only writer, so nothing waits long.
-        let connections = match dialect {
-            Dialect::Sqlite => 1,
-            Dialect::Postgres => 4,
-        };
-        let pool = AnyPoolOptions::new()
-            .max_connections(connections)
-            .connect(&url)
-            .await
-            .map_err(|source| StoreError::Open {
-                url: redacted(&url),
-                source,
-            })?;
-        migrator(dialect)
-            .run(&pool)
-            .await
-            .map_err(|source| StoreError::Migrate {
-                url: redacted(&url),
-                source,
-            })?;
+        let (pool, dialect) = sql_store::open(url, migrator).await?;
         Ok(Store { pool, dialect })
     }
 
