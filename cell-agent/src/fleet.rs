@@ -11,10 +11,10 @@
 //! kb-store accepted arrive (the feed validates each merged set), so a rejected push never
 //! changes what the cell runs.
 
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::Arc;
 
 use kb_store::{SkillFeed, VersionedSet, feed};
-use tokio::sync::{mpsc, watch};
+use tokio::sync::{mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
 use wire::msg::{self, BuildKitEvent, CellStatus};
 use wire::{FleetKeys, KeyError, WireError};
@@ -43,7 +43,7 @@ pub enum FleetError {
 pub struct FleetLink {
     cell: String,
     status: Arc<StatusPublisher>,
-    events: mpsc::UnboundedSender<BuildKitEvent>,
+    events: mpsc::UnboundedSender<Outgoing>,
     applied: watch::Receiver<Option<Arc<VersionedSet>>>,
     tasks: Vec<JoinHandle<()>>,
     token: Option<LivelinessToken>,
@@ -60,44 +60,47 @@ impl Drop for FleetLink {
 /// The status publisher and the last status, refreshed with the applied skill versions.
 struct StatusPublisher {
     publisher: Publisher<'static>,
-    last: Mutex<CellStatus>,
+    /// Held across the put, so a refresh never publishes a status older than the last one.
+    last: tokio::sync::Mutex<CellStatus>,
 }
 
 impl StatusPublisher {
     /// Publish `status` (cell name, skills and time filled in) and remember it.
     async fn publish(
         &self,
-        mut status: CellStatus,
+        status: CellStatus,
         set: Option<&VersionedSet>,
     ) -> Result<(), WireError> {
-        status.cell = self.cell_name();
+        let mut last = self.last.lock().await;
+        let cell = last.cell.clone();
+        *last = status;
+        self.put(&mut last, cell, set).await
+    }
+
+    /// Publish the last status again with `set`'s skill versions.
+    async fn refresh(&self, set: &VersionedSet) -> Result<(), WireError> {
+        let mut last = self.last.lock().await;
+        let cell = last.cell.clone();
+        self.put(&mut last, cell, Some(set)).await
+    }
+
+    async fn put(
+        &self,
+        status: &mut CellStatus,
+        cell: String,
+        set: Option<&VersionedSet>,
+    ) -> Result<(), WireError> {
+        status.cell = cell;
         if let Some(set) = set {
             status.skill_versions = set.versions().into_iter().collect();
             status.skill_set_hash = set.hash.clone();
         }
         status.updated_at_ms = kb_store::store::now_ms();
-        let bytes = msg::encode(&status);
-        *self.last.lock().unwrap_or_else(PoisonError::into_inner) = status;
         let key = self.publisher.key_expr().to_string();
         self.publisher
-            .put(bytes)
+            .put(msg::encode(&*status))
             .await
             .map_err(|e| WireError::zenoh(format!("put on {key}"), e))
-    }
-
-    fn cell_name(&self) -> String {
-        self.last
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .cell
-            .clone()
-    }
-
-    fn last(&self) -> CellStatus {
-        self.last
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .clone()
     }
 }
 
@@ -116,7 +119,7 @@ impl FleetLink {
 
         let status = Arc::new(StatusPublisher {
             publisher: declare_publisher(session, status_key).await?,
-            last: Mutex::new(CellStatus {
+            last: tokio::sync::Mutex::new(CellStatus {
                 cell: cell.to_string(),
                 state: msg::CellState::Idle as i32,
                 ..Default::default()
@@ -126,11 +129,18 @@ impl FleetLink {
         let acks_pub = declare_publisher(session, acks_key).await?;
         let mut skill_feed = SkillFeed::start(session, keys).await?;
 
-        let (events_tx, mut events_rx) = mpsc::unbounded_channel::<BuildKitEvent>();
+        let (events_tx, mut events_rx) = mpsc::unbounded_channel::<Outgoing>();
         let events_task = tokio::spawn(async move {
-            while let Some(event) = events_rx.recv().await {
-                if let Err(e) = events_pub.put(msg::encode(&event)).await {
-                    tracing::warn!("publishing a BuildKit event: {e}");
+            while let Some(out) = events_rx.recv().await {
+                match out {
+                    Outgoing::Event(event) => {
+                        if let Err(e) = events_pub.put(msg::encode(&event)).await {
+                            tracing::warn!("publishing a BuildKit event: {e}");
+                        }
+                    }
+                    Outgoing::Flush(done) => {
+                        let _ = done.send(());
+                    }
                 }
             }
         });
@@ -141,20 +151,22 @@ impl FleetLink {
         let feed_task = tokio::spawn(async move {
             let mut before: Option<Arc<VersionedSet>> = None;
             while let Some(set) = skill_feed.changed().await {
+                // Swapped and visible through `applied()` before any ack goes out, so whoever
+                // sees an ack sees the set in force.
                 swap(&skills, &set);
-                for ack in feed::acks(&cell_name, &set, before.as_deref()) {
+                let acks = feed::acks(&cell_name, &set, before.as_deref());
+                before = Some(Arc::clone(&set));
+                // Nobody watching the applied set is fine: the swap happened.
+                let _ = applied_tx.send(Some(Arc::clone(&set)));
+                for ack in acks {
                     if let Err(e) = acks_pub.put(msg::encode(&ack)).await {
                         tracing::warn!("publishing the ack of {}: {e}", ack.skill);
                     }
                 }
                 tracing::info!(cell = %cell_name, hash = %set.hash, "skill set applied");
-                let last = status_for_feed.last();
-                if let Err(e) = status_for_feed.publish(last, Some(&set)).await {
+                if let Err(e) = status_for_feed.refresh(&set).await {
                     tracing::warn!("publishing the status after a skill swap: {e}");
                 }
-                before = Some(Arc::clone(&set));
-                // Nobody watching the applied set is fine: the swap and the acks happened.
-                let _ = applied_tx.send(Some(set));
             }
         });
 
@@ -201,8 +213,19 @@ impl FleetLink {
         self.applied.clone()
     }
 
-    /// Leave the fleet: undeclare the liveliness token (seen at once by watchers) and stop.
+    /// Wait until every event emitted so far has been put on `cells/<cell>/events`.
+    pub async fn flush_events(&self) {
+        let (done, flushed) = oneshot::channel();
+        if self.events.send(Outgoing::Flush(done)).is_ok() {
+            // An error means the publishing task is gone: nothing more will be put anyway.
+            let _ = flushed.await;
+        }
+    }
+
+    /// Leave the fleet: publish the events still queued, undeclare the liveliness token
+    /// (seen at once by watchers) and stop.
     pub async fn close(mut self) -> Result<(), FleetError> {
+        self.flush_events().await;
         for task in &self.tasks {
             task.abort();
         }
@@ -236,12 +259,20 @@ async fn declare_publisher(
         .map_err(|e| WireError::zenoh(format!("publisher on {key}"), e))
 }
 
+/// What the event-publishing task takes, in order.
+enum Outgoing {
+    /// An event to put.
+    Event(BuildKitEvent),
+    /// Answer once everything before this has been put.
+    Flush(oneshot::Sender<()>),
+}
+
 /// Forwards events to the link's publishing task; building never waits on the network.
-struct ZenohEvents(mpsc::UnboundedSender<BuildKitEvent>);
+struct ZenohEvents(mpsc::UnboundedSender<Outgoing>);
 
 impl EventSink for ZenohEvents {
     fn emit(&self, event: BuildKitEvent) {
         // A closed channel means the link is gone; building goes on without the fleet.
-        let _ = self.0.send(event);
+        let _ = self.0.send(Outgoing::Event(event));
     }
 }

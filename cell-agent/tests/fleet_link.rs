@@ -305,13 +305,14 @@ async fn a_late_link_gets_the_current_set_and_publishes_status_and_events() {
             ..Default::default()
         });
     }
+    // Closing publishes what is still queued before it leaves.
+    link.close().await.unwrap();
     for step in 0..3 {
         let s = within("an event", events_sub.recv_async()).await.unwrap();
         let event: msg::BuildKitEvent = msg::decode_payload(s.payload()).unwrap();
         assert_eq!(event.step_index, step, "events arrive in order");
     }
 
-    link.close().await.unwrap();
     kb.stop().await;
     cell.close().await.unwrap();
     kb_session.close().await.unwrap();
