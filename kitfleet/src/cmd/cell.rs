@@ -1,20 +1,27 @@
 //! `kitfleet cell ...`: a cell agent running BuildKit against a CRCL cell, with vision over
 //! the fleet's Zenoh queryable, showing each action as it is verified and a verification
 //! report at the end.
+//!
+//! The cell joins the fleet while it runs (`cell_agent::fleet::FleetLink`): its liveliness
+//! token `alive/cell/<cell>`, `CellStatus` on `cells/<cell>/status`, every BuildKit event on
+//! `cells/<cell>/events`. With a kb-store on the fleet, kb-store's current skill set replaces
+//! the local one as soon as it arrives, and every later accepted push too, between actions,
+//! each acknowledged on `cells/<cell>/acks`; `--kb-wait` waits for that set before building.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
 use anyhow::{Context, bail};
 use cell_agent::buildkit::{BuildKitConfig, CellAgent, KitJob, KitOutcome};
-use cell_agent::events::ChannelSink;
+use cell_agent::events::{ChannelSink, EventSink};
+use cell_agent::fleet::FleetLink;
 use cell_agent::robot::Robot;
 use cell_agent::vision::ZenohVision;
 use cell_agent::world_model::WorldModel;
 use clap::{Args, Subcommand};
-use wire::msg::{BuildKitEvent, CrclCommandState, EventPhase};
+use wire::msg::{BuildKitEvent, CellState, CellStatus, CrclCommandState, EventPhase};
 
 use super::fleet_args::{FleetArgs, runtime};
 
@@ -46,9 +53,14 @@ pub struct RunArgs {
     /// Skill documents (default: the shipped set); every `*.xml` directly in DIR.
     #[arg(long, value_name = "DIR")]
     skills: Option<PathBuf>,
-    /// The cell whose vision queryable to ask (`kitfleet/<fleet>/cells/<cell>/vision`).
+    /// The cell's id on the fleet: its vision queryable (`cells/<cell>/vision`), status,
+    /// events, skill acks and liveliness token are under it.
     #[arg(long, default_value = "cell-1")]
     cell: String,
+    /// Wait up to SECS for kb-store's current skill set before building (0: start with the
+    /// local set at once; kb-store's still replaces it between actions when it arrives).
+    #[arg(long, value_name = "SECS", default_value_t = 0)]
+    kb_wait: u64,
     /// How many times the kit may recover before it is reported failed.
     #[arg(long, default_value_t = 3)]
     max_recoveries: u32,
@@ -113,7 +125,7 @@ async fn run_kit(args: RunArgs) -> anyhow::Result<ExitCode> {
     model.load(&init).await?;
     let (keys, session) = args.fleet.open().await?;
     let key = keys.cell_vision(&args.cell).context("--cell")?;
-    let vision = ZenohVision::new(session, key, Duration::from_secs(5));
+    let vision = ZenohVision::new(session.clone(), key, Duration::from_secs(5));
     let robot = Robot::connect(&args.crcl, Duration::from_secs(120))
         .await
         .with_context(|| format!("connecting to CRCL at {}", args.crcl))?;
@@ -122,6 +134,8 @@ async fn run_kit(args: RunArgs) -> anyhow::Result<ExitCode> {
         max_recoveries: args.max_recoveries,
         ..BuildKitConfig::default()
     };
+    let fleet_sink = Arc::new(OnceLock::new());
+    let sink = Arc::new(Tee(ChannelSink(tx), Arc::clone(&fleet_sink)));
     let mut agent = CellAgent::new(
         args.cell.clone(),
         Arc::new(skills),
@@ -129,9 +143,38 @@ async fn run_kit(args: RunArgs) -> anyhow::Result<ExitCode> {
         Box::new(vision),
         model,
         init,
-        Arc::new(ChannelSink(tx)),
+        sink,
         config,
     );
+    let link = FleetLink::start(&session, &keys, &args.cell, agent.skill_handle())
+        .await
+        .context("joining the fleet")?;
+    // Set once, before the first action: every event reaches the fleet.
+    let _ = fleet_sink.set(link.event_sink());
+    if args.kb_wait > 0 {
+        let mut applied = link.watch_applied();
+        let wait = Duration::from_secs(args.kb_wait);
+        match tokio::time::timeout(wait, applied.wait_for(|s| s.is_some())).await {
+            Ok(Ok(set)) => {
+                if let Some(set) = set.as_ref() {
+                    println!("skills from kb-store: set {}", set.hash);
+                }
+            }
+            _ => println!(
+                "no skill set from kb-store within {}s; building with the local set",
+                args.kb_wait
+            ),
+        }
+    }
+    let building = CellStatus {
+        state: CellState::Building as i32,
+        order_id: "cli".into(),
+        kit_design: args.kit.clone(),
+        ..Default::default()
+    };
+    if let Err(e) = link.publish_status(building).await {
+        tracing::warn!("publishing the cell's status: {e}");
+    }
     let printer = tokio::spawn(async move {
         while let Some(e) = rx.recv().await {
             print_event(&e);
@@ -145,8 +188,42 @@ async fn run_kit(args: RunArgs) -> anyhow::Result<ExitCode> {
     };
     let outcome = agent.build_kit(&job).await;
     drop(agent);
+    let done = match &outcome {
+        KitOutcome::Built { .. } => CellStatus {
+            state: CellState::Idle as i32,
+            kits_built: 1,
+            ..Default::default()
+        },
+        KitOutcome::Blocked { .. } => CellStatus {
+            state: CellState::Blocked as i32,
+            ..Default::default()
+        },
+        KitOutcome::Faulted { .. } | KitOutcome::Failed { .. } => CellStatus {
+            state: CellState::Faulted as i32,
+            ..Default::default()
+        },
+    };
+    if let Err(e) = link.publish_status(done).await {
+        tracing::warn!("publishing the cell's status: {e}");
+    }
+    // Closing puts the events still queued first; the printer ended with the agent's sender.
+    if let Err(e) = link.close().await {
+        tracing::warn!("leaving the fleet: {e}");
+    }
     let _ = printer.await;
     Ok(print_outcome(&outcome))
+}
+
+/// Every event to the terminal's printer and, once the link is up, to the fleet.
+struct Tee(ChannelSink, Arc<OnceLock<Arc<dyn EventSink>>>);
+
+impl EventSink for Tee {
+    fn emit(&self, event: BuildKitEvent) {
+        if let Some(fleet) = self.1.get() {
+            fleet.emit(event.clone());
+        }
+        self.0.emit(event);
+    }
 }
 
 /// One line per finished or failed action.
