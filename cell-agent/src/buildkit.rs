@@ -131,9 +131,10 @@ pub struct SlotCheck {
 }
 
 impl KitReport {
-    /// Whether every slot holds a part of the right SKU.
+    /// Whether every slot holds a part of the right SKU; a report with no slots (no kit tray
+    /// was found) is not a complete kit.
     pub fn complete(&self) -> bool {
-        self.slots.iter().all(|s| s.part.is_some())
+        !self.slots.is_empty() && self.slots.iter().all(|s| s.part.is_some())
     }
 }
 

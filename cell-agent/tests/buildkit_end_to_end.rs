@@ -38,6 +38,7 @@ async fn build(init: &str, goal: &str, faults: FaultPlan) {
         .iter()
         .filter(|s| s.tray == report.tray)
         .collect();
+    assert_eq!(filled.len(), 4, "{filled:#?}");
     assert!(filled.iter().all(|s| s.part.is_some()), "{filled:#?}");
     for s in filled {
         let part = s.part.as_ref().expect("filled");
