@@ -41,6 +41,17 @@ pub struct StoredConstant {
 }
 
 /// A pose as the seven numbers SQL stores.
+/// Binds a pose's seven numbers (translation, then quaternion i j k w) in column order.
+trait BindPose {
+    fn bind_pose(self, numbers: [f64; 7]) -> Self;
+}
+
+impl<'q> BindPose for sqlx::query::Query<'q, sqlx::Any, sqlx::any::AnyArguments> {
+    fn bind_pose(self, numbers: [f64; 7]) -> Self {
+        numbers.into_iter().fold(self, |q, v| q.bind(v))
+    }
+}
+
 fn pose_numbers(p: &Isometry3<f64>) -> [f64; 7] {
     let t = p.translation.vector;
     let q = p.rotation.quaternion().coords;
@@ -73,20 +84,14 @@ impl WorldModel {
         pose: &Isometry3<f64>,
         sensed_at: f64,
     ) -> Result<(), WorldModelError> {
-        let [x, y, z, qi, qj, qk, qw] = pose_numbers(pose);
+        let numbers = pose_numbers(pose);
         let mut tx = self.pool.begin().await.map_err(self.db())?;
         let located = "UPDATE \"PhysicalLocation\" SET \"ref_object\" = $1, \"kind\" = 'Pose', \
              \"xsi_type\" = 'PoseLocationType', \"x\" = $2, \"y\" = $3, \"z\" = $4, \"qi\" = $5, \
              \"qj\" = $6, \"qk\" = $7, \"qw\" = $8 WHERE \"object\" = $9 AND \"role\" = 'primary'";
         sqlx::query(located)
             .bind(root.to_string())
-            .bind(x)
-            .bind(y)
-            .bind(z)
-            .bind(qi)
-            .bind(qj)
-            .bind(qk)
-            .bind(qw)
+            .bind_pose(numbers)
             .bind(object.to_string())
             .execute(&mut *tx)
             .await
@@ -100,13 +105,7 @@ impl WorldModel {
                  WHERE \"_NAME\" = $8"
             );
             sqlx::query(AssertSqlSafe(sql))
-                .bind(x)
-                .bind(y)
-                .bind(z)
-                .bind(qi)
-                .bind(qj)
-                .bind(qk)
-                .bind(qw)
+                .bind_pose(numbers)
                 .bind(object.to_string())
                 .execute(&mut *tx)
                 .await
@@ -122,13 +121,7 @@ impl WorldModel {
              \"qk\", \"qw\", \"sensed_at\") VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9)",
         )
         .bind(object.to_string())
-        .bind(x)
-        .bind(y)
-        .bind(z)
-        .bind(qi)
-        .bind(qj)
-        .bind(qk)
-        .bind(qw)
+        .bind_pose(numbers)
         .bind(sensed_at)
         .execute(&mut *tx)
         .await
