@@ -234,7 +234,12 @@ async fn urls_select_the_dialect_and_unknown_schemes_are_refused() {
         .unwrap();
     assert_eq!(store.dialect(), Dialect::Sqlite);
     let refused = Store::open("mysql://localhost/x").await;
-    assert!(matches!(refused, Err(StoreError::Open(sql_store::OpenError::UnsupportedUrl { .. }))));
+    assert!(matches!(
+        refused,
+        Err(StoreError::Open(
+            sql_store::OpenError::UnsupportedUrl { .. }
+        ))
+    ));
 }
 
 #[tokio::test]
