@@ -11,12 +11,15 @@ pub use late_bind::{StoredConstant, pose_text};
 
 use ontology::sql::{Column, ColumnType, Dialect, Row, SqlValue, Table};
 use ontology::workstation::Workstation;
-use sqlx::any::{AnyPoolOptions, AnyRow};
+use sqlx::any::AnyRow;
 use sqlx::{AnyPool, AssertSqlSafe, Row as _};
 
 /// A failure of the world-model database.
 #[derive(Debug, thiserror::Error)]
 pub enum WorldModelError {
+    /// The database could not be opened.
+    #[error("world model: {0}")]
+    Open(#[from] sql_store::OpenError),
     /// The database could not be reached or a statement failed.
     #[error("world model database {url}: {source}")]
     Database {
@@ -45,31 +48,24 @@ pub struct WorldModel {
 }
 
 impl WorldModel {
-    /// Open (creating if needed) the database at `url`: `sqlite://FILE` or `postgres://...`.
+    /// Open (creating if needed) the database at `url`: a path or `sqlite:` URL, or
+    /// `postgres://...`.
     pub async fn open(url: &str) -> Result<WorldModel, WorldModelError> {
-        sqlx::any::install_default_drivers();
-        let dialect = if url.starts_with("postgres") {
-            Dialect::Postgres
-        } else {
-            Dialect::Sqlite
+        // The tables come from the ontology (`create_schema`), not from migrations.
+        let (pool, dialect) =
+            sql_store::open(
+                url,
+                |_| sqlx::migrate::Migrator::with_migrations(Vec::new()),
+            )
+            .await?;
+        let dialect = match dialect {
+            sql_store::Dialect::Sqlite => Dialect::Sqlite,
+            sql_store::Dialect::Postgres => Dialect::Postgres,
         };
-        let connect_url = match dialect {
-            Dialect::Sqlite if !url.contains("mode=") => format!("{url}?mode=rwc"),
-            _ => url.to_string(),
-        };
-        let shown = redact(url);
-        let pool = AnyPoolOptions::new()
-            .max_connections(4)
-            .connect(&connect_url)
-            .await
-            .map_err(|source| WorldModelError::Database {
-                url: shown.clone(),
-                source,
-            })?;
         Ok(WorldModel {
             pool,
             dialect,
-            url: shown,
+            url: sql_store::redacted(url),
         })
     }
 
@@ -205,12 +201,4 @@ fn decode_value(c: &Column, r: &AnyRow) -> Result<SqlValue, sqlx::Error> {
         ColumnType::Real => r.try_get::<Option<f64>, _>(name)?.into(),
         ColumnType::Integer => r.try_get::<Option<i64>, _>(name)?.into(),
     })
-}
-
-/// The URL without a password, for messages.
-fn redact(url: &str) -> String {
-    match (url.find("://"), url.rfind('@')) {
-        (Some(s), Some(at)) if at > s => format!("{}://***{}", &url[..s], &url[at..]),
-        _ => url.to_string(),
-    }
 }
