@@ -958,14 +958,10 @@ fn initial_value(c: &ontology::skill::SystemConstant) -> ConstantValue {
     }
 }
 
-/// The skill set's identity: its documents' hashes, in order.
+/// The skill set's identity, computed as kb-store names sets, so that a cell's events, its
+/// status and kb-store's plan library agree on which set is meant.
 pub fn skill_hash(skills: &SkillSet) -> String {
-    skills
-        .hashes()
-        .iter()
-        .map(|(n, h)| format!("{n}:{}", &h[..h.len().min(12)]))
-        .collect::<Vec<_>>()
-        .join(",")
+    kb_store::skillset::set_hash(skills.hashes())
 }
 
 /// Check the sensed kit trays against the goal's kit design: every slot should hold a

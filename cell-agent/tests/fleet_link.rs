@@ -134,6 +134,8 @@ async fn a_pushed_skill_is_swapped_in_and_acked_a_rejected_one_changes_nothing()
         .clone()
         .unwrap();
     assert_eq!(first.hash, kb.current().await.hash);
+    // BuildKit's events name the set exactly as kb-store does.
+    assert_eq!(cell_agent::buildkit::skill_hash(&first.set), first.hash);
     assert!(!first.documents.contains_key("inspect-part"));
 
     // A valid push: swapped into the handle, acked with its version and content hash.
