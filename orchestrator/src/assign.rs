@@ -217,6 +217,16 @@ struct KitSlot {
     blocked_at: Vec<(usize, u64)>,
 }
 
+impl KitSlot {
+    /// Whether cell `ci` reported this kit blocked and has not changed since (same revision):
+    /// such a cell is not offered the kit again, so a blocked kit does not loop.
+    fn blocked_on(&self, ci: usize, revision: u64) -> bool {
+        self.blocked_at
+            .iter()
+            .any(|&(b, rev)| b == ci && rev == revision)
+    }
+}
+
 /// The assignment state: designs, cells, kits and per-cell queues.
 #[derive(Default)]
 pub struct Schedule {
@@ -535,11 +545,7 @@ impl Schedule {
             if !cell.alive || !cell.has_free(needs) {
                 continue;
             }
-            if slot
-                .blocked_at
-                .iter()
-                .any(|&(b, rev)| b == ci && rev == cell.revision)
-            {
+            if slot.blocked_on(ci, cell.revision) {
                 continue;
             }
             let finish = cell.ahead(slot.kit.priority) + secs;
@@ -586,10 +592,7 @@ impl Schedule {
         for (ci, cell) in self.cells.iter().enumerate() {
             let why = match (&cell.report, cell.alive) {
                 (Some(report), true) => {
-                    let blocked = slot
-                        .blocked_at
-                        .iter()
-                        .any(|&(b, rev)| b == ci && rev == cell.revision);
+                    let blocked = slot.blocked_on(ci, cell.revision);
                     let reserved = |sku: &str| self.skus.get(sku).map_or(0, |&s| cell.reserved[s]);
                     match cost::capable(design, report)
                         .and_then(|()| cost::stocked(design, report, reserved))
@@ -738,11 +741,7 @@ impl Schedule {
                 if finish >= latest - 1e-6 || !target.has_free(needs) {
                     continue;
                 }
-                if slot
-                    .blocked_at
-                    .iter()
-                    .any(|&(b, rev)| b == to && rev == target.revision)
-                {
+                if slot.blocked_on(to, target.revision) {
                     continue;
                 }
                 let worst = finish.max(latest - slot.secs);
@@ -776,11 +775,7 @@ impl Schedule {
             .map(|(ci, c)| (ci, c.ahead(Priority::Normal)))
             .max_by(|a, b| a.1.total_cmp(&b.1))?;
         let source = &self.cells[from];
-        let refused = |slot: &KitSlot, ci: usize| {
-            slot.blocked_at
-                .iter()
-                .any(|&(b, rev)| b == ci && rev == self.cells[ci].revision)
-        };
+        let refused = |slot: &KitSlot, ci: usize| slot.blocked_on(ci, self.cells[ci].revision);
         // One candidate per design and cell: every kit of a design costs the same on a cell.
         let reps: Vec<Vec<Option<KitId>>> = self
             .cells
