@@ -92,8 +92,14 @@ pub enum FleetKey {
     CellAcks(String),
     /// `cells/<cell>/vision`.
     CellVision(String),
+    /// `cells/<cell>/kits`.
+    CellKits(String),
+    /// `cells/<cell>/supply`.
+    CellSupply(String),
     /// `orchestrator/orders`.
     OrchestratorOrders,
+    /// `orchestrator/kits`.
+    OrchestratorKits,
     /// `alive/cell/<cell>`.
     AliveCell(String),
     /// `alive/kb`.
@@ -111,6 +117,8 @@ impl FleetKey {
             | FleetKey::CellOrders(c)
             | FleetKey::CellAcks(c)
             | FleetKey::CellVision(c)
+            | FleetKey::CellKits(c)
+            | FleetKey::CellSupply(c)
             | FleetKey::AliveCell(c) => Some(c),
             _ => None,
         }
@@ -254,9 +262,30 @@ impl FleetKeys {
         self.cell_key(cell, "vision")
     }
 
+    /// `cells/<cell>/kits`: the cell's reports on the kits it was assigned (`KitState`).
+    pub fn cell_kits(&self, cell: &str) -> Result<String, KeyError> {
+        self.cell_key(cell, "kits")
+    }
+
+    /// `cells/*/kits`: every cell's kit reports, for the orchestrator.
+    pub fn cells_kits(&self) -> String {
+        self.cells_all("kits")
+    }
+
+    /// `cells/<cell>/supply`: the queryable of the cell's material flow (ship a finished kit,
+    /// restock, count stock).
+    pub fn cell_supply(&self, cell: &str) -> Result<String, KeyError> {
+        self.cell_key(cell, "supply")
+    }
+
     /// `orchestrator/orders`: the queryable that takes an order and answers its id.
     pub fn orchestrator_orders(&self) -> String {
         self.key("orchestrator/orders")
+    }
+
+    /// `orchestrator/kits`: the queryable that lists orders and the state of each kit.
+    pub fn orchestrator_kits(&self) -> String {
+        self.key("orchestrator/kits")
     }
 
     /// `alive/cell/<cell>`: a cell agent's liveliness token.
@@ -312,7 +341,10 @@ impl FleetKeys {
             ["cells", cell, "orders"] => named(cell, FleetKey::CellOrders),
             ["cells", cell, "acks"] => named(cell, FleetKey::CellAcks),
             ["cells", cell, "vision"] => named(cell, FleetKey::CellVision),
+            ["cells", cell, "kits"] => named(cell, FleetKey::CellKits),
+            ["cells", cell, "supply"] => named(cell, FleetKey::CellSupply),
             ["orchestrator", "orders"] => Some(FleetKey::OrchestratorOrders),
+            ["orchestrator", "kits"] => Some(FleetKey::OrchestratorKits),
             ["alive", "cell", cell] => named(cell, FleetKey::AliveCell),
             ["alive", "kb"] => Some(FleetKey::AliveKb),
             ["alive", "orchestrator"] => Some(FleetKey::AliveOrchestrator),
@@ -406,7 +438,13 @@ mod tests {
                 k.cell_vision("c1").unwrap(),
                 FleetKey::CellVision("c1".into()),
             ),
+            (k.cell_kits("c1").unwrap(), FleetKey::CellKits("c1".into())),
+            (
+                k.cell_supply("c1").unwrap(),
+                FleetKey::CellSupply("c1".into()),
+            ),
             (k.orchestrator_orders(), FleetKey::OrchestratorOrders),
+            (k.orchestrator_kits(), FleetKey::OrchestratorKits),
             (
                 k.alive_cell("c1").unwrap(),
                 FleetKey::AliveCell("c1".into()),

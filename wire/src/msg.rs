@@ -49,6 +49,7 @@ mod tests {
             capabilities: Some(Capabilities {
                 end_effectors: vec!["gripper-1".into()],
                 skills: vec!["place-part".into()],
+                ..Default::default()
             }),
             ..Default::default()
         };
