@@ -14,6 +14,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a whole fleet in one process: kb-store, orchestrator and simulated cells.
+    Demo(cmd::demo::DemoArgs),
     /// Generate PDDL domains and problems from the ontology.
     #[command(subcommand)]
     Pddl(cmd::pddl::PddlCommand),
@@ -36,6 +38,12 @@ enum Command {
     /// Push, list and show skill documents in the fleet's knowledge base.
     #[command(subcommand)]
     Skill(cmd::skill::SkillCommand),
+    /// Run the orchestrator service.
+    #[command(subcommand)]
+    Orchestrator(cmd::orchestrator::OrchestratorCommand),
+    /// Submit kit orders and follow them.
+    #[command(subcommand)]
+    Order(cmd::order::OrderCommand),
     /// A live table of every cell: state, kit, action, last verification, skills, alive/lost.
     Watch(cmd::watch::WatchArgs),
     /// Benchmarks that print their figures beside a baseline.
@@ -53,6 +61,9 @@ fn main() -> std::process::ExitCode {
         .init();
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Demo(a) => cmd::demo::run(a),
+        Command::Orchestrator(c) => cmd::orchestrator::run(c),
+        Command::Order(c) => cmd::order::run(c),
         Command::Pddl(c) => cmd::pddl::run(c),
         Command::Ontology(c) => cmd::ontology::run(c),
         Command::Plan(a) => cmd::plan::run_plan(a),

@@ -2,9 +2,12 @@
 
 pub mod bench;
 pub mod cell;
+pub mod demo;
 pub mod fleet_args;
 pub mod kb;
 pub mod ontology;
+pub mod orchestrator;
+pub mod order;
 pub mod pddl;
 pub mod plan;
 pub mod sim;

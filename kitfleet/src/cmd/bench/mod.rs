@@ -2,6 +2,7 @@
 
 mod orchestrate;
 mod planner;
+mod rollout;
 mod verify;
 
 use clap::Subcommand;
@@ -16,6 +17,8 @@ pub enum BenchCommand {
     Orchestrate(orchestrate::OrchestrateBenchArgs),
     /// Cost of verifying one action's preconditions and effects, BVH against all-pairs.
     Verify(verify::VerifyBenchArgs),
+    /// Skill push to every cell applied (p50/p99/max) against a raw Zenoh fan-out.
+    Rollout(rollout::RolloutBenchArgs),
 }
 
 /// Run a benchmark.
@@ -24,5 +27,6 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<ExitCode> {
         BenchCommand::Planner(a) => planner::run(a),
         BenchCommand::Orchestrate(a) => orchestrate::run(a),
         BenchCommand::Verify(a) => verify::run(a),
+        BenchCommand::Rollout(a) => rollout::run(a),
     }
 }
