@@ -1,5 +1,5 @@
 //! A real agent on the fleet: kb-store (SQLite tempfile) on the rig's loopback Zenoh pair
-//! serves the skill set with the cell-geometry document pushed, the FleetLink swaps it into
+//! serves the shipped set with a new version of the cell-geometry document pushed, the FleetLink swaps it into
 //! the agent's handle, and the agent builds NIST's a2b1c1 kit with it.
 
 mod common;
@@ -37,7 +37,9 @@ async fn the_agent_builds_a_kit_with_the_set_kb_store_served() {
         .push(&msg::SkillPush {
             sources: vec![msg::SkillSource {
                 file: "cell-geometry.xml".into(),
-                xml: cell_geometry(),
+                // A new version: the seeded store already holds the shipped text.
+                xml: cell_geometry()
+                    .replace("<SkillDocument", "<!-- version 2 -->\n<SkillDocument"),
                 ..Default::default()
             }],
             origin: "fleet-agent-test".into(),

@@ -32,17 +32,15 @@ pub fn workstation(name: &str) -> Workstation {
     ontology::workstation::load_file(&nist_file(name)).expect("NIST workstation loads")
 }
 
-/// The cell-geometry corrections to the shipped ISRs (`cell-agent/skills`).
+/// The shipped cell-geometry corrections (`ontology/skills/cell-geometry.xml`).
 pub fn cell_geometry() -> String {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("skills/cell-geometry.xml");
-    std::fs::read_to_string(path).expect("cell-geometry document")
+    std::fs::read_to_string(ontology::skill::shipped_dir().join("cell-geometry.xml"))
+        .expect("cell-geometry document")
 }
 
-/// The shipped skill set with the cell-geometry corrections, plus extra documents.
+/// The shipped skill set plus extra documents.
 pub fn skills(extra: &[&str]) -> SkillSet {
     let mut set = ontology::skill::shipped().expect("shipped skills");
-    let fixes = ontology::skill::parse_str("cell-geometry.xml", &cell_geometry()).expect("parses");
-    set = set.with(fixes).expect("cell-geometry merges");
     for text in extra {
         let doc = ontology::skill::parse_str("test-document.xml", text).expect("document parses");
         set = set.with(doc).expect("document merges");

@@ -20,7 +20,7 @@ enum Rule {
     /// resting in its holder is not: the holder is under it with contact, which the predicate's
     /// `NotUnderWithContact(SolidObject, EndEffector)` group excludes.
     HoldsNothing,
-    /// `x-has-no-... (x)`: nothing is located in x.
+    /// `x-has-no-... (x)` or `x-is-empty (x)`: nothing is located in x.
     Empty,
     /// `x-exists (x)`: x is in the workstation.
     Exists,
@@ -40,7 +40,7 @@ fn rule(sig: &Signature) -> Rule {
             Rule::HandlesSku(upper_first(class))
         }
         1 if n == "endEffector-has-no-heldObject" => Rule::HoldsNothing,
-        1 if n.contains("-has-no-") => Rule::Empty,
+        1 if n.contains("-has-no-") || n.ends_with("-is-empty") => Rule::Empty,
         1 if n.ends_with("-exists") => Rule::Exists,
         2 if n.contains("-has-") => Rule::Contains,
         _ => Rule::Never,

@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Corrections to two shipped ISRs that cannot hold on measured geometry; each is a data
-     change, pending the same change in ontology/skills/isrs.xml.
+<!-- Corrections, as overrides, to shipped definitions that cannot hold on measured geometry.
+     They are kept apart from isrs.xml, predicates.xml and robot-actions.xml so that those stay
+     the paper's Figure 7-10 text, and what a sensing cell needs on top of it is in one place.
      - In-Contact-With as shipped (EC on some plane) also holds of objects far apart whose
        shadows touch on one plane (a neighbouring part 20 cm away); the guard "no plane DC"
        makes it mean touching (cell-agent/tests/spatial_skill_exprs.rs pins the difference).
