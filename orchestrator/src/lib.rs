@@ -6,16 +6,21 @@
 //! - [`assign`]: the pure, synchronous assignment core ([`Schedule`]).
 //! - [`store`]: durable orders and kit states in SQL (SQLite or PostgreSQL).
 //! - [`bench`]: `kitfleet bench orchestrate` in simulated time, against round-robin.
+//! - [`service`]: the orchestrator on Zenoh: the orders and kits queryables, cell status and
+//!   liveliness, dispatch to cells and their kit reports, every change persisted first.
+//! - [`client`]: submitting and listing orders from another process.
 
 pub mod assign;
 pub mod bench;
 pub mod cell;
+pub mod client;
 pub mod cost;
 pub mod design;
 pub mod order;
+pub mod service;
 pub mod store;
 
 pub use assign::{Change, Completion, Dispatch, Refusal, Schedule, Stale};
 pub use cell::{CellReport, EndEffector};
-pub use design::{KitDesign, PlanStep};
+pub use design::{DesignError, KitDesign, PlanStep};
 pub use order::{CellId, Kit, KitId, KitState, Order, OrderId, OrderRequest, Priority};

@@ -1,0 +1,123 @@
+//! The client side of the orchestrator's queryables: submitting an order
+//! (`orchestrator/orders`) and listing orders with their kits (`orchestrator/kits`).
+
+use std::time::Duration;
+
+use wire::{FleetKeys, WireError, msg};
+use zenoh::Session;
+
+/// Why a submission or a listing did not come back with an answer.
+#[derive(Debug, thiserror::Error)]
+pub enum ClientError {
+    /// Nobody answered on the key within the timeout: no orchestrator is reachable.
+    #[error(
+        "no orchestrator answered on {key} within {waited:?}: is `kitfleet orchestrator serve` running and reachable?"
+    )]
+    NoOrchestrator {
+        /// The queried key.
+        key: String,
+        /// How long the query waited.
+        waited: Duration,
+    },
+    /// The orchestrator answered with a refusal, and why.
+    #[error("refused: {reason}")]
+    Refused {
+        /// The orchestrator's reason.
+        reason: String,
+    },
+    /// An answer that is not the expected message, or a Zenoh failure.
+    #[error(transparent)]
+    Wire(#[from] WireError),
+    /// An error reply from Zenoh itself (not the orchestrator's refusal message).
+    #[error("error reply on {key}: {reason}")]
+    ErrorReply {
+        /// The queried key.
+        key: String,
+        /// The reply's payload as text.
+        reason: String,
+    },
+}
+
+/// The first successful reply's payload bytes on `key`.
+async fn ask(
+    session: &Session,
+    key: &str,
+    payload: Vec<u8>,
+    timeout: Duration,
+) -> Result<Vec<u8>, ClientError> {
+    let replies = session
+        .get(key)
+        .payload(payload)
+        .timeout(timeout)
+        .await
+        .map_err(|e| WireError::zenoh(format!("get {key}"), e))?;
+    let mut error = None;
+    while let Ok(reply) = replies.recv_async().await {
+        match reply.result() {
+            Ok(sample) => return Ok(sample.payload().to_bytes().into_owned()),
+            Err(err) => {
+                let reason = err
+                    .payload()
+                    .try_to_string()
+                    .map_or_else(|_| "an undecodable error".to_string(), |s| s.into_owned());
+                error.get_or_insert(ClientError::ErrorReply {
+                    key: key.to_string(),
+                    reason,
+                });
+            }
+        }
+    }
+    Err(error.unwrap_or(ClientError::NoOrchestrator {
+        key: key.to_string(),
+        waited: timeout,
+    }))
+}
+
+/// Submit `order` (its `order_id` is ignored: the orchestrator assigns one) and return the new
+/// order's id, or [`ClientError::Refused`] with the orchestrator's reason (an unknown design, a
+/// design no cell can build, quantity 0).
+pub async fn submit(
+    session: &Session,
+    keys: &FleetKeys,
+    order: msg::KitOrder,
+    timeout: Duration,
+) -> Result<String, ClientError> {
+    let key = keys.orchestrator_orders();
+    let request = msg::OrderSubmit {
+        order: Some(order),
+        submitter: session.zid().to_string(),
+    };
+    let bytes = ask(session, &key, msg::encode(&request), timeout).await?;
+    let reply: msg::OrderSubmitReply = msg::decode(&bytes)?;
+    match reply.outcome {
+        Some(msg::order_submit_reply::Outcome::OrderId(id)) => Ok(id),
+        Some(msg::order_submit_reply::Outcome::Error(reason)) => {
+            Err(ClientError::Refused { reason })
+        }
+        None => Err(ClientError::Refused {
+            reason: "the orchestrator sent an empty reply".to_string(),
+        }),
+    }
+}
+
+/// Every order (`order_id` `None`) or one, with the state of each kit; an unknown id is
+/// [`ClientError::Refused`].
+pub async fn list(
+    session: &Session,
+    keys: &FleetKeys,
+    order_id: Option<&str>,
+    timeout: Duration,
+) -> Result<msg::OrderListing, ClientError> {
+    let key = keys.orchestrator_kits();
+    let query = msg::OrderQuery {
+        order_id: order_id.unwrap_or_default().to_string(),
+    };
+    let bytes = ask(session, &key, msg::encode(&query), timeout).await?;
+    let listing: msg::OrderListing = msg::decode(&bytes)?;
+    if !listing.error.is_empty() {
+        return Err(ClientError::Refused {
+            reason: listing.error,
+        });
+    }
+    Ok(listing)
+}
