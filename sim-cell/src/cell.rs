@@ -6,6 +6,7 @@ use nalgebra::Isometry3;
 use ontology::workstation::{ObjectClass, Workstation};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
@@ -15,9 +16,25 @@ use crate::clock::{SimClock, TimeScale};
 use crate::effector::{self, EffectorError, EffectorState};
 use crate::faults::{FaultError, FaultPlan};
 use crate::snapshot::WorldSnapshot;
+use crate::supply::Stock;
 use crate::vision::{self, LocateQuery, Sighting, VisionError};
 use crate::volume::{self, Aabb3, VolumeError, VolumePolicy};
 use crate::world::{World, WorldError};
+
+/// The world as the workstation lays it out, with the tool at the attached effector.
+fn laid_out(ws: &Workstation, volume: volume::WorkVolume) -> Result<World, SimError> {
+    let mut world = World::from_workstation(ws, volume)?;
+    world.tool = world
+        .attached_effector()
+        .and_then(|e| world.pose(&e.name))
+        .unwrap_or(world.robot_base);
+    // The tool pose drives the attached effector, so re-zero the effector onto it.
+    if let Some(e) = world.attached_effector().map(|e| e.name.clone()) {
+        let at = world.tool;
+        world.place(&e, crate::world::Mount::Tool, at);
+    }
+    Ok(world)
+}
 
 /// Wall time between pose updates while a move runs in real or scaled time.
 const TICK: Duration = Duration::from_millis(20);
@@ -31,6 +48,9 @@ pub struct SimConfig {
     pub faults: FaultPlan,
     /// What to do with a work volume that misses the cell.
     pub volume_policy: VolumePolicy,
+    /// The stock room behind the cell: SKU -> parts (and trays) left to restock it with after
+    /// each shipped kit; a SKU it does not name has none. `None` never runs out.
+    pub supply: Option<BTreeMap<String, u32>>,
 }
 
 /// A speed or acceleration setting.
@@ -112,6 +132,9 @@ pub enum SimError {
     /// The work volume could not be read.
     #[error(transparent)]
     Volume(#[from] VolumeError),
+    /// The arm has failed: nothing more is done until the cell is restarted.
+    #[error("the arm has failed: {0}")]
+    Failed(String),
     /// The workstation file could not be loaded.
     #[error("loading workstation {path}: {message}")]
     Load {
@@ -153,12 +176,17 @@ struct State {
     carrying_moves: u32,
     fault_rng: StdRng,
     vision_rng: StdRng,
+    supply: Option<BTreeMap<String, u32>>,
+    kits_shipped: u64,
 }
 
 struct Inner {
     state: Mutex<State>,
     clock: SimClock,
     faults: FaultPlan,
+    /// The workstation as its file lays it out, which each restock returns the cell to.
+    layout: Workstation,
+    volume: volume::WorkVolume,
 }
 
 /// A handle on the simulated cell; clones share the same cell.
@@ -189,16 +217,7 @@ impl SimCell {
         )?;
         let volume =
             volume::enforced_volume(file_volume, &probe.body_positions(), config.volume_policy);
-        let mut world = World::from_workstation(ws, volume)?;
-        world.tool = world
-            .attached_effector()
-            .and_then(|e| world.pose(&e.name))
-            .unwrap_or(world.robot_base);
-        // The tool pose drives the attached effector, so re-zero the effector onto it.
-        if let Some(e) = world.attached_effector().map(|e| e.name.clone()) {
-            let at = world.tool;
-            world.place(&e, crate::world::Mount::Tool, at);
-        }
+        let mut world = laid_out(ws, volume.clone())?;
         let fault_rng = config.faults.apply_at_start(&mut world)?;
         let state = State {
             world,
@@ -210,14 +229,49 @@ impl SimCell {
             carrying_moves: 0,
             fault_rng,
             vision_rng: StdRng::seed_from_u64(config.faults.seed ^ 0x5649_5349_4f4e),
+            supply: config.supply,
+            kits_shipped: 0,
         };
         Ok(SimCell {
             inner: Arc::new(Inner {
                 state: Mutex::new(state),
                 clock: SimClock::new(config.time_scale),
                 faults: config.faults,
+                layout: ws.clone(),
+                volume,
             }),
         })
+    }
+
+    /// Ship the finished kit out of the cell and restock it from the supply: the cell returns
+    /// to its file's layout (arm home, tools in the rack), with only as many parts and trays of
+    /// each SKU as the supply still has. This is the material flow (conveyor, stock room,
+    /// operator) that a real cell has between kits; injected start faults are not re-applied.
+    pub fn ship_and_restock(&self) -> Result<Stock, SimError> {
+        let mut world = laid_out(&self.inner.layout, self.inner.volume.clone())?;
+        let mut s = self.state();
+        if let Some(why) = &s.failed {
+            return Err(SimError::Failed(why.clone()));
+        }
+        if let Some(supply) = s.supply.as_mut() {
+            crate::supply::draw(&mut world, supply);
+        }
+        s.world = world;
+        s.effector = EffectorState::default();
+        s.carrying_moves = 0;
+        s.kits_shipped += 1;
+        Ok(crate::supply::count(
+            &s.world,
+            s.supply.as_ref(),
+            s.kits_shipped,
+        ))
+    }
+
+    /// What the cell can still use, SKU by SKU: unused parts and bare trays in the cell plus
+    /// the supply.
+    pub fn stock(&self) -> Stock {
+        let s = self.state();
+        crate::supply::count(&s.world, s.supply.as_ref(), s.kits_shipped)
     }
 
     /// A cell from a NIST workstation file.
@@ -538,6 +592,7 @@ mod tests {
             time_scale: TimeScale::Instant,
             faults,
             volume_policy: VolumePolicy::Exact,
+            supply: None,
         };
         SimCell::new(&little_cell(), vec![b], config).expect("cell")
     }

@@ -9,6 +9,8 @@
 //! - [`vision`], [`faults`], [`clock`], [`snapshot`]: what the cell senses, what goes wrong,
 //!   how fast time runs, and the picture tests check.
 //! - [`queryable`]: vision as a Zenoh queryable on `kitfleet/<fleet>/cells/<cell>/vision`.
+//! - [`supply`]: shipping finished kits and restocking from a finite supply, as the queryable
+//!   `cells/<cell>/supply`.
 
 pub mod arm;
 pub mod cell;
@@ -19,6 +21,7 @@ pub mod queryable;
 pub mod server;
 pub mod shape;
 pub mod snapshot;
+pub mod supply;
 pub mod vision;
 pub mod volume;
 pub mod world;

@@ -38,6 +38,10 @@ pub struct ServeArgs {
     /// The cell's id: vision answers on `kitfleet/<fleet>/cells/<cell>/vision`.
     #[arg(long, default_value = "cell-1")]
     cell: String,
+    /// The stock room behind the cell, `SKU=N` (repeatable): what restocking after each
+    /// shipped kit draws from; a SKU not named has none. Without the flag it never runs out.
+    #[arg(long, value_name = "SKU=N", value_parser = parse_supply)]
+    supply: Vec<(String, u32)>,
     /// Enforce the file's WorkVolume exactly, even when it leaves the cell's objects out.
     #[arg(long)]
     exact_work_volume: bool,
@@ -65,6 +69,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         } else {
             VolumePolicy::CoverCell
         },
+        supply: (!args.supply.is_empty()).then(|| args.supply.iter().cloned().collect()),
     };
     let cell = SimCell::load(&args.workstation, config)?;
     let addr = format!("{}:{}", args.host, args.port);
@@ -74,8 +79,10 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     let (keys, session) = args.fleet.open().await?;
     let key = keys.cell_vision(&args.cell).context("--cell")?;
     let _vision = sim_cell::queryable::serve_vision(&session, &key, cell.vision()).await?;
+    let supply_key = keys.cell_supply(&args.cell).context("--cell")?;
+    let _supply = sim_cell::supply::serve_supply(&session, &supply_key, cell.clone()).await?;
     eprintln!(
-        "kitfleet sim: {} serving CRCL on {addr}, vision on {key}",
+        "kitfleet sim: {} serving CRCL on {addr}, vision on {key}, supply on {supply_key}",
         args.workstation.display()
     );
     tokio::select! {
@@ -83,4 +90,16 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         stop = tokio::signal::ctrl_c() => stop.context("waiting for Ctrl-C")?,
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `SKU=N`.
+fn parse_supply(text: &str) -> Result<(String, u32), String> {
+    let (sku, n) = text
+        .split_once('=')
+        .ok_or_else(|| format!("`{text}` is not SKU=N"))?;
+    let n = n
+        .trim()
+        .parse()
+        .map_err(|e| format!("`{n}` in `{text}` is not a count: {e}"))?;
+    Ok((sku.trim().to_string(), n))
 }

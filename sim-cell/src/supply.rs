@@ -1,0 +1,192 @@
+//! The cell's material flow: the stock room behind it and the count of what it can still use.
+//!
+//! A kitting cell does not build from one file's parts forever: finished kits leave on a
+//! conveyor and the parts trays and the empty-tray supply are refilled. [`SimCell::ship_and_restock`]
+//! does that, drawing from a finite supply per SKU, so that a fleet's cells run out of stock
+//! the way real ones do. On the network it is the queryable `cells/<cell>/supply`
+//! ([`serve_supply`]), taking a `kitfleet.v1.SupplyRequest` and answering a `SupplyReply`.
+//!
+//! [`SimCell::ship_and_restock`]: crate::SimCell::ship_and_restock
+
+use std::collections::BTreeMap;
+
+use ontology::workstation::ObjectClass;
+use tokio::task::JoinHandle;
+use wire::msg::{self, SupplyReply, SupplyRequest};
+
+use crate::SimCell;
+use crate::world::{Mount, World};
+
+/// What a supply that never runs out adds to each SKU's count: more than any fleet asks of
+/// one cell, and still a plain number for eligibility checks.
+pub const UNLIMITED: u32 = 10_000;
+
+/// What a cell can still use.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Stock {
+    /// SKU -> unused parts and bare kit trays in the cell plus the supply behind it.
+    pub by_sku: BTreeMap<String, u32>,
+    /// Finished kits shipped out so far.
+    pub kits_shipped: u64,
+}
+
+/// Whether an object is one the next kit can use: a part not in a kit tray, or a bare tray.
+fn usable(world: &World, name: &str, class: &ObjectClass) -> bool {
+    match class {
+        ObjectClass::Part => world.slot_of(name).is_none() && !in_kit_tray(world, name),
+        ObjectClass::KitTray => !world.subtree(name).iter().any(|n| {
+            n != name
+                && world
+                    .objects
+                    .get(n)
+                    .is_some_and(|o| o.class == ObjectClass::Part)
+        }),
+        _ => false,
+    }
+}
+
+/// Whether an object stands, directly or through others, on a kit tray.
+fn in_kit_tray(world: &World, name: &str) -> bool {
+    let mut at = name;
+    // The mount chain is a tree rooted at the workstation; the bound only guards a cycle.
+    for _ in 0..world.objects.len() {
+        let Some(Mount::Object(parent)) = world.objects.get(at).map(|o| &o.mount) else {
+            return false;
+        };
+        if world
+            .objects
+            .get(parent)
+            .is_some_and(|o| o.class == ObjectClass::KitTray)
+        {
+            return true;
+        }
+        at = parent;
+    }
+    false
+}
+
+/// Count what the cell can use, adding the supply (or [`UNLIMITED`]).
+pub fn count(world: &World, supply: Option<&BTreeMap<String, u32>>, kits_shipped: u64) -> Stock {
+    let mut by_sku = BTreeMap::new();
+    for o in world.objects.values() {
+        if let Some(sku) = &o.sku
+            && usable(world, &o.name, &o.class)
+        {
+            *by_sku.entry(sku.clone()).or_insert(0u32) += 1;
+        }
+    }
+    for (sku, n) in by_sku.iter_mut() {
+        *n += supply.map_or(UNLIMITED, |s| s.get(sku).copied().unwrap_or(0));
+    }
+    if let Some(s) = supply {
+        for (sku, n) in s {
+            by_sku.entry(sku.clone()).or_insert(*n);
+        }
+    }
+    Stock {
+        by_sku,
+        kits_shipped,
+    }
+}
+
+/// Restock a freshly laid-out world from `supply`: of each SKU the layout has, keep as many
+/// as the supply still holds (taking them out of it) and remove the rest.
+pub fn draw(world: &mut World, supply: &mut BTreeMap<String, u32>) {
+    let mut of_sku: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for o in world.objects.values() {
+        if let Some(sku) = &o.sku
+            && matches!(o.class, ObjectClass::Part | ObjectClass::KitTray)
+        {
+            of_sku.entry(sku.clone()).or_default().push(o.name.clone());
+        }
+    }
+    for (sku, mut names) in of_sku {
+        let left = supply.entry(sku).or_insert(0);
+        let keep = (*left as usize).min(names.len());
+        *left -= keep as u32;
+        // The last by name go first, so the parts the file lists first stay where they were.
+        names.sort();
+        for name in names.split_off(keep) {
+            world.remove(&name);
+        }
+    }
+}
+
+/// Why the supply queryable could not be declared.
+#[derive(Debug, thiserror::Error)]
+#[error("declaring the supply queryable on {key}: {source}")]
+pub struct SupplyQueryableError {
+    /// The key expression.
+    pub key: String,
+    /// Zenoh's error.
+    pub source: zenoh::Error,
+}
+
+/// The running supply queryable; dropping it undeclares it.
+#[derive(Debug)]
+pub struct SupplyQueryable {
+    task: JoinHandle<()>,
+}
+
+impl Drop for SupplyQueryable {
+    fn drop(&mut self) {
+        self.task.abort();
+    }
+}
+
+/// Answer one request: ship and restock, or only count.
+pub fn answer(cell: &SimCell, request: &SupplyRequest) -> SupplyReply {
+    let counted = if request.ship_finished_kit {
+        cell.ship_and_restock().map_err(|e| e.to_string())
+    } else {
+        Ok(cell.stock())
+    };
+    match counted {
+        Ok(stock) => SupplyReply {
+            stock: stock.by_sku.into_iter().collect(),
+            kits_shipped: stock.kits_shipped,
+            error: String::new(),
+        },
+        Err(error) => SupplyReply {
+            error,
+            ..SupplyReply::default()
+        },
+    }
+}
+
+/// Declare the supply queryable on `key` (`cells/<cell>/supply`) and answer until dropped.
+pub async fn serve_supply(
+    session: &zenoh::Session,
+    key: &str,
+    cell: SimCell,
+) -> Result<SupplyQueryable, SupplyQueryableError> {
+    let queryable = session
+        .declare_queryable(key.to_string())
+        .await
+        .map_err(|source| SupplyQueryableError {
+            key: key.to_string(),
+            source,
+        })?;
+    let task = tokio::spawn(async move {
+        while let Ok(query) = queryable.recv_async().await {
+            let bytes = query
+                .payload()
+                .map(|p| p.to_bytes().into_owned())
+                .unwrap_or_default();
+            let reply = match msg::decode::<SupplyRequest>(&bytes) {
+                Ok(r) => answer(&cell, &r),
+                Err(e) => SupplyReply {
+                    error: format!("not a SupplyRequest: {e}"),
+                    ..SupplyReply::default()
+                },
+            };
+            if let Err(e) = query
+                .reply(query.key_expr().clone(), msg::encode(&reply))
+                .await
+            {
+                tracing::warn!("replying to a supply request: {e}");
+            }
+        }
+    });
+    Ok(SupplyQueryable { task })
+}
