@@ -220,6 +220,21 @@ impl CellAgent {
         }
     }
 
+    /// Send every later event to `sink` instead (a service wraps the sink it was built with).
+    pub fn set_event_sink(&mut self, sink: Arc<dyn EventSink>) {
+        self.sink = sink;
+    }
+
+    /// The sink events go to now.
+    pub fn event_sink(&self) -> Arc<dyn EventSink> {
+        Arc::clone(&self.sink)
+    }
+
+    /// The workstation each kit starts from.
+    pub fn initial_workstation(&self) -> &Workstation {
+        &self.init
+    }
+
     /// The execution state after the last kit, if any.
     pub fn state(&self) -> Option<&WorldState> {
         self.state.as_ref()
