@@ -38,13 +38,30 @@ pub enum ClientError {
     },
 }
 
-/// The first successful reply's payload bytes on `key`.
+/// The first successful reply's payload bytes on `key`, once `alive/orchestrator` is seen (it is
+/// declared after the queryables, so a session that sees it reaches them: a query sent right
+/// after opening a session, or right after the orchestrator started, is not lost).
 async fn ask(
     session: &Session,
+    keys: &FleetKeys,
     key: &str,
     payload: Vec<u8>,
     timeout: Duration,
 ) -> Result<Vec<u8>, ClientError> {
+    let started = std::time::Instant::now();
+    match wire::session::wait_for_alive(session, &keys.alive_orchestrator(), timeout).await {
+        Ok(()) => {}
+        Err(WireError::Timeout { .. }) => {
+            return Err(ClientError::NoOrchestrator {
+                key: key.to_string(),
+                waited: timeout,
+            });
+        }
+        Err(e) => return Err(e.into()),
+    }
+    let timeout = timeout
+        .saturating_sub(started.elapsed())
+        .max(Duration::from_millis(500));
     let replies = session
         .get(key)
         .payload(payload)
@@ -87,7 +104,7 @@ pub async fn submit(
         order: Some(order),
         submitter: session.zid().to_string(),
     };
-    let bytes = ask(session, &key, msg::encode(&request), timeout).await?;
+    let bytes = ask(session, keys, &key, msg::encode(&request), timeout).await?;
     let reply: msg::OrderSubmitReply = msg::decode(&bytes)?;
     match reply.outcome {
         Some(msg::order_submit_reply::Outcome::OrderId(id)) => Ok(id),
@@ -112,7 +129,7 @@ pub async fn list(
     let query = msg::OrderQuery {
         order_id: order_id.unwrap_or_default().to_string(),
     };
-    let bytes = ask(session, &key, msg::encode(&query), timeout).await?;
+    let bytes = ask(session, keys, &key, msg::encode(&query), timeout).await?;
     let listing: msg::OrderListing = msg::decode(&bytes)?;
     if !listing.error.is_empty() {
         return Err(ClientError::Refused {

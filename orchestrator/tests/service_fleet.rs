@@ -1,0 +1,958 @@
+//! The orchestrator on real Zenoh (peers on loopback) with real SQL stores: priority,
+//! capability, cell loss, blocked kits and restarts.
+//!
+//! The cells here are small Zenoh peers that speak the cell side of the protocol: a liveliness
+//! token, `CellStatus` on `cells/<cell>/status`, assignments taken from `cells/<cell>/orders`
+//! and answered with `KitState` on `cells/<cell>/kits`, and their recent final states published
+//! again whenever `alive/orchestrator` appears. A cell is driven by the test step by step
+//! ([`TestCell::next`], [`TestCell::report`]) or builds on its own ([`TestCell::auto`]).
+//! Timeouts are generous and only guard against hangs; nothing asserts how fast anything is.
+
+use std::collections::{BTreeMap, BTreeSet, HashSet};
+use std::future::Future;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use orchestrator::service::{Orchestrator, OrchestratorConfig};
+use orchestrator::store::Store;
+use orchestrator::{KitDesign, KitState};
+use test_peers::postgres::PgServer;
+use tokio::sync::mpsc;
+use tokio::task::JoinHandle;
+use wire::{FleetKeys, msg};
+use zenoh::Session;
+use zenoh::liveliness::LivelinessToken;
+use zenoh::sample::SampleKind;
+
+/// Only a hang fails on it.
+const WAIT: Duration = Duration::from_secs(60);
+const ASK: Duration = Duration::from_secs(10);
+
+const TRAY: &str = "stock_keeping_unit_kit_tray";
+const PART_A: &str = "stock_keeping_unit_part_a";
+const PART_B: &str = "stock_keeping_unit_part_b";
+const PART_C: &str = "stock_keeping_unit_part_c";
+const PART_D: &str = "stock_keeping_unit_part_d";
+
+async fn within<T>(what: &str, fut: impl Future<Output = T>) -> T {
+    tokio::time::timeout(WAIT, fut)
+        .await
+        .unwrap_or_else(|_| panic!("timed out waiting for {what}"))
+}
+
+/// Poll `check` until it holds (or the test hangs on WAIT).
+async fn eventually<F, Fut>(what: &str, mut check: F)
+where
+    F: FnMut() -> Fut,
+    Fut: Future<Output = bool>,
+{
+    within(what, async {
+        while !check().await {
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    })
+    .await
+}
+
+/// NIST's kit_design_a2b1c1 from the Goal1 workstation file.
+fn a2b1c1() -> KitDesign {
+    let file =
+        test_peers::nist("xml/kittingWorkstation/xmlInstanceFiles/kittingInstancesGoal1.xml");
+    let designs = KitDesign::from_files(&[file]).unwrap();
+    assert_eq!(designs.len(), 1);
+    designs.into_iter().next().unwrap()
+}
+
+/// a2b1c1 with a part of SKU `part_d` instead of the c part.
+fn a2b1d1() -> KitDesign {
+    let base = a2b1c1();
+    KitDesign {
+        name: "kit_design_a2b1d1".into(),
+        parts: vec![PART_A.into(), PART_A.into(), PART_B.into(), PART_D.into()],
+        ..base
+    }
+}
+
+/// The action names of the shipped skill set: what an agent with it reports.
+fn shipped_skills() -> Vec<String> {
+    let set = ontology::skill::shipped().unwrap();
+    set.robot_actions()
+        .map(|a| a.action.name.clone())
+        .chain(set.vision_actions().map(|a| a.action.name.clone()))
+        .collect()
+}
+
+/// The orchestrator's peer (listening), the store URL, and the fleet's keys.
+struct Fleet {
+    keys: FleetKeys,
+    session: Session,
+    endpoint: String,
+    client: Session,
+    url: String,
+    _dir: Option<tempfile::TempDir>,
+}
+
+impl Fleet {
+    async fn sqlite(fleet: &str) -> Fleet {
+        let dir = tempfile::tempdir().unwrap();
+        let url = format!("sqlite://{}", dir.path().join("orders.sqlite").display());
+        Fleet::on(fleet, url, Some(dir)).await
+    }
+
+    async fn on(fleet: &str, url: String, dir: Option<tempfile::TempDir>) -> Fleet {
+        let port = test_peers::free_port();
+        let session = wire::session::open(wire::config::loopback(Some(port), &[]).unwrap())
+            .await
+            .unwrap();
+        let endpoint = wire::config::loopback_endpoint(port);
+        let client = connector(&endpoint).await;
+        Fleet {
+            keys: FleetKeys::new(fleet).unwrap(),
+            session,
+            endpoint,
+            client,
+            url,
+            _dir: dir,
+        }
+    }
+
+    async fn start(&self, designs: Vec<KitDesign>) -> Orchestrator {
+        let store = Store::open(&self.url).await.unwrap();
+        let config = OrchestratorConfig {
+            redispatch: Duration::from_millis(200),
+            ..OrchestratorConfig::default()
+        };
+        Orchestrator::start(&self.session, &self.keys, store, designs, config)
+            .await
+            .unwrap()
+    }
+
+    async fn cell(&self, name: &str, stock: &[(&str, u32)]) -> TestCell {
+        TestCell::start(&self.endpoint, &self.keys, name, stock).await
+    }
+
+    async fn submit(&self, design: &str, quantity: u32, priority: msg::Priority) -> String {
+        orchestrator::client::submit(
+            &self.client,
+            &self.keys,
+            order(design, quantity, priority),
+            ASK,
+        )
+        .await
+        .unwrap_or_else(|e| panic!("submitting {quantity} x {design}: {e}"))
+    }
+
+    async fn refused(&self, design: &str, quantity: u32) -> String {
+        let got = orchestrator::client::submit(
+            &self.client,
+            &self.keys,
+            order(design, quantity, msg::Priority::Normal),
+            ASK,
+        )
+        .await;
+        match got {
+            Err(orchestrator::client::ClientError::Refused { reason }) => reason,
+            other => panic!("expected {quantity} x {design} to be refused, got {other:?}"),
+        }
+    }
+
+    /// Every kit of every order, from the orchestrator's listing.
+    async fn kits(&self) -> Vec<msg::KitState> {
+        let listing = orchestrator::client::list(&self.client, &self.keys, None, ASK)
+            .await
+            .unwrap();
+        listing.orders.into_iter().flat_map(|o| o.kits).collect()
+    }
+
+    async fn all_built(&self, count: usize) -> bool {
+        let kits = self.kits().await;
+        kits.len() == count && kits.iter().all(|k| k.phase == msg::KitPhase::Built as i32)
+    }
+}
+
+fn order(design: &str, quantity: u32, priority: msg::Priority) -> msg::KitOrder {
+    msg::KitOrder {
+        kit_design: design.into(),
+        quantity,
+        priority: priority as i32,
+        ..Default::default()
+    }
+}
+
+async fn connector(endpoint: &str) -> Session {
+    wire::session::open(wire::config::loopback(None, &[endpoint.to_string()]).unwrap())
+        .await
+        .unwrap()
+}
+
+type Seen = (String, u32, u64);
+
+fn seen(a: &msg::KitAssignment) -> Seen {
+    (a.order_id.clone(), a.kit_index, a.epoch)
+}
+
+/// A protocol peer on the cell side.
+struct TestCell {
+    name: String,
+    keys: FleetKeys,
+    session: Session,
+    status: Arc<Mutex<msg::CellStatus>>,
+    token: Option<LivelinessToken>,
+    /// Every distinct assignment and revocation received, in order.
+    log: Arc<Mutex<Vec<msg::KitAssignment>>>,
+    revoked: Arc<Mutex<HashSet<Seen>>>,
+    rx: Option<mpsc::UnboundedReceiver<msg::KitAssignment>>,
+    finals: Arc<Mutex<Vec<msg::KitState>>>,
+    tasks: Vec<JoinHandle<()>>,
+}
+
+impl Drop for TestCell {
+    fn drop(&mut self) {
+        for t in &self.tasks {
+            t.abort();
+        }
+    }
+}
+
+impl TestCell {
+    async fn start(
+        endpoint: &str,
+        keys: &FleetKeys,
+        name: &str,
+        stock: &[(&str, u32)],
+    ) -> TestCell {
+        let session = connector(endpoint).await;
+        let status = Arc::new(Mutex::new(msg::CellStatus {
+            cell: name.into(),
+            state: msg::CellState::Idle as i32,
+            stock: stock.iter().map(|(s, n)| (s.to_string(), *n)).collect(),
+            capabilities: Some(msg::Capabilities {
+                end_effectors: vec!["part_gripper".into(), "tray_gripper".into()],
+                skills: shipped_skills(),
+                effectors: vec![
+                    msg::EndEffectorCapability {
+                        name: "part_gripper".into(),
+                        skus: [PART_A, PART_B, PART_C, PART_D].map(String::from).to_vec(),
+                    },
+                    msg::EndEffectorCapability {
+                        name: "tray_gripper".into(),
+                        skus: vec![TRAY.into()],
+                    },
+                ],
+                speed: 1.0,
+                tool_change_secs: 5.0,
+            }),
+            ..Default::default()
+        }));
+        let log = Arc::new(Mutex::new(Vec::new()));
+        let revoked = Arc::new(Mutex::new(HashSet::new()));
+        let finals = Arc::new(Mutex::new(Vec::new()));
+        let (tx, rx) = mpsc::unbounded_channel();
+        let mut tasks = Vec::new();
+
+        let orders = session
+            .declare_subscriber(keys.cell_orders(name).unwrap())
+            .await
+            .unwrap();
+        let (log2, revoked2) = (Arc::clone(&log), Arc::clone(&revoked));
+        tasks.push(tokio::spawn(async move {
+            let mut distinct = HashSet::new();
+            while let Ok(sample) = orders.recv_async().await {
+                let a: msg::KitAssignment = msg::decode_payload(sample.payload()).unwrap();
+                if !distinct.insert((seen(&a), a.revoked)) {
+                    continue;
+                }
+                if a.revoked {
+                    revoked2.lock().unwrap().insert(seen(&a));
+                }
+                log2.lock().unwrap().push(a.clone());
+                let _ = tx.send(a);
+            }
+        }));
+
+        let status_pub = session
+            .declare_publisher(keys.cell_status(name).unwrap())
+            .await
+            .unwrap();
+        let status2 = Arc::clone(&status);
+        tasks.push(tokio::spawn(async move {
+            loop {
+                let s = status2.lock().unwrap().clone();
+                let _ = status_pub.put(msg::encode(&s)).await;
+                tokio::time::sleep(Duration::from_millis(200)).await;
+            }
+        }));
+
+        // Recent final states again whenever an orchestrator appears.
+        let orchestrators = session
+            .liveliness()
+            .declare_subscriber(keys.alive_orchestrator())
+            .history(true)
+            .await
+            .unwrap();
+        let (finals2, session2, kits_key) = (
+            Arc::clone(&finals),
+            session.clone(),
+            keys.cell_kits(name).unwrap(),
+        );
+        tasks.push(tokio::spawn(async move {
+            while let Ok(sample) = orchestrators.recv_async().await {
+                if sample.kind() != SampleKind::Put {
+                    continue;
+                }
+                let again: Vec<msg::KitState> = finals2.lock().unwrap().clone();
+                for k in again {
+                    let _ = session2.put(&kits_key, msg::encode(&k)).await;
+                }
+            }
+        }));
+
+        let token = session
+            .liveliness()
+            .declare_token(keys.alive_cell(name).unwrap())
+            .await
+            .unwrap();
+        TestCell {
+            name: name.into(),
+            keys: keys.clone(),
+            session,
+            status,
+            token: Some(token),
+            log,
+            revoked,
+            rx: Some(rx),
+            finals,
+            tasks,
+        }
+    }
+
+    /// The next assignment or revocation.
+    async fn next(&mut self) -> msg::KitAssignment {
+        let rx = self.rx.as_mut().expect("not in auto mode");
+        within(&format!("an assignment on {}", self.name), rx.recv())
+            .await
+            .expect("the orders subscriber ended")
+    }
+
+    /// The next assignment that is not a revocation.
+    async fn next_assignment(&mut self) -> msg::KitAssignment {
+        loop {
+            let a = self.next().await;
+            if !a.revoked {
+                return a;
+            }
+        }
+    }
+
+    /// Whatever has arrived, without waiting.
+    fn drain(&mut self) -> Vec<msg::KitAssignment> {
+        let mut out = Vec::new();
+        if let Some(rx) = self.rx.as_mut() {
+            while let Ok(a) = rx.try_recv() {
+                out.push(a);
+            }
+        }
+        out
+    }
+
+    fn received(&self) -> Vec<msg::KitAssignment> {
+        self.log.lock().unwrap().clone()
+    }
+
+    async fn report(&self, a: &msg::KitAssignment, phase: msg::KitPhase, detail: &str) {
+        publish(
+            &self.session,
+            &self.keys,
+            &self.name,
+            &self.finals,
+            a,
+            phase,
+            detail,
+        )
+        .await;
+    }
+
+    /// Drop the liveliness token: to the orchestrator the cell is lost.
+    async fn lose(&mut self) {
+        if let Some(t) = self.token.take() {
+            t.undeclare().await.unwrap();
+        }
+    }
+
+    fn set_stock(&self, stock: &[(&str, u32)]) {
+        self.status.lock().unwrap().stock =
+            stock.iter().map(|(s, n)| (s.to_string(), *n)).collect();
+    }
+
+    /// Build every assignment from now on by itself: a BUILDING report per action, `step` apart,
+    /// then BUILT; a revocation arriving mid-kit abandons it.
+    fn auto(&mut self, step: Duration) {
+        let mut rx = self.rx.take().expect("already in auto mode");
+        let (session, keys, name) = (self.session.clone(), self.keys.clone(), self.name.clone());
+        let (finals, revoked) = (Arc::clone(&self.finals), Arc::clone(&self.revoked));
+        self.tasks.push(tokio::spawn(async move {
+            while let Some(a) = rx.recv().await {
+                if a.revoked || revoked.lock().unwrap().contains(&seen(&a)) {
+                    continue;
+                }
+                let mut abandoned = false;
+                for action in ["take-kitTray", "place-kitTray", "take-part", "place-part"] {
+                    if revoked.lock().unwrap().contains(&seen(&a)) {
+                        abandoned = true;
+                        break;
+                    }
+                    publish(
+                        &session,
+                        &keys,
+                        &name,
+                        &finals,
+                        &a,
+                        msg::KitPhase::Building,
+                        action,
+                    )
+                    .await;
+                    tokio::time::sleep(step).await;
+                }
+                if !abandoned && !revoked.lock().unwrap().contains(&seen(&a)) {
+                    publish(
+                        &session,
+                        &keys,
+                        &name,
+                        &finals,
+                        &a,
+                        msg::KitPhase::Built,
+                        "",
+                    )
+                    .await;
+                }
+            }
+        }));
+    }
+}
+
+async fn publish(
+    session: &Session,
+    keys: &FleetKeys,
+    cell: &str,
+    finals: &Mutex<Vec<msg::KitState>>,
+    a: &msg::KitAssignment,
+    phase: msg::KitPhase,
+    detail: &str,
+) {
+    let mut state = msg::KitState {
+        order_id: a.order_id.clone(),
+        kit_index: a.kit_index,
+        cell: cell.into(),
+        assignment_id: a.assignment_id.clone(),
+        epoch: a.epoch,
+        phase: phase as i32,
+        kit_design: a.kit_design.clone(),
+        ..Default::default()
+    };
+    match phase {
+        msg::KitPhase::Building => state.current_action = detail.into(),
+        msg::KitPhase::Built => {
+            state.verified = true;
+            state.actions_verified = 35;
+        }
+        msg::KitPhase::Blocked => {
+            state.reason = detail.into();
+            state.missing = [(PART_A.to_string(), 1)].into();
+        }
+        _ => state.reason = detail.into(),
+    }
+    if matches!(
+        phase,
+        msg::KitPhase::Built | msg::KitPhase::Blocked | msg::KitPhase::Failed
+    ) {
+        finals.lock().unwrap().push(state.clone());
+    }
+    session
+        .put(keys.cell_kits(cell).unwrap(), msg::encode(&state))
+        .await
+        .unwrap();
+}
+
+fn sql_now_ms() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as i64)
+}
+
+fn full_stock() -> Vec<(&'static str, u32)> {
+    vec![
+        (TRAY, 100),
+        (PART_A, 200),
+        (PART_B, 100),
+        (PART_C, 100),
+        (PART_D, 100),
+    ]
+}
+
+fn stock_without_d() -> Vec<(&'static str, u32)> {
+    vec![(TRAY, 100), (PART_A, 200), (PART_B, 100), (PART_C, 100)]
+}
+
+/// `(order id, kit index)` of an assignment.
+fn kit_of(a: &msg::KitAssignment) -> (String, u32) {
+    (a.order_id.clone(), a.kit_index)
+}
+
+// -------------------------------------------------------------------------------------------
+
+#[test]
+fn a2b1c1_from_the_goal_workstation() {
+    let d = a2b1c1();
+    assert_eq!(d.name, "kit_design_a2b1c1");
+    assert_eq!(d.tray_sku, TRAY);
+    assert_eq!(d.parts, [PART_A, PART_A, PART_B, PART_C]);
+    let shipped: BTreeSet<String> = shipped_skills().into_iter().collect();
+    for s in &d.skills {
+        assert!(shipped.contains(s), "{s} is not a shipped action");
+    }
+    assert!(!d.skills.contains("inspect-part"));
+    let places = d.plan.iter().filter(|s| s.action == "place-part").count();
+    assert_eq!(places, 4);
+    assert!(d.nominal_secs() > 0.0);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn submissions_are_refused_with_a_reason() {
+    let fleet = Fleet::sqlite("svc-refuse").await;
+    let orch = fleet.start(vec![a2b1c1(), a2b1d1()]).await;
+    let why = fleet.refused("kit_design_nope", 1).await;
+    assert!(why.contains("unknown kit design"), "{why}");
+    assert!(
+        why.contains("kit_design_a2b1c1") && why.contains("kit_design_a2b1d1"),
+        "{why}"
+    );
+    let why = fleet.refused("kit_design_a2b1c1", 1).await;
+    assert!(why.contains("no cell"), "{why}");
+    let _cell = fleet.cell("c1", &stock_without_d()).await;
+    eventually("c1 to be known", || async {
+        fleet.client_submit_ok("kit_design_a2b1c1").await
+    })
+    .await;
+    let why = fleet.refused("kit_design_a2b1c1", 0).await;
+    assert!(why.contains("quantity"), "{why}");
+    let why = fleet.refused("kit_design_a2b1d1", 1).await;
+    assert!(why.contains("c1") && why.contains(PART_D), "{why}");
+    orch.stop().await;
+}
+
+impl Fleet {
+    /// Whether a one-kit order of `design` is accepted now.
+    async fn client_submit_ok(&self, design: &str) -> bool {
+        orchestrator::client::submit(
+            &self.client,
+            &self.keys,
+            order(design, 1, msg::Priority::Normal),
+            ASK,
+        )
+        .await
+        .is_ok()
+    }
+}
+
+/// 10 normal orders, then a high one while the only cell is busy: the high kit is the next one
+/// dispatched, ahead of all nine normal kits not yet started, which follow in submission order.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_high_priority_kit_goes_before_normal_kits_not_started() {
+    let fleet = Fleet::sqlite("svc-priority").await;
+    let orch = fleet.start(vec![a2b1c1()]).await;
+    let mut cell = fleet.cell("c1", &full_stock()).await;
+    let mut normal = Vec::new();
+    // The first submission can come before c1's status is in: retry until it is.
+    loop {
+        match orchestrator::client::submit(
+            &fleet.client,
+            &fleet.keys,
+            order("kit_design_a2b1c1", 1, msg::Priority::Normal),
+            ASK,
+        )
+        .await
+        {
+            Ok(id) => {
+                normal.push(id);
+                break;
+            }
+            Err(_) => tokio::time::sleep(Duration::from_millis(100)).await,
+        }
+    }
+    let first = cell.next_assignment().await;
+    assert_eq!(first.order_id, normal[0]);
+    cell.report(&first, msg::KitPhase::Building, "take-kitTray")
+        .await;
+    for _ in 1..10 {
+        normal.push(
+            fleet
+                .submit("kit_design_a2b1c1", 1, msg::Priority::Normal)
+                .await,
+        );
+    }
+    let high = fleet
+        .submit("kit_design_a2b1c1", 1, msg::Priority::High)
+        .await;
+    cell.report(&first, msg::KitPhase::Built, "").await;
+    let mut sequence = vec![first.order_id.clone()];
+    while sequence.len() < 11 {
+        let a = cell.next_assignment().await;
+        assert_eq!(
+            a.priority,
+            if a.order_id == high {
+                msg::Priority::High as i32
+            } else {
+                msg::Priority::Normal as i32
+            }
+        );
+        cell.report(&a, msg::KitPhase::Building, "take-part").await;
+        cell.report(&a, msg::KitPhase::Built, "").await;
+        sequence.push(a.order_id);
+    }
+    let mut want = vec![normal[0].clone(), high.clone()];
+    want.extend(normal[1..].iter().cloned());
+    assert_eq!(sequence, want);
+    eventually("every kit built", || fleet.all_built(11)).await;
+    let completions = orch.store().completions().await.unwrap();
+    assert_eq!(completions.len(), 11);
+    orch.stop().await;
+}
+
+/// A cell without part_d never receives a kit that needs it; both designs still get built.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_cell_without_a_sku_never_receives_a_kit_needing_it() {
+    let fleet = Fleet::sqlite("svc-capability").await;
+    let orch = fleet.start(vec![a2b1c1(), a2b1d1()]).await;
+    let mut with_d = fleet.cell("with-d", &full_stock()).await;
+    let mut without_d = fleet.cell("without-d", &stock_without_d()).await;
+    with_d.auto(Duration::from_millis(30));
+    without_d.auto(Duration::from_millis(30));
+    eventually("both cells known", || async {
+        // a2b1d1 is accepted once with-d reports; wait for without-d's status too.
+        orch.snapshot().await.is_empty() && fleet.settled().await
+    })
+    .await;
+    fleet
+        .submit("kit_design_a2b1d1", 4, msg::Priority::Normal)
+        .await;
+    fleet
+        .submit("kit_design_a2b1c1", 4, msg::Priority::Normal)
+        .await;
+    fleet
+        .submit("kit_design_a2b1d1", 2, msg::Priority::High)
+        .await;
+    eventually("every kit built", || fleet.all_built(10)).await;
+    for a in without_d.received() {
+        assert_ne!(
+            a.kit_design, "kit_design_a2b1d1",
+            "without-d was given {a:?}"
+        );
+    }
+    let kits = fleet.kits().await;
+    for k in kits.iter().filter(|k| k.kit_design == "kit_design_a2b1d1") {
+        assert_eq!(k.cell, "with-d", "{k:?}");
+    }
+    assert_eq!(orch.store().completions().await.unwrap().len(), 10);
+    // A design nobody can build is refused, naming the SKU.
+    with_d.set_stock(&stock_without_d());
+    eventually("with-d's stock change seen", || async {
+        matches!(
+            orchestrator::client::submit(
+                &fleet.client,
+                &fleet.keys,
+                order("kit_design_a2b1d1", 1, msg::Priority::Normal),
+                ASK
+            )
+            .await,
+            Err(orchestrator::client::ClientError::Refused { .. })
+        )
+    })
+    .await;
+    let why = fleet.refused("kit_design_a2b1d1", 1).await;
+    assert!(
+        why.contains(PART_D) && why.contains("with-d") && why.contains("without-d"),
+        "{why}"
+    );
+    orch.stop().await;
+}
+
+impl Fleet {
+    /// Give the cells' first statuses (every 200 ms) time to arrive, then check that the
+    /// orchestrator answers.
+    async fn settled(&self) -> bool {
+        tokio::time::sleep(Duration::from_millis(600)).await;
+        orchestrator::client::list(&self.client, &self.keys, None, ASK)
+            .await
+            .is_ok()
+    }
+}
+
+/// A cell lost mid-kit: its kit goes to the other cell under a new epoch and is revoked from
+/// it; when the lost cell reports the kit built after all, that completion is reconciled (the
+/// other cell is told to drop it) and the other cell's later report is not counted again.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_lost_cells_kit_is_reassigned_and_completed_once() {
+    let fleet = Fleet::sqlite("svc-loss").await;
+    let orch = fleet.start(vec![a2b1c1()]).await;
+    let mut a = fleet.cell("a", &full_stock()).await;
+    let mut b = fleet.cell("b", &full_stock()).await;
+    eventually("both cells known", || fleet.settled()).await;
+    let id = loop {
+        match orchestrator::client::submit(
+            &fleet.client,
+            &fleet.keys,
+            order("kit_design_a2b1c1", 2, msg::Priority::Normal),
+            ASK,
+        )
+        .await
+        {
+            Ok(id) => break id,
+            Err(_) => tokio::time::sleep(Duration::from_millis(100)).await,
+        }
+    };
+    let on_a = a.next_assignment().await;
+    let on_b = b.next_assignment().await;
+    assert_eq!(
+        (on_a.order_id.as_str(), on_b.order_id.as_str()),
+        (id.as_str(), id.as_str())
+    );
+    assert_ne!(on_a.kit_index, on_b.kit_index);
+    a.report(&on_a, msg::KitPhase::Building, "take-kitTray")
+        .await;
+    b.report(&on_b, msg::KitPhase::Building, "take-kitTray")
+        .await;
+    eventually("both building", || async {
+        fleet
+            .kits()
+            .await
+            .iter()
+            .all(|k| k.phase == msg::KitPhase::Building as i32)
+    })
+    .await;
+
+    a.lose().await;
+    let revoked = a.next().await;
+    assert!(
+        revoked.revoked && seen(&revoked) == seen(&on_a),
+        "{revoked:?}"
+    );
+    eventually("a's kit on b", || async {
+        fleet
+            .kits()
+            .await
+            .iter()
+            .any(|k| k.kit_index == on_a.kit_index && k.cell == "b" && k.epoch > on_a.epoch)
+    })
+    .await;
+    b.report(&on_b, msg::KitPhase::Built, "").await;
+    let moved = b.next_assignment().await;
+    assert_eq!(kit_of(&moved), kit_of(&on_a));
+    assert!(moved.epoch > on_a.epoch);
+    b.report(&moved, msg::KitPhase::Building, "take-kitTray")
+        .await;
+
+    // The lost cell finished the kit after all.
+    a.report(&on_a, msg::KitPhase::Built, "").await;
+    let dropped = b.next().await;
+    assert!(
+        dropped.revoked && seen(&dropped) == seen(&moved),
+        "{dropped:?}"
+    );
+    b.report(&moved, msg::KitPhase::Built, "").await;
+    eventually("both kits built", || fleet.all_built(2)).await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let completions = orch.store().completions().await.unwrap();
+    assert_eq!(completions.len(), 2, "{completions:?}");
+    let reconciled = completions
+        .iter()
+        .find(|c| c.kit.index == on_a.kit_index)
+        .unwrap();
+    assert_eq!(reconciled.cell.0, "a");
+    assert!(reconciled.reconciled);
+    let kits = fleet.kits().await;
+    assert!(kits.iter().all(|k| k.verified), "{kits:?}");
+    orch.stop().await;
+}
+
+/// Several kits on two self-building cells; one cell's token goes mid-batch: every kit is still
+/// built, exactly once, and the lost cell builds nothing more.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_batch_survives_a_cell_loss() {
+    let fleet = Fleet::sqlite("svc-loss-batch").await;
+    let orch = fleet.start(vec![a2b1c1()]).await;
+    let mut a = fleet.cell("a", &full_stock()).await;
+    let mut b = fleet.cell("b", &full_stock()).await;
+    a.auto(Duration::from_millis(80));
+    b.auto(Duration::from_millis(80));
+    eventually("both cells known", || fleet.settled()).await;
+    fleet
+        .submit("kit_design_a2b1c1", 6, msg::Priority::Normal)
+        .await;
+    eventually("a building", || async {
+        fleet
+            .kits()
+            .await
+            .iter()
+            .any(|k| k.cell == "a" && k.phase == msg::KitPhase::Building as i32)
+    })
+    .await;
+    a.lose().await;
+    let lost_ms = sql_now_ms();
+    eventually("every kit built", || fleet.all_built(6)).await;
+    let completions = orch.store().completions().await.unwrap();
+    assert_eq!(completions.len(), 6);
+    let kits: BTreeSet<(i64, u32)> = completions
+        .iter()
+        .map(|c| (c.kit.order.0, c.kit.index))
+        .collect();
+    assert_eq!(kits.len(), 6);
+    // Anything dispatched to it once the loss was seen (a second is plenty of slack).
+    let after: Vec<_> = a
+        .received()
+        .into_iter()
+        .filter(|x| !x.revoked && x.assigned_at_ms > lost_ms + 1000)
+        .collect();
+    assert!(after.is_empty(), "the lost cell was given {after:?}");
+    orch.stop().await;
+}
+
+/// Blocked on one cell: the kit goes to the other; blocked there too, it stays blocked with the
+/// reason and is not dispatched again.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_blocked_kit_moves_on_then_stays_blocked_without_a_loop() {
+    let fleet = Fleet::sqlite("svc-blocked").await;
+    let orch = fleet.start(vec![a2b1c1()]).await;
+    let mut a = fleet.cell("a", &full_stock()).await;
+    let mut b = fleet.cell("b", &full_stock()).await;
+    eventually("both cells known", || fleet.settled()).await;
+    let id = fleet
+        .submit("kit_design_a2b1c1", 1, msg::Priority::Normal)
+        .await;
+    let (first, second) = tokio::select! {
+        x = a.next_assignment() => (x, "b"),
+        x = b.next_assignment() => (x, "a"),
+    };
+    assert_eq!(first.order_id, id);
+    let (blocked_first, other) = if second == "b" {
+        (&mut a, &mut b)
+    } else {
+        (&mut b, &mut a)
+    };
+    blocked_first
+        .report(
+            &first,
+            msg::KitPhase::Blocked,
+            "not enough parts: 1 of 2 stock_keeping_unit_part_a",
+        )
+        .await;
+    let moved = other.next_assignment().await;
+    assert_eq!(kit_of(&moved), kit_of(&first));
+    assert!(moved.epoch > first.epoch);
+    other
+        .report(
+            &moved,
+            msg::KitPhase::Blocked,
+            "not enough parts: 0 of 2 stock_keeping_unit_part_a",
+        )
+        .await;
+    eventually("the kit blocked", || async {
+        fleet
+            .kits()
+            .await
+            .iter()
+            .all(|k| k.phase == msg::KitPhase::Blocked as i32)
+    })
+    .await;
+    let kit = fleet.kits().await.remove(0);
+    assert!(
+        kit.reason.contains("not enough parts") && kit.reason.contains(PART_A),
+        "{kit:?}"
+    );
+    // Statuses keep coming, unchanged: nothing is dispatched again.
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    let again: Vec<_> = a
+        .drain()
+        .into_iter()
+        .chain(b.drain())
+        .filter(|x| !x.revoked)
+        .collect();
+    assert!(again.is_empty(), "dispatched again: {again:?}");
+    assert_eq!(fleet.kits().await[0].phase, msg::KitPhase::Blocked as i32);
+    // A stock change is new information: the kit is tried again.
+    a.set_stock(&[(TRAY, 50), (PART_A, 80), (PART_B, 50), (PART_C, 50)]);
+    let retried = within("a retry after the stock change", async {
+        tokio::select! {
+            x = a.next_assignment() => x,
+            x = b.next_assignment() => x,
+        }
+    })
+    .await;
+    assert_eq!(kit_of(&retried), kit_of(&first));
+    orch.stop().await;
+}
+
+/// Stop the orchestrator mid-batch (cells finish kits while it is down), start a new one on the
+/// same store: nothing lost, nothing duplicated, the batch completes.
+async fn restart_mid_batch(fleet: Fleet) {
+    let orch = fleet.start(vec![a2b1c1()]).await;
+    let mut a = fleet.cell("a", &full_stock()).await;
+    let mut b = fleet.cell("b", &full_stock()).await;
+    a.auto(Duration::from_millis(100));
+    b.auto(Duration::from_millis(100));
+    eventually("both cells known", || fleet.settled()).await;
+    let mut ids = Vec::new();
+    for _ in 0..3 {
+        ids.push(
+            fleet
+                .submit("kit_design_a2b1c1", 2, msg::Priority::Normal)
+                .await,
+        );
+    }
+    ids.push(
+        fleet
+            .submit("kit_design_a2b1c1", 2, msg::Priority::High)
+            .await,
+    );
+    eventually("two kits built", || async {
+        orch.store().completions().await.unwrap().len() >= 2
+    })
+    .await;
+    orch.stop().await;
+    // Down for a while: the cells finish what they hold and publish it to nobody.
+    tokio::time::sleep(Duration::from_millis(800)).await;
+    let orch = fleet.start(vec![a2b1c1()]).await;
+    eventually("every kit built", || fleet.all_built(8)).await;
+    let store = orch.store();
+    let orders = store.orders().await.unwrap();
+    let got: Vec<String> = orders.iter().map(|o| o.id.to_string()).collect();
+    assert_eq!(got, ids);
+    assert_eq!(store.kits().await.unwrap().len(), 8);
+    let completions = store.completions().await.unwrap();
+    assert_eq!(completions.len(), 8, "{completions:?}");
+    let distinct: BTreeSet<_> = completions.iter().map(|c| c.kit).collect();
+    assert_eq!(distinct.len(), 8);
+    let snapshot = orch.snapshot().await;
+    assert!(
+        snapshot
+            .iter()
+            .all(|k| matches!(k.state, KitState::Done { verified: true, .. })),
+        "{snapshot:?}"
+    );
+    let per_cell: BTreeMap<String, usize> = completions.iter().fold(BTreeMap::new(), |mut m, c| {
+        *m.entry(c.cell.0.clone()).or_default() += 1;
+        m
+    });
+    assert_eq!(per_cell.values().sum::<usize>(), 8, "{per_cell:?}");
+    orch.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sqlite_restart_mid_batch_loses_and_duplicates_nothing() {
+    restart_mid_batch(Fleet::sqlite("svc-restart-sqlite").await).await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn postgres_restart_mid_batch_loses_and_duplicates_nothing() {
+    let server = PgServer::start();
+    restart_mid_batch(Fleet::on("svc-restart-pg", server.url(), None).await).await;
+}
