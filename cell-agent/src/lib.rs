@@ -7,6 +7,7 @@ pub mod execute;
 pub mod fleet;
 pub mod plan;
 pub mod robot;
+pub mod service;
 pub mod spatial;
 pub mod state;
 pub mod vision;

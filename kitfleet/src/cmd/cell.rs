@@ -8,6 +8,7 @@
 //! the local one as soon as it arrives, and every later accepted push too, between actions,
 //! each acknowledged on `cells/<cell>/acks`; `--kb-wait` waits for that set before building.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::{Arc, OnceLock};
@@ -18,17 +19,21 @@ use cell_agent::buildkit::{BuildKitConfig, CellAgent, KitJob, KitOutcome};
 use cell_agent::events::{ChannelSink, EventSink};
 use cell_agent::fleet::FleetLink;
 use cell_agent::robot::Robot;
+use cell_agent::service::{CellService, ServiceConfig};
 use cell_agent::vision::ZenohVision;
 use cell_agent::world_model::WorldModel;
 use clap::{Args, Subcommand};
 use wire::msg::{BuildKitEvent, CellState, CellStatus, CrclCommandState, EventPhase};
 
-use super::fleet_args::{FleetArgs, runtime};
+use ontology::workstation::Workstation;
+
+use super::fleet_args::{FleetArgs, runtime, shutdown};
 
 /// Cell agent commands.
 #[derive(Subcommand)]
 pub enum CellCommand {
-    /// Build one kit on a cell: plan it, then BuildKit with every action verified.
+    /// Run a cell agent: with `--kit`, build that one kit and print a verification report;
+    /// without, serve the orchestrator's kit assignments until Ctrl-C or SIGTERM.
     Run(RunArgs),
 }
 
@@ -41,12 +46,16 @@ pub struct RunArgs {
     /// The cell's CRCL server.
     #[arg(long, value_name = "HOST:PORT")]
     crcl: String,
-    /// The kit design to build (must be one of the goal's designs).
+    /// Build only this kit design (one of the goals' designs), then exit.
     #[arg(long, value_name = "DESIGN")]
-    kit: String,
-    /// The goal workstation file: the cell with the kit built.
-    #[arg(long, value_name = "FILE")]
-    goal: Option<PathBuf>,
+    kit: Option<String>,
+    /// A goal workstation file: the cell with a kit built (repeatable); the cell can build
+    /// every kit design these files hold.
+    #[arg(long, value_name = "FILE", required = true)]
+    goal: Vec<PathBuf>,
+    /// The speed factor the cell reports to the orchestrator (2.0: twice nominal).
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
     /// The world model database (default: a SQLite file beside the workstation file).
     #[arg(long, value_name = "URL")]
     db: Option<String>,
@@ -72,7 +81,7 @@ pub struct RunArgs {
 /// Run a `cell` subcommand.
 pub fn run(cmd: CellCommand) -> anyhow::Result<ExitCode> {
     match cmd {
-        CellCommand::Run(args) => runtime()?.block_on(run_kit(args)),
+        CellCommand::Run(args) => runtime()?.block_on(run_cell(args)),
     }
 }
 
@@ -93,26 +102,34 @@ fn load_skills(dir: Option<&PathBuf>) -> anyhow::Result<ontology::skill::SkillSe
     }
 }
 
-async fn run_kit(args: RunArgs) -> anyhow::Result<ExitCode> {
-    let Some(goal_path) = &args.goal else {
-        bail!("--goal is required: planning a kit from its design alone needs a goal workstation");
-    };
+/// Every kit design of the goal files, with the goal that holds it.
+fn load_goals(files: &[PathBuf]) -> anyhow::Result<BTreeMap<String, Workstation>> {
+    let mut goals = BTreeMap::new();
+    for path in files {
+        let goal = ontology::workstation::load_file(path)
+            .with_context(|| format!("loading {}", path.display()))?;
+        if goal.kit_designs.is_empty() {
+            bail!("{} has no kit design", path.display());
+        }
+        for design in goal.kit_designs.keys() {
+            goals.insert(design.clone(), goal.clone());
+        }
+    }
+    Ok(goals)
+}
+
+/// The agent on its cell, joined to the fleet, with its events printed.
+struct Joined {
+    agent: CellAgent,
+    link: FleetLink,
+    session: zenoh::Session,
+    keys: wire::FleetKeys,
+    printer: tokio::task::JoinHandle<()>,
+}
+
+async fn join(args: &RunArgs) -> anyhow::Result<Joined> {
     let init = ontology::workstation::load_file(&args.workstation)
         .with_context(|| format!("loading {}", args.workstation.display()))?;
-    let goal = ontology::workstation::load_file(goal_path)
-        .with_context(|| format!("loading {}", goal_path.display()))?;
-    if !goal.kit_designs.contains_key(&args.kit) {
-        bail!(
-            "{} has no kit design {} (it has: {})",
-            goal_path.display(),
-            args.kit,
-            goal.kit_designs
-                .keys()
-                .cloned()
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
     let skills = load_skills(args.skills.as_ref())?;
     let url = args.db.clone().unwrap_or_else(|| {
         format!(
@@ -136,7 +153,7 @@ async fn run_kit(args: RunArgs) -> anyhow::Result<ExitCode> {
     };
     let fleet_sink = Arc::new(OnceLock::new());
     let sink = Arc::new(Tee(ChannelSink(tx), Arc::clone(&fleet_sink)));
-    let mut agent = CellAgent::new(
+    let agent = CellAgent::new(
         args.cell.clone(),
         Arc::new(skills),
         robot,
@@ -166,20 +183,112 @@ async fn run_kit(args: RunArgs) -> anyhow::Result<ExitCode> {
             ),
         }
     }
-    let building = CellStatus {
-        state: CellState::Building as i32,
-        order_id: "cli".into(),
-        kit_design: args.kit.clone(),
-        ..Default::default()
-    };
-    if let Err(e) = link.publish_status(building).await {
-        tracing::warn!("publishing the cell's status: {e}");
-    }
     let printer = tokio::spawn(async move {
         while let Some(e) = rx.recv().await {
             print_event(&e);
         }
     });
+    Ok(Joined {
+        agent,
+        link,
+        session,
+        keys,
+        printer,
+    })
+}
+
+async fn run_cell(args: RunArgs) -> anyhow::Result<ExitCode> {
+    let goals = load_goals(&args.goal)?;
+    if let Some(kit) = &args.kit
+        && !goals.contains_key(kit)
+    {
+        bail!(
+            "no goal file has kit design {kit} (they have: {})",
+            goals.keys().cloned().collect::<Vec<_>>().join(", ")
+        );
+    }
+    let joined = join(&args).await?;
+    match args.kit.clone() {
+        Some(kit) => {
+            let goal = goals[&kit].clone();
+            run_one_kit(joined, kit, goal).await
+        }
+        None => serve(joined, goals, &args).await,
+    }
+}
+
+async fn serve(
+    joined: Joined,
+    goals: BTreeMap<String, Workstation>,
+    args: &RunArgs,
+) -> anyhow::Result<ExitCode> {
+    let Joined {
+        agent,
+        link,
+        session,
+        keys,
+        printer,
+    } = joined;
+    let config = ServiceConfig {
+        speed: args.speed,
+        ..ServiceConfig::default()
+    };
+    let designs = goals.keys().cloned().collect::<Vec<_>>().join(", ");
+    let service = CellService::start(agent, link, session, &keys, goals, config)
+        .await
+        .context("serving the fleet")?;
+    eprintln!(
+        "kitfleet cell {}: serving kit assignments on {} (designs: {designs})",
+        args.cell,
+        keys.cell_orders(&args.cell).context("--cell")?
+    );
+    let (stop_tx, stop) = tokio::sync::watch::channel(false);
+    let mut served = tokio::spawn(service.run(stop));
+    let summary = tokio::select! {
+        // The service ends by itself only on an arm fault.
+        summary = &mut served => summary,
+        r = shutdown() => {
+            r?;
+            // Finish the kit in progress, then leave.
+            let _ = stop_tx.send(true);
+            served.await
+        }
+    }
+    .context("the cell service")?;
+    printer.abort();
+    println!(
+        "cell {}: {} kits built, {} not built, {} actions verified, {} recoveries",
+        args.cell,
+        summary.kits_built,
+        summary.kits_not_built,
+        summary.actions_verified,
+        summary.recoveries
+    );
+    Ok(match summary.fault {
+        Some(f) => {
+            println!("faulted: {f}");
+            ExitCode::FAILURE
+        }
+        None => ExitCode::SUCCESS,
+    })
+}
+
+async fn run_one_kit(joined: Joined, kit: String, goal: Workstation) -> anyhow::Result<ExitCode> {
+    let Joined {
+        mut agent,
+        link,
+        printer,
+        ..
+    } = joined;
+    let building = CellStatus {
+        state: CellState::Building as i32,
+        order_id: "cli".into(),
+        kit_design: kit,
+        ..Default::default()
+    };
+    if let Err(e) = link.publish_status(building).await {
+        tracing::warn!("publishing the cell's status: {e}");
+    }
     let job = KitJob {
         order_id: "cli".into(),
         kit_index: 0,

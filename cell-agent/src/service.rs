@@ -1,0 +1,695 @@
+//! A cell agent serving the fleet: kit assignments in, BuildKit, kit reports and status out.
+//!
+//! [`CellService::run`] takes `KitAssignment`s from the orchestrator on `cells/<cell>/orders`
+//! and builds them one at a time with [`CellAgent::build_kit`], against the goal workstation
+//! of each kit design the cell was given. It reports on `cells/<cell>/kits`:
+//!
+//! - `BUILDING` when a kit starts and at each action (with the action's name);
+//! - `BUILT` (with `verified`: the kit checked against its design), `BLOCKED` (the SKUs short)
+//!   or `FAILED` (recovery ran out, or the cell has no goal for the design) when it ends.
+//!
+//! An arm fault ends no kit: the cell reports itself `FAULTED` with the controller's
+//! StateDescription and takes no more kits, and the orchestrator places the kit elsewhere.
+//!
+//! Between kits the cell's material flow (`cells/<cell>/supply`: a conveyor and stock room,
+//! the sim's or a real cell's) ships the finished kit and restocks the cell, so that every kit
+//! starts from the cell's workstation layout; its reply is the stock the cell reports. A cell
+//! without one reports the stock of its workstation file.
+//!
+//! `CellStatus` (state, current kit and action, last verification, stock, capabilities) goes
+//! out on every change and every [`ServiceConfig::status_period`]. Assignments are
+//! deduplicated by (order, kit, epoch): the orchestrator re-puts an assignment until it hears
+//! of it, and a kit taken back (`revoked`) before it starts is dropped. The final states of
+//! recent kits are put again whenever the orchestrator's liveliness token appears, so that a
+//! restarted orchestrator hears of kits finished while it was down.
+
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use std::sync::Arc;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use ontology::skill::SkillSet;
+use ontology::workstation::{ObjectClass, Workstation};
+use tokio::sync::{mpsc, watch};
+use wire::msg::{self, BuildKitEvent, CellState, CellStatus, EventPhase, KitAssignment, KitPhase};
+use wire::{FleetKeys, KeyError, WireError};
+use zenoh::Session;
+use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::sample::SampleKind;
+
+use crate::buildkit::{CellAgent, KitJob, KitOutcome};
+use crate::events::EventSink;
+use crate::fleet::{FleetError, FleetLink};
+
+/// How a serving cell behaves.
+#[derive(Debug, Clone)]
+pub struct ServiceConfig {
+    /// How often the status is put even when nothing changed (the orchestrator and watchers
+    /// take a silent cell's last status as current).
+    pub status_period: Duration,
+    /// How long a material-flow request may take.
+    pub supply_timeout: Duration,
+    /// How many finished kits' final states are kept to put again for a new orchestrator.
+    pub recent_kits: usize,
+    /// The speed factor the cell reports (2.0: it runs plans twice as fast as nominal).
+    pub speed: f64,
+}
+
+impl Default for ServiceConfig {
+    fn default() -> Self {
+        ServiceConfig {
+            status_period: Duration::from_secs(1),
+            supply_timeout: Duration::from_secs(5),
+            recent_kits: 64,
+            speed: 1.0,
+        }
+    }
+}
+
+/// Why a cell could not serve.
+#[derive(Debug, thiserror::Error)]
+pub enum ServiceError {
+    /// The cell name is not a valid key chunk.
+    #[error(transparent)]
+    Key(#[from] KeyError),
+    /// A Zenoh declaration failed.
+    #[error(transparent)]
+    Wire(#[from] WireError),
+    /// Publishing the status failed.
+    #[error(transparent)]
+    Fleet(#[from] FleetError),
+}
+
+/// What a cell did while it served.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ServiceSummary {
+    /// Kits built and verified.
+    pub kits_built: u64,
+    /// Kits that ended blocked or failed.
+    pub kits_not_built: u64,
+    /// Actions whose preconditions and effects all verified.
+    pub actions_verified: u64,
+    /// Recoveries made.
+    pub recoveries: u64,
+    /// The StateDescription of the arm fault that stopped the cell, if one did.
+    pub fault: Option<String>,
+}
+
+/// The kit being built: its assignment and what the events say of it so far.
+struct Current {
+    assignment: KitAssignment,
+    action: String,
+    started_ms: i64,
+}
+
+/// A cell agent joined to the fleet, serving kit assignments; see the module doc.
+pub struct CellService {
+    agent: CellAgent,
+    link: FleetLink,
+    session: Session,
+    goals: BTreeMap<String, Workstation>,
+    config: ServiceConfig,
+    supply_key: String,
+    kits: Publisher<'static>,
+    orders: Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    orchestrator: Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    progress: mpsc::UnboundedReceiver<BuildKitEvent>,
+    pending: VecDeque<KitAssignment>,
+    /// (order, kit) → the highest epoch heard, so re-puts and old epochs are dropped.
+    seen: BTreeMap<(String, u32), u64>,
+    recent: VecDeque<msg::KitState>,
+    stock: BTreeMap<String, u32>,
+    status: CellStatus,
+    summary: ServiceSummary,
+}
+
+/// Milliseconds since the Unix epoch.
+fn now_ms() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as i64)
+}
+
+/// Every event to the sink the agent had and to the service, which follows the actions.
+struct Tap(Arc<dyn EventSink>, mpsc::UnboundedSender<BuildKitEvent>);
+
+impl EventSink for Tap {
+    fn emit(&self, event: BuildKitEvent) {
+        // A closed receiver means the service is gone; the inner sink still gets the event.
+        let _ = self.1.send(event.clone());
+        self.0.emit(event);
+    }
+}
+
+impl CellService {
+    /// Serve kits on `session` as `link`'s cell; `goals` maps each kit design the cell can
+    /// build to its goal workstation. The agent's events keep going to its sink too.
+    pub async fn start(
+        mut agent: CellAgent,
+        link: FleetLink,
+        session: Session,
+        keys: &FleetKeys,
+        goals: BTreeMap<String, Workstation>,
+        config: ServiceConfig,
+    ) -> Result<CellService, ServiceError> {
+        let cell = link.cell().to_string();
+        let (tx, progress) = mpsc::unbounded_channel();
+        agent.set_event_sink(Arc::new(Tap(agent.event_sink(), tx)));
+        let kits_key = keys.cell_kits(&cell)?;
+        let kits = session
+            .declare_publisher(kits_key.clone())
+            .await
+            .map_err(|e| WireError::zenoh(format!("publisher on {kits_key}"), e))?;
+        let orders_key = keys.cell_orders(&cell)?;
+        let orders = session
+            .declare_subscriber(orders_key.clone())
+            .await
+            .map_err(|e| WireError::zenoh(format!("subscriber on {orders_key}"), e))?;
+        let alive_key = keys.alive_orchestrator();
+        let orchestrator = session
+            .liveliness()
+            .declare_subscriber(alive_key.clone())
+            .history(true)
+            .await
+            .map_err(|e| WireError::zenoh(format!("liveliness subscriber on {alive_key}"), e))?;
+        let stock = workstation_stock(agent.initial_workstation());
+        let mut service = CellService {
+            supply_key: keys.cell_supply(&cell)?,
+            status: CellStatus {
+                state: CellState::Idle as i32,
+                ..CellStatus::default()
+            },
+            agent,
+            link,
+            session,
+            goals,
+            config,
+            kits,
+            orders,
+            orchestrator,
+            progress,
+            pending: VecDeque::new(),
+            seen: BTreeMap::new(),
+            recent: VecDeque::new(),
+            stock,
+            summary: ServiceSummary::default(),
+        };
+        if let Some(stock) = service.supply(false).await {
+            service.stock = stock;
+        }
+        service.publish_status().await;
+        Ok(service)
+    }
+
+    /// The fleet link (for its applied skill set and events).
+    pub fn link(&self) -> &FleetLink {
+        &self.link
+    }
+
+    /// Serve until `stop` turns true (or its sender is dropped) or the arm faults; the kit in
+    /// progress is finished first. Then leave the fleet.
+    pub async fn run(mut self, mut stop: watch::Receiver<bool>) -> ServiceSummary {
+        let mut tick = tokio::time::interval(self.config.status_period);
+        while !*stop.borrow() && self.summary.fault.is_none() {
+            if let Some(next) = self.pending.pop_front() {
+                self.build(next).await;
+                continue;
+            }
+            tokio::select! {
+                sample = self.orders.recv_async() => match sample {
+                    Ok(s) => self.take_assignment(&s).await,
+                    Err(_) => break,
+                },
+                sample = self.orchestrator.recv_async() => {
+                    if let Ok(s) = sample {
+                        self.orchestrator_seen(&s).await;
+                    }
+                }
+                _ = tick.tick() => self.publish_status().await,
+                changed = stop.changed() => {
+                    if changed.is_err() {
+                        break;
+                    }
+                }
+            }
+        }
+        let summary = self.summary.clone();
+        if let Err(e) = self.link.close().await {
+            tracing::warn!("leaving the fleet: {e}");
+        }
+        summary
+    }
+
+    /// Take one assignment sample: queue it, drop it as a repeat, or take a kit back.
+    async fn take_assignment(&mut self, sample: &zenoh::sample::Sample) {
+        let bytes = sample.payload().to_bytes();
+        let a = match msg::decode::<KitAssignment>(&bytes) {
+            Ok(a) => a,
+            Err(e) => {
+                tracing::warn!(
+                    "ignoring a malformed assignment on {}: {e}",
+                    sample.key_expr()
+                );
+                return;
+            }
+        };
+        let key = (a.order_id.clone(), a.kit_index);
+        if a.revoked {
+            self.pending
+                .retain(|p| (p.order_id.as_str(), p.kit_index) != (key.0.as_str(), key.1));
+            return;
+        }
+        if let Some(done) = self
+            .recent
+            .iter()
+            .find(|k| (k.order_id.as_str(), k.kit_index) == (key.0.as_str(), key.1))
+            .cloned()
+        {
+            // The orchestrator missed the final report: say it again.
+            self.put_kit(&done).await;
+            return;
+        }
+        match self.seen.get(&key) {
+            Some(&epoch) if epoch >= a.epoch => return,
+            _ => {}
+        }
+        self.seen.insert(key.clone(), a.epoch);
+        self.pending
+            .retain(|p| (p.order_id.as_str(), p.kit_index) != (key.0.as_str(), key.1));
+        self.pending.push_back(a);
+    }
+
+    /// The orchestrator's token appeared: put the recent final states again.
+    async fn orchestrator_seen(&mut self, sample: &zenoh::sample::Sample) {
+        if sample.kind() != SampleKind::Put {
+            return;
+        }
+        for k in self.recent.clone() {
+            self.put_kit(&k).await;
+        }
+        self.publish_status().await;
+    }
+
+    /// Build one assigned kit, following its actions and the orchestrator while it runs.
+    /// A kit once started is finished (no action is interrupted), so `stop` is not watched.
+    async fn build(&mut self, assignment: KitAssignment) {
+        let Some(goal) = self.goals.get(&assignment.kit_design).cloned() else {
+            let known: Vec<&str> = self.goals.keys().map(String::as_str).collect();
+            let reason = format!(
+                "cell {} has no goal workstation for kit design {} (it has: {})",
+                self.link.cell(),
+                assignment.kit_design,
+                known.join(", ")
+            );
+            self.finish(&assignment, KitPhase::Failed, reason, |_| {})
+                .await;
+            return;
+        };
+        let mut current = Current {
+            assignment,
+            action: String::new(),
+            started_ms: now_ms(),
+        };
+        self.put_kit(&self.kit_state(&current, KitPhase::Building))
+            .await;
+        self.status_building(&current).await;
+        let job = KitJob {
+            order_id: current.assignment.order_id.clone(),
+            kit_index: current.assignment.kit_index,
+            goal,
+            plan: None,
+        };
+        let caps = capabilities(
+            self.agent.initial_workstation(),
+            &self.agent.skills(),
+            self.config.speed,
+        );
+        let outcome = {
+            let build = self.agent.build_kit(&job);
+            tokio::pin!(build);
+            let cell = self.link.cell().to_string();
+            let mut tick = tokio::time::interval(self.config.status_period);
+            loop {
+                let mut report = false;
+                tokio::select! {
+                    outcome = &mut build => break outcome,
+                    Some(event) = self.progress.recv() => {
+                        let before = current.action.clone();
+                        follow(&mut current, &mut self.status, &event);
+                        report = current.action != before;
+                    }
+                    sample = self.orders.recv_async() => {
+                        if let Ok(s) = sample {
+                            // A re-put of this kit means the orchestrator has not heard yet.
+                            report = queue_while_building(
+                                &mut self.pending,
+                                &mut self.seen,
+                                &current,
+                                &s,
+                            );
+                        }
+                    }
+                    _ = tick.tick() => {
+                        put_status(&self.link, &self.status, &self.stock, &self.goals, caps.clone())
+                            .await;
+                    }
+                }
+                if report {
+                    let state = kit_state(&cell, &current, KitPhase::Building);
+                    if let Err(e) = self.kits.put(msg::encode(&state)).await {
+                        tracing::warn!("putting a kit's progress: {e}");
+                    }
+                }
+            }
+        };
+        while let Ok(event) = self.progress.try_recv() {
+            follow(&mut current, &mut self.status, &event);
+        }
+        self.ended(&current, outcome).await;
+    }
+
+    /// Report how a kit ended and get the cell ready for the next.
+    async fn ended(&mut self, current: &Current, outcome: KitOutcome) {
+        let a = &current.assignment;
+        match outcome {
+            KitOutcome::Built {
+                steps,
+                report,
+                recoveries,
+            } => {
+                let verified = report.complete();
+                self.summary.kits_built += u64::from(verified);
+                self.summary.kits_not_built += u64::from(!verified);
+                self.summary.actions_verified += steps.len() as u64;
+                self.summary.recoveries += u64::from(recoveries);
+                self.status.kits_built += u64::from(verified);
+                let (phase, reason) = if verified {
+                    (KitPhase::Built, String::new())
+                } else {
+                    (KitPhase::Failed, "the finished kit has empty slots".into())
+                };
+                let actions = steps.len() as u32;
+                self.finish(a, phase, reason, |k| {
+                    k.verified = verified;
+                    k.actions_verified = actions;
+                    k.recoveries = recoveries;
+                })
+                .await;
+                self.restock().await;
+            }
+            KitOutcome::Blocked { missing, reason } => {
+                self.summary.kits_not_built += 1;
+                self.finish(a, KitPhase::Blocked, reason, |k| {
+                    k.missing = missing
+                        .iter()
+                        .map(|(s, n)| (s.clone(), *n as u32))
+                        .collect();
+                })
+                .await;
+                if let Some(stock) = self.supply(false).await {
+                    self.stock = stock;
+                }
+            }
+            KitOutcome::Failed {
+                action,
+                predicate,
+                reason,
+            } => {
+                self.summary.kits_not_built += 1;
+                let why = format!("{action}: {predicate}: {reason}");
+                self.finish(a, KitPhase::Failed, why, |_| {}).await;
+                self.restock().await;
+            }
+            KitOutcome::Faulted { state_description } => {
+                self.summary.fault = Some(state_description.clone());
+                self.status.state = CellState::Faulted as i32;
+                self.status.last_verification = Some(msg::VerificationSummary {
+                    passed: false,
+                    reason: state_description,
+                    ..Default::default()
+                });
+                self.publish_status().await;
+                return;
+            }
+        }
+        self.status.state = CellState::Idle as i32;
+        self.status.order_id.clear();
+        self.status.kit_design.clear();
+        self.status.current_action.clear();
+        self.publish_status().await;
+    }
+
+    /// Put a kit's final state and keep it for a new orchestrator.
+    async fn finish(
+        &mut self,
+        a: &KitAssignment,
+        phase: KitPhase,
+        reason: String,
+        fill: impl FnOnce(&mut msg::KitState),
+    ) {
+        let current = Current {
+            assignment: a.clone(),
+            action: String::new(),
+            started_ms: now_ms(),
+        };
+        let mut state = self.kit_state(&current, phase);
+        state.reason = reason;
+        fill(&mut state);
+        self.put_kit(&state).await;
+        self.recent.push_back(state);
+        while self.recent.len() > self.config.recent_kits {
+            self.recent.pop_front();
+        }
+    }
+
+    /// Ship the finished kit and restock; the reply's stock is the cell's from now on.
+    async fn restock(&mut self) {
+        if let Some(stock) = self.supply(true).await {
+            self.stock = stock;
+        }
+    }
+
+    /// Ask the material flow; `None` (logged) when it does not answer.
+    async fn supply(&self, ship: bool) -> Option<BTreeMap<String, u32>> {
+        let request = msg::SupplyRequest {
+            ship_finished_kit: ship,
+        };
+        let replies = match self
+            .session
+            .get(&self.supply_key)
+            .payload(msg::encode(&request))
+            .timeout(self.config.supply_timeout)
+            .await
+        {
+            Ok(r) => r,
+            Err(e) => {
+                tracing::warn!("asking {}: {e}", self.supply_key);
+                return None;
+            }
+        };
+        let Ok(reply) = replies.recv_async().await else {
+            tracing::warn!("no material flow answers on {}", self.supply_key);
+            return None;
+        };
+        let bytes = match reply.result() {
+            Ok(s) => s.payload().to_bytes().into_owned(),
+            Err(e) => {
+                tracing::warn!("{} replied an error: {e:?}", self.supply_key);
+                return None;
+            }
+        };
+        match msg::decode::<msg::SupplyReply>(&bytes) {
+            Ok(r) if r.error.is_empty() => Some(r.stock.into_iter().collect()),
+            Ok(r) => {
+                tracing::warn!("{}: {}", self.supply_key, r.error);
+                None
+            }
+            Err(e) => {
+                tracing::warn!("{} answered something else: {e}", self.supply_key);
+                None
+            }
+        }
+    }
+
+    fn kit_state(&self, current: &Current, phase: KitPhase) -> msg::KitState {
+        kit_state(self.link.cell(), current, phase)
+    }
+
+    async fn put_kit(&self, state: &msg::KitState) {
+        if let Err(e) = self.kits.put(msg::encode(state)).await {
+            tracing::warn!(
+                "putting the state of kit {}#{}: {e}",
+                state.order_id,
+                state.kit_index
+            );
+        }
+    }
+
+    async fn status_building(&mut self, current: &Current) {
+        let a = &current.assignment;
+        self.status.state = CellState::Building as i32;
+        self.status.order_id = a.order_id.clone();
+        self.status.kit_index = a.kit_index;
+        self.status.kit_design = a.kit_design.clone();
+        self.status.current_action.clear();
+        self.publish_status().await;
+    }
+
+    /// Put the status with the stock (less the kit in progress) and capabilities.
+    async fn publish_status(&mut self) {
+        let caps = capabilities(
+            self.agent.initial_workstation(),
+            &self.agent.skills(),
+            self.config.speed,
+        );
+        put_status(&self.link, &self.status, &self.stock, &self.goals, caps).await;
+    }
+}
+
+/// Put `status` with the stock (less the kit in progress) and `caps`.
+async fn put_status(
+    link: &FleetLink,
+    status: &CellStatus,
+    stock: &BTreeMap<String, u32>,
+    goals: &BTreeMap<String, Workstation>,
+    caps: msg::Capabilities,
+) {
+    let mut status = status.clone();
+    status.stock = stock_now(stock, goals, &status).into_iter().collect();
+    status.capabilities = Some(caps);
+    if let Err(e) = link.publish_status(status).await {
+        tracing::warn!("publishing the cell's status: {e}");
+    }
+}
+
+/// The stock, less what the kit being built takes: the orchestrator counts a started kit's
+/// parts as used.
+fn stock_now(
+    stock: &BTreeMap<String, u32>,
+    goals: &BTreeMap<String, Workstation>,
+    status: &CellStatus,
+) -> BTreeMap<String, u32> {
+    let mut stock = stock.clone();
+    if status.state == CellState::Building as i32
+        && let Some(design) = goals
+            .get(&status.kit_design)
+            .and_then(|g| g.kit_designs.get(&status.kit_design))
+    {
+        let parts = design.parts.iter().map(|p| &p.sku);
+        for sku in std::iter::once(&design.kit_tray_sku).chain(parts) {
+            if let Some(n) = stock.get_mut(sku) {
+                *n = n.saturating_sub(1);
+            }
+        }
+    }
+    stock
+}
+
+/// A kit's state as `cell` reports it.
+fn kit_state(cell: &str, current: &Current, phase: KitPhase) -> msg::KitState {
+    let a = &current.assignment;
+    msg::KitState {
+        order_id: a.order_id.clone(),
+        kit_index: a.kit_index,
+        cell: cell.to_string(),
+        assignment_id: a.assignment_id.clone(),
+        epoch: a.epoch,
+        phase: phase as i32,
+        current_action: current.action.clone(),
+        kit_design: a.kit_design.clone(),
+        updated_at_ms: now_ms().max(current.started_ms),
+        ..msg::KitState::default()
+    }
+}
+
+/// Follow an event: the action in progress and the last verification.
+fn follow(current: &mut Current, status: &mut CellStatus, event: &BuildKitEvent) {
+    let phase = EventPhase::try_from(event.phase).unwrap_or(EventPhase::Unspecified);
+    match phase {
+        EventPhase::Precondition | EventPhase::Execute => {
+            current.action = event.action.clone();
+            status.current_action = event.action.clone();
+        }
+        EventPhase::Done | EventPhase::Failed => {
+            status.last_verification = Some(msg::VerificationSummary {
+                step_index: event.step_index,
+                action: event.action.clone(),
+                passed: phase == EventPhase::Done,
+                reason: event.failure_reason.clone(),
+            });
+        }
+        _ => {}
+    }
+}
+
+/// An assignment heard while a kit is being built: queue a new one, drop repeats; a kit taken
+/// back while it is being built is finished anyway (the orchestrator reconciles it). True
+/// when it was the kit being built, put again: its progress should be reported.
+fn queue_while_building(
+    pending: &mut VecDeque<KitAssignment>,
+    seen: &mut BTreeMap<(String, u32), u64>,
+    current: &Current,
+    sample: &zenoh::sample::Sample,
+) -> bool {
+    let Ok(a) = msg::decode::<KitAssignment>(&sample.payload().to_bytes()) else {
+        tracing::warn!("ignoring a malformed assignment on {}", sample.key_expr());
+        return false;
+    };
+    let key = (a.order_id.clone(), a.kit_index);
+    let building = (
+        current.assignment.order_id.as_str(),
+        current.assignment.kit_index,
+    );
+    if (key.0.as_str(), key.1) == building {
+        return !a.revoked;
+    }
+    pending.retain(|p| (p.order_id.as_str(), p.kit_index) != (key.0.as_str(), key.1));
+    if a.revoked || seen.get(&key).is_some_and(|&e| e > a.epoch) {
+        return false;
+    }
+    seen.insert(key, a.epoch);
+    pending.push_back(a);
+    false
+}
+
+/// SKU → parts and bare kit trays a workstation file lays out (the stock of a cell without a
+/// material flow).
+pub fn workstation_stock(ws: &Workstation) -> BTreeMap<String, u32> {
+    let mut stock = BTreeMap::new();
+    for o in ws.objects.values() {
+        if let (Some(sku), ObjectClass::Part | ObjectClass::KitTray) = (&o.sku, &o.class) {
+            *stock.entry(sku.clone()).or_insert(0) += 1;
+        }
+    }
+    stock
+}
+
+/// What the cell can do: its end effectors with the SKUs each handles, the actions of its
+/// skill set, its speed.
+pub fn capabilities(ws: &Workstation, skills: &SkillSet, speed: f64) -> msg::Capabilities {
+    let effectors: Vec<msg::EndEffectorCapability> = ws
+        .objects
+        .values()
+        .filter(|o| matches!(o.class, ObjectClass::EndEffector(_)))
+        .map(|e| msg::EndEffectorCapability {
+            name: e.name.clone(),
+            skus: ws
+                .skus
+                .values()
+                .filter(|s| s.end_effectors.contains(&e.name))
+                .map(|s| s.name.clone())
+                .collect(),
+        })
+        .collect();
+    let actions: BTreeSet<String> = skills
+        .robot_actions()
+        .map(|a| a.action.name.clone())
+        .chain(skills.vision_actions().map(|a| a.action.name.clone()))
+        .collect();
+    msg::Capabilities {
+        end_effectors: effectors.iter().map(|e| e.name.clone()).collect(),
+        skills: actions.into_iter().collect(),
+        effectors,
+        speed,
+        tool_change_secs: 0.0,
+    }
+}
