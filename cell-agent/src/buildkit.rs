@@ -134,7 +134,41 @@ impl KitReport {
     /// Whether every slot holds a part of the right SKU; a report with no slots (no kit tray
     /// was found) is not a complete kit.
     pub fn complete(&self) -> bool {
-        !self.slots.is_empty() && self.slots.iter().all(|s| s.part.is_some())
+        let parts: BTreeSet<&String> = self.slots.iter().filter_map(|s| s.part.as_ref()).collect();
+        !self.tray.is_empty()
+            && !self.design.is_empty()
+            && !self.slots.is_empty()
+            && parts.len() == self.slots.len()
+    }
+
+    /// Why the kit is not complete, slot by slot; empty when it is.
+    pub fn shortfall(&self) -> String {
+        if self.tray.is_empty() {
+            return "no kit tray of the goal was seen".into();
+        }
+        if self.design.is_empty() || self.slots.is_empty() {
+            return format!("kit tray {} has no kit design with slots", self.tray);
+        }
+        let mut why = Vec::new();
+        let mut seen = BTreeSet::new();
+        for s in &self.slots {
+            match &s.part {
+                None if s.offset.is_finite() => why.push(format!(
+                    "slot {} ({}) is empty: the nearest part of its SKU is {:.4} m away",
+                    s.slot, s.sku, s.offset
+                )),
+                None => why.push(format!(
+                    "slot {} ({}) is empty: no part of its SKU is seen",
+                    s.slot, s.sku
+                )),
+                Some(p) if !seen.insert(p) => why.push(format!(
+                    "slot {} counts {p}, which fills another slot",
+                    s.slot
+                )),
+                Some(_) => {}
+            }
+        }
+        why.join("; ")
     }
 }
 
@@ -254,14 +288,7 @@ impl CellAgent {
         };
         let bookkeeping = |p: &str| plan::is_bookkeeping(&skills, p);
         let mut state = WorldState::new(self.init.clone(), Some(&job.goal), &problem, &bookkeeping);
-        for c in skills.constants() {
-            state.constants.insert(c.name.clone(), initial_value(c));
-        }
-        for f in skills.functions() {
-            if let (Some(c), Some(v)) = (&f.constant, f.initial) {
-                state.constants.insert(c.clone(), ConstantValue::Number(v));
-            }
-        }
+        reset_constants(&skills, &mut state);
         // Line 1: the precomputed plan, else one from the sensed state, so that predicates
         // no workstation file states (a pushed skill's) have their initial truth.
         let mut steps = match &job.plan {
@@ -279,6 +306,26 @@ impl CellAgent {
                 }
             }
         };
+        // An empty plan says the sensed state already satisfies the goal; that cannot be so
+        // while the goal names objects the cell does not start with (the kit to build).
+        if steps.is_empty() {
+            let absent: Vec<String> = plan::goal_objects(&problem)
+                .into_iter()
+                .filter(|o| !self.init.objects.contains_key(o))
+                .collect();
+            if !absent.is_empty() {
+                self.state = Some(state);
+                return KitOutcome::Failed {
+                    action: "plan".into(),
+                    predicate: plan::goal_text(&problem),
+                    reason: format!(
+                        "the plan is empty, as if the goal already held, but it names {} that \
+                         the initial workstation does not have",
+                        absent.join(", ")
+                    ),
+                };
+            }
+        }
         let mut done = Vec::new();
         let mut recoveries = 0u32;
         let mut i = 0usize;
@@ -343,6 +390,18 @@ impl CellAgent {
             }
         };
         self.state = Some(state);
+        // Every action verified is not yet a kit: Built means the kit checks against its
+        // design, so a run that verified nothing useful cannot pass.
+        if !report.complete() {
+            return KitOutcome::Failed {
+                action: "kit check".into(),
+                predicate: format!(
+                    "kit tray {:?} against design {:?}",
+                    report.tray, report.design
+                ),
+                reason: report.shortfall(),
+            };
+        }
         KitOutcome::Built {
             steps: done,
             report,
@@ -623,6 +682,11 @@ impl CellAgent {
                 self.reject(state, &part, reject).await?;
             }
         }
+        // Nothing vision found before the failure is trusted: the SystemConstants (the FOUND_*
+        // buffers and the flags that guard them, such as NIST's part-found-flag) return to
+        // their initial values, so the new plan looks again. Left as they were, a flag that a
+        // dropped or rejected part consumed would make the goal unreachable.
+        reset_constants(skills, state);
         if let Err(e) = self.sense(state).await {
             return Err(KitOutcome::Failed {
                 action: "recovery".into(),
@@ -714,6 +778,9 @@ impl CellAgent {
                 missing: short,
             });
         }
+        if std::env::var("KF_DEBUG").is_ok() {
+            eprintln!("SENSED PROBLEM:\n{sensed}");
+        }
         match plan::solve(skills, &sensed, self.config.planner_timeout) {
             Ok(p) => Ok(p),
             Err(PlanError::Unsolvable(why)) => Err(KitOutcome::Blocked {
@@ -771,9 +838,13 @@ impl CellAgent {
                 }
             }
         }
+        // A fluent held in a SystemConstant is stated once, from the constant: the fluent map
+        // still has the problem's initial value, and a second, stale value would contradict it.
+        let in_constant = |n: &str| skills.function(n).is_some_and(|f| f.constant.is_some());
         let mut numeric_init: Vec<(Atom, f64)> = state
             .fluents
             .iter()
+            .filter(|((n, _), _)| !in_constant(n))
             .map(|((n, a), v)| {
                 (
                     Atom {
@@ -955,6 +1026,19 @@ fn apply_effects(
                 state.set_fluent(atom, constant.as_deref(), new);
             }
             Statement::Functional { .. } => {}
+        }
+    }
+}
+
+/// Every SystemConstant at its initial value, and every fluent held in one at the function's
+/// initial value.
+fn reset_constants(skills: &SkillSet, state: &mut WorldState) {
+    for c in skills.constants() {
+        state.constants.insert(c.name.clone(), initial_value(c));
+    }
+    for f in skills.functions() {
+        if let (Some(c), Some(v)) = (&f.constant, f.initial) {
+            state.constants.insert(c.clone(), ConstantValue::Number(v));
         }
     }
 }

@@ -389,6 +389,11 @@ async fn store(model: &WorldModel, name: &str, v: &ConstantValue) -> Result<(), 
             ..
         } => (pose_text(pose), located_for.clone(), *sensed_at),
         ConstantValue::Boolean(b) => (b.to_string(), None, 0.0),
+        ConstantValue::Check {
+            passed,
+            of_object,
+            sensed_at,
+        } => (passed.to_string(), Some(of_object.clone()), *sensed_at),
         ConstantValue::Number(n) => (n.to_string(), None, 0.0),
         ConstantValue::Text(t) => (t.clone(), None, 0.0),
         ConstantValue::Unset => return Ok(()),
@@ -473,21 +478,23 @@ async fn primitive(
         VisionPrimitive::CheckQuality => {
             let r = ask(
                 io.vision,
-                Query::QualityCheck(msg::QualityCheck { object: first }),
+                Query::QualityCheck(msg::QualityCheck {
+                    object: first.clone(),
+                }),
             )
             .await?;
-            Ok(ConstantValue::Boolean(r.check.is_some_and(|c| c.passed)))
+            Ok(checked_of(&r, first))
         }
         VisionPrimitive::CheckOrientation => {
             let r = ask(
                 io.vision,
                 Query::OrientationCheck(msg::OrientationCheck {
-                    object: first,
+                    object: first.clone(),
                     ..Default::default()
                 }),
             )
             .await?;
-            Ok(ConstantValue::Boolean(r.check.is_some_and(|c| c.passed)))
+            Ok(checked_of(&r, first))
         }
         VisionPrimitive::InContact => {
             let r = ask(
@@ -500,6 +507,15 @@ async fn primitive(
                 r.objects.iter().any(|o| o.name == other),
             ))
         }
+    }
+}
+
+/// A check's outcome as a SystemConstant value, remembering which object was checked.
+fn checked_of(reply: &msg::VisionReply, object: String) -> ConstantValue {
+    ConstantValue::Check {
+        passed: reply.check.as_ref().is_some_and(|c| c.passed),
+        of_object: object,
+        sensed_at: reply.timestamp_ms as f64 / 1000.0,
     }
 }
 

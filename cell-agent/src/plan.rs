@@ -136,6 +136,12 @@ fn rename(a: &mut Atom, old: &str, new: &str) {
     }
 }
 
+/// The goal's conditions as PDDL text, for failures that name it.
+pub fn goal_text(problem: &Problem) -> String {
+    let parts: Vec<String> = problem.goal.iter().map(ToString::to_string).collect();
+    parts.join(" ")
+}
+
 /// The objects the goal names.
 pub fn goal_objects(problem: &Problem) -> BTreeSet<String> {
     use ontology::pddl::ast::Condition as C;

@@ -62,6 +62,17 @@ pub enum ConstantValue {
         /// When it was sensed.
         sensed_at: f64,
     },
+    /// The outcome of a vision check (quality, orientation), with the object it was made of:
+    /// a Bound predicate holds only for that object, and only if the check passed, so that a
+    /// check made of one part never vouches for another.
+    Check {
+        /// Whether the check passed.
+        passed: bool,
+        /// The object checked.
+        of_object: String,
+        /// When it was sensed.
+        sensed_at: f64,
+    },
     /// A number (Integer or Real).
     Number(f64),
     /// True or false.
@@ -183,7 +194,9 @@ impl WorldState {
         match constant {
             Some(c) => match self.constants.get(c)? {
                 ConstantValue::Number(v) => Some(*v),
-                ConstantValue::Boolean(b) => Some(f64::from(u8::from(*b))),
+                ConstantValue::Boolean(b) | ConstantValue::Check { passed: b, .. } => {
+                    Some(f64::from(u8::from(*b)))
+                }
                 _ => None,
             },
             None => self.fluents.get(atom).copied(),

@@ -104,3 +104,31 @@ async fn a_failed_effect_names_what_was_measured() {
         assert!(!p.reason.is_empty(), "{p:#?}");
     }
 }
+
+/// A second kit on a cell whose first kit never shipped: the sensed state already satisfies
+/// the goal (the kit sits in the finished-kit receiver), so the plan is empty. That is not a
+/// built kit: the goal names a kit the initial workstation does not have.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_empty_plan_for_a_kit_that_does_not_exist_yet_is_a_failure() {
+    let mut rig = rig(
+        "kittingInstancesInit1.xml",
+        FaultPlan::default(),
+        skills(&[]),
+        BuildKitConfig::default(),
+    )
+    .await;
+    let first = rig.agent.build_kit(&job("kittingInstancesGoal1.xml")).await;
+    expect_built(&first, &rig.events);
+    let second = rig.agent.build_kit(&job("kittingInstancesGoal1.xml")).await;
+    let KitOutcome::Failed {
+        action,
+        predicate,
+        reason,
+    } = &second
+    else {
+        panic!("an empty plan must not pass as a built kit: {second:#?}");
+    };
+    assert_eq!(action, "plan");
+    assert!(predicate.contains("kit_1"), "{predicate}");
+    assert!(reason.contains("kit_1"), "{reason}");
+}

@@ -12,7 +12,6 @@ use sim_cell::FaultPlan;
 use wire::msg::EventPhase;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "not yet: with inspect-part pushed, build_kit returns Built with zero steps (the initial plan from the sensed state is empty, so the sensed goal already holds) and report.complete() passes, apparently vacuously; the old locate-slot symptom no longer shows"]
 async fn a_pushed_inspect_part_document_is_planned_executed_and_verified() {
     let mut rig = rig(
         "kittingInstancesInit1.xml",
@@ -62,6 +61,80 @@ async fn a_pushed_inspect_part_document_is_planned_executed_and_verified() {
         checked_before_place,
         "place-part now requires the inspection"
     );
+}
+
+/// The running agent's skill set is swapped through its handle between two kits, as a fleet
+/// link does: the first kit is planned with the shipped set, the second (after the finished
+/// kit ships and the cell is restocked) with inspect-part in it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_skill_set_swapped_between_kits_plans_the_next_kit_with_inspect_part() {
+    let mut rig = rig(
+        "kittingInstancesInit1.xml",
+        FaultPlan::default(),
+        skills(&[]),
+        BuildKitConfig::default(),
+    )
+    .await;
+    let first = rig.agent.build_kit(&job("kittingInstancesGoal1.xml")).await;
+    expect_built(&first, &rig.events);
+    let KitOutcome::Built { steps, report, .. } = first else {
+        unreachable!()
+    };
+    assert!(report.complete(), "{report:#?}");
+    assert!(
+        !steps.iter().any(|s| s.action == "inspect-part"),
+        "the shipped set has no inspection: {steps:#?}"
+    );
+    let first_hash = rig.events.events()[0].skill_set_hash.clone();
+
+    // The new set arrives through the handle, not through the agent's own API.
+    let handle = rig.agent.skill_handle();
+    let pushed = {
+        let current = handle.read().expect("skill handle").clone();
+        let doc = ontology::skill::parse_str("inspect-part.xml", &inspect_part_document())
+            .expect("parses");
+        current.with(doc).expect("merges")
+    };
+    *handle.write().expect("skill handle") = Arc::new(pushed);
+
+    rig.sim
+        .ship_and_restock()
+        .expect("the kit ships and the cell is restocked");
+    let seen = rig.events.events().len();
+    let mut second_job = job("kittingInstancesGoal1.xml");
+    second_job.kit_index = 1;
+    let second = rig.agent.build_kit(&second_job).await;
+    expect_built(&second, &rig.events);
+    let KitOutcome::Built { steps, report, .. } = second else {
+        unreachable!()
+    };
+    assert!(report.complete(), "{report:#?}");
+    let inspections = steps.iter().filter(|s| s.action == "inspect-part").count();
+    let placements = steps.iter().filter(|s| s.action == "place-part").count();
+    assert!(inspections >= 1, "{steps:#?}");
+    assert!(
+        inspections >= placements,
+        "every placed part inspected: {steps:#?}"
+    );
+    let events = rig.events.events().split_off(seen);
+    assert!(events.iter().all(|e| e.kit_index == 1));
+    assert!(
+        events.iter().all(|e| e.skill_set_hash != first_hash),
+        "the second kit's events name the new set"
+    );
+    assert!(events.iter().any(|e| {
+        e.action == "inspect-part"
+            && e.phase == EventPhase::Effect as i32
+            && e.predicates
+                .iter()
+                .any(|p| p.predicate == "part-is-inspected" && p.holds)
+    }));
+}
+
+/// The shipped inspect-part document's text.
+fn inspect_part_document() -> String {
+    std::fs::read_to_string(ontology::skill::shipped_dir().join("extra/inspect-part.xml"))
+        .expect("the document")
 }
 
 /// No Rust source of the agent names the new action or predicate.

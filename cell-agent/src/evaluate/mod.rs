@@ -250,9 +250,29 @@ impl<'a> PredicateEvaluation<'a> {
         })
     }
 
-    /// A Bound predicate: the constant holds a pose a vision action located for `object`.
+    /// A Bound predicate: the constant holds a pose a vision action located for `object`, or
+    /// the passed outcome of a check a vision action made of `object`.
     fn bound(&self, constant: &str, object: Option<&String>) -> Verdict {
         match (self.state.constants.get(constant), object) {
+            (
+                Some(ConstantValue::Check {
+                    passed,
+                    of_object,
+                    sensed_at,
+                }),
+                Some(o),
+            ) if of_object == o => {
+                let outcome = if *passed { "passed" } else { "failed" };
+                Verdict {
+                    holds: *passed,
+                    reason: format!("{constant}: the check of {o} {outcome} at {sensed_at:.3} s"),
+                    relations: vec![],
+                }
+            }
+            (Some(ConstantValue::Check { of_object, .. }), _) => Verdict::no(format!(
+                "{constant} holds the check of {of_object}, none of {}",
+                object.map_or("nothing", String::as_str)
+            )),
             (
                 Some(ConstantValue::Pose {
                     located_for: Some(f),

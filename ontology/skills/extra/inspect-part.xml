@@ -4,11 +4,24 @@
   <!-- Section 3.4's example: a new action and predicate from existing primitives only. A
        cell that receives this document can inspect parts at once; place-part is replaced so
        that no part goes into a kit uninspected. -->
+  <!-- The inspection's orientation result; PART_QUALITY_OK (constants.xml) holds its quality result. -->
+  <SystemConstant name="PART_UPRIGHT" valueType="Boolean" description="the result of the last orientation check"/>
+  <!-- Inspected means inspect-part ran for this part and both its checks passed (Bound: the
+       results the vision action bound are of this part), and vision still sees it good and
+       upright. The observables alone would hold of every good part before any inspection,
+       and the planner would never need inspect-part. -->
   <Predicate name="part-is-inspected" description="?part has passed its quality inspection">
     <Parameter name="part" type="Part"/>
-    <Definition><Relation name="Quality-Ok"><Arg ref="part"/></Relation></Definition>
+    <Definition>
+      <And>
+        <Bound constant="PART_QUALITY_OK" ref="part"/>
+        <Bound constant="PART_UPRIGHT" ref="part"/>
+        <Relation name="Quality-Ok"><Arg ref="part"/></Relation>
+        <Not><Relation name="Is-Flipped"><Arg ref="part"/></Relation></Not>
+      </And>
+    </Definition>
   </Predicate>
-  <VisionAction name="inspect-part" description="check the quality of the held part">
+  <VisionAction name="inspect-part" description="check the quality and the orientation of the held part">
     <Parameter name="robot" type="Robot"/>
     <Parameter name="part" type="Part"/>
     <Parameter name="endeffector" type="EndEffector"/>
@@ -16,6 +29,7 @@
     <Precondition predicate="endEffector-has-heldObject-part"><Arg ref="endeffector"/><Arg ref="part"/></Precondition>
     <Effect predicate="part-is-inspected"><Arg ref="part"/></Effect>
     <VisionCommand primitive="check-quality" bind="PART_QUALITY_OK"><Arg ref="part"/></VisionCommand>
+    <VisionCommand primitive="check-orientation" bind="PART_UPRIGHT"><Arg ref="part"/></VisionCommand>
   </VisionAction>
   <!-- place-part as shipped, plus (part-is-inspected ?part). -->
   <RobotAction name="place-part" description="put the held part into the kit slot that look-for-slot found" override="true">
