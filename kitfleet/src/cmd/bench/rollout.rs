@@ -1,13 +1,809 @@
 //! `kitfleet bench rollout`: skill push to every cell applied, against a raw Zenoh fan-out.
+//!
+//! For each cell count N, in one process: a kb-store on a SQLite file serves on a listening
+//! Zenoh peer session; N cells, each a `FleetLink` with its own `SkillHandle` on its own peer
+//! session connected over loopback TCP to kb-store's (as N cell processes would be), join the
+//! fleet. The rollout figure is, per cell, the time from sending a push to kb-store's push
+//! queryable (with `KbClient`, as `kitfleet skill push` does) to that cell's `SkillApplied`
+//! ack arriving back at kb-store's session. The floor, on the same N sessions: one raw put of
+//! a payload the size of the pushed document from kb-store's session to a plain subscriber on
+//! each, one way, and the same with each subscriber putting a small echo back (the shape of
+//! push-then-ack without kb-store or cells in the path).
+//!
+//! Everything runs on this machine's cores at once, so the N cells' work on each push (each
+//! re-validates the whole set before it swaps) is serialised here, where a real fleet does it
+//! on N machines; the bench prints that per-cell cost so the figures can be read with it.
+//!
+//! Resident memory of one agent is measured on a real child process (`--agent-child`, see
+//! [`child`]) after it has applied the set and one push.
 
+mod child;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::PathBuf;
+use std::process::{ExitCode, Stdio};
+use std::sync::{Arc, RwLock};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use cell_agent::buildkit::SkillHandle;
+use cell_agent::fleet::FleetLink;
 use clap::Args;
-use std::process::ExitCode;
+use kb_store::{KbClient, KbServer, ServeOptions, Store, VersionedSet};
+use ontology::skill::SkillSet;
+use tokio::io::{AsyncBufReadExt, BufReader};
+use tokio::sync::mpsc;
+use wire::{FleetKeys, msg};
+use zenoh::{Session, Wait};
+
+/// p99 wanted for 100 cells, in milliseconds.
+const TARGET_P99_MS: f64 = 50.0;
+/// Rollout p99 wanted within this factor of the raw fan-out's p99.
+const TARGET_RATIO: f64 = 3.0;
+/// Resident memory of one agent wanted below this, in MiB.
+const TARGET_RSS_MIB: f64 = 30.0;
+/// Only a hang fails on it: a rollout or fan-out round that takes longer is an error.
+const ROUND_TIMEOUT: Duration = Duration::from_secs(60);
+/// Pause between rounds so that each starts from a quiet fleet.
+const SETTLE: Duration = Duration::from_millis(20);
 
 /// `kitfleet bench rollout`.
 #[derive(Args)]
-pub struct RolloutBenchArgs {}
+pub struct RolloutBenchArgs {
+    /// Cell counts to measure, comma separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [10, 100])]
+    cells: Vec<usize>,
+    /// Measured pushes (and raw puts) per cell count, each a new version.
+    #[arg(long, default_value_t = 20)]
+    pushes: usize,
+    /// kb-store's database; default: a scratch SQLite file in the temp dir (on disk, so every
+    /// push waits for a durable commit as in production).
+    #[arg(long, value_name = "URL")]
+    db: Option<String>,
+    /// Skip the one-agent resident memory measurement.
+    #[arg(long)]
+    no_memory: bool,
+    /// Internal: run as the one-agent child, joined through this endpoint.
+    #[arg(long, hide = true, value_name = "ENDPOINT")]
+    agent_child: Option<String>,
+    /// Internal: the fleet the child joins.
+    #[arg(long, hide = true, default_value = "bench-rollout")]
+    fleet: String,
+}
 
-/// Run the benchmark.
-pub fn run(_args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("bench rollout: not yet")
+/// Run the benchmark (or, with `--agent-child`, be the measured agent process).
+pub fn run(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
+    if let Some(endpoint) = &args.agent_child {
+        return child::run(endpoint, &args.fleet);
+    }
+    if args.pushes == 0 || args.cells.is_empty() || args.cells.contains(&0) {
+        anyhow::bail!("--pushes and every --cells count must be at least 1");
+    }
+    if cfg!(debug_assertions) {
+        eprintln!("note: a debug build; run `cargo run --release` for figures worth quoting");
+    }
+    crate::cmd::fleet_args::runtime()?.block_on(bench(args))
+}
+
+/// Latencies of one path at one cell count.
+#[derive(Default)]
+struct Series(Vec<Duration>);
+
+impl Series {
+    fn ms(&self, q: f64) -> f64 {
+        let mut v = self.0.clone();
+        v.sort();
+        if v.is_empty() {
+            return f64::NAN;
+        }
+        // Nearest rank: the smallest sample with at least q of them at or below it.
+        let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
+        v[rank - 1].as_secs_f64() * 1e3
+    }
+
+    fn p50(&self) -> f64 {
+        self.ms(0.50)
+    }
+
+    fn p99(&self) -> f64 {
+        self.ms(0.99)
+    }
+
+    fn max(&self) -> f64 {
+        self.ms(1.0)
+    }
+}
+
+/// Everything measured at one cell count.
+struct Row {
+    cells: usize,
+    rollout: Series,
+    rollout_last: Series,
+    push_reply: Series,
+    published: Series,
+    applied_after_publish: Series,
+    raw: Series,
+    raw_last: Series,
+    echo: Series,
+}
+
+/// A free loopback port (bound then released, as the tests' `free_port` does).
+fn free_port() -> anyhow::Result<u16> {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port")?;
+    Ok(listener.local_addr().context("finding a free port")?.port())
+}
+
+/// The pushed document: inspect-part with a comment naming the push, so each is new.
+fn inspect_part(base: &str, tag: &str) -> String {
+    base.replacen(
+        "<SkillDocument",
+        &format!("<!-- bench rollout push {tag} -->\n<SkillDocument"),
+        1,
+    )
+}
+
+fn push_of(xml: String) -> msg::SkillPush {
+    msg::SkillPush {
+        sources: vec![msg::SkillSource {
+            file: "inspect-part.xml".into(),
+            xml,
+            ..Default::default()
+        }],
+        origin: "bench-rollout".into(),
+    }
+}
+
+/// Push and return the new inspect-part version.
+async fn push(client: &KbClient, xml: String) -> anyhow::Result<u64> {
+    let reply = client.push(&push_of(xml)).await?;
+    match reply.outcome {
+        Some(msg::skill_push_reply::Outcome::Accepted(a)) => a
+            .skills
+            .iter()
+            .find(|d| d.name == "inspect-part")
+            .map(|d| d.version)
+            .context("the push reply does not name inspect-part"),
+        Some(msg::skill_push_reply::Outcome::Rejected(r)) => {
+            anyhow::bail!("kb-store rejected the bench's push: {:?}", r.errors)
+        }
+        None => anyhow::bail!("kb-store sent an empty push reply"),
+    }
+}
+
+/// One ack as seen on kb-store's session, with when it arrived.
+struct SeenAck {
+    at: Instant,
+    ack: msg::SkillApplied,
+}
+
+/// Wait until every cell in `cells` has acked inspect-part at `version`; each cell's arrival.
+async fn acks_of(
+    acks: &mut mpsc::UnboundedReceiver<SeenAck>,
+    cells: &BTreeSet<String>,
+    version: u64,
+) -> anyhow::Result<BTreeMap<String, Instant>> {
+    let mut seen = BTreeMap::new();
+    let wait = async {
+        while seen.len() < cells.len() {
+            let Some(a) = acks.recv().await else {
+                anyhow::bail!("the ack subscriber stopped");
+            };
+            if a.ack.skill == "inspect-part"
+                && a.ack.version == version
+                && cells.contains(&a.ack.cell)
+            {
+                seen.entry(a.ack.cell).or_insert(a.at);
+            }
+        }
+        Ok(())
+    };
+    tokio::time::timeout(ROUND_TIMEOUT, wait)
+        .await
+        .with_context(|| format!("waiting for {} acks of version {version}", cells.len()))??;
+    Ok(seen)
+}
+
+/// Open `n` cell sessions connected to `endpoint`, concurrently (each open waits on scouting).
+async fn open_cells(n: usize, endpoint: &str) -> anyhow::Result<Vec<Session>> {
+    let mut set = tokio::task::JoinSet::new();
+    for i in 0..n {
+        let config = wire::config::loopback(None, &[endpoint.to_string()])?;
+        set.spawn(async move { (i, wire::session::open(config).await) });
+    }
+    let mut sessions = Vec::with_capacity(n);
+    while let Some(done) = set.join_next().await {
+        let (i, session) = done.context("opening a cell session")?;
+        sessions.push((i, session?));
+    }
+    sessions.sort_by_key(|(i, _)| *i);
+    Ok(sessions.into_iter().map(|(_, s)| s).collect())
+}
+
+/// The raw floor on `sessions`: `rounds` puts of `size` bytes from `hub`, one way (and, with
+/// `echo`, until each subscriber's echo is back). Returns per-subscriber and last-subscriber
+/// latencies.
+async fn raw_fanout(
+    hub: &Session,
+    sessions: &[Session],
+    keys: &FleetKeys,
+    size: usize,
+    rounds: usize,
+    echo: bool,
+) -> anyhow::Result<(Series, Series)> {
+    let raw_key = format!("{}/bench/raw", keys.prefix());
+    let echo_key = format!("{}/bench/echo", keys.prefix());
+    let (tx, mut rx) = mpsc::unbounded_channel::<(usize, u32, Instant)>();
+    let mut subscribers = Vec::new();
+    for (i, session) in sessions.iter().enumerate() {
+        let tx = tx.clone();
+        let echo_pub = if echo {
+            Some(
+                session
+                    .declare_publisher(format!("{echo_key}/{i}"))
+                    .await
+                    .map_err(|e| anyhow::anyhow!("echo publisher: {e}"))?,
+            )
+        } else {
+            None
+        };
+        let sub = session
+            .declare_subscriber(&raw_key)
+            .callback(move |sample| {
+                let bytes = sample.payload().to_bytes();
+                let Some(seq) = bytes.get(..4).and_then(|b| <[u8; 4]>::try_from(b).ok()) else {
+                    return;
+                };
+                match &echo_pub {
+                    // z_pong's way: a put from the callback, answered on the hub's side.
+                    Some(p) => {
+                        if let Err(e) = p.put(seq.to_vec()).wait() {
+                            tracing::warn!("echo put: {e}");
+                        }
+                    }
+                    None => {
+                        let _ = tx.send((i, u32::from_le_bytes(seq), Instant::now()));
+                    }
+                }
+            })
+            .await
+            .map_err(|e| anyhow::anyhow!("raw subscriber: {e}"))?;
+        subscribers.push(sub);
+    }
+    let echo_sub = if echo {
+        let tx = tx.clone();
+        Some(
+            hub.declare_subscriber(format!("{echo_key}/*"))
+                .callback(move |sample| {
+                    let at = Instant::now();
+                    let i = sample
+                        .key_expr()
+                        .as_str()
+                        .rsplit('/')
+                        .next()
+                        .and_then(|s| s.parse::<usize>().ok());
+                    let bytes = sample.payload().to_bytes();
+                    let seq = bytes.get(..4).and_then(|b| <[u8; 4]>::try_from(b).ok());
+                    if let (Some(i), Some(seq)) = (i, seq) {
+                        let _ = tx.send((i, u32::from_le_bytes(seq), at));
+                    }
+                })
+                .await
+                .map_err(|e| anyhow::anyhow!("echo subscriber: {e}"))?,
+        )
+    } else {
+        None
+    };
+    drop(tx);
+    let publisher = hub
+        .declare_publisher(&raw_key)
+        .await
+        .map_err(|e| anyhow::anyhow!("raw publisher: {e}"))?;
+    let mut payload = vec![0u8; size.max(4)];
+    let n = sessions.len();
+
+    // Warm up until every subscriber (and echo) is known to the hub: round 0 until all answer.
+    let warm = async {
+        let mut answered = BTreeSet::new();
+        while answered.len() < n {
+            publisher
+                .put(payload.clone())
+                .await
+                .map_err(|e| anyhow::anyhow!("raw put: {e}"))?;
+            let until = tokio::time::sleep(Duration::from_millis(50));
+            tokio::pin!(until);
+            loop {
+                tokio::select! {
+                    got = rx.recv() => match got {
+                        Some((i, 0, _)) => { answered.insert(i); }
+                        Some(_) => {}
+                        None => anyhow::bail!("the raw subscribers stopped"),
+                    },
+                    () = &mut until => break,
+                }
+            }
+        }
+        anyhow::Ok(())
+    };
+    tokio::time::timeout(ROUND_TIMEOUT, warm)
+        .await
+        .context("waiting for the raw subscribers")??;
+    tokio::time::sleep(SETTLE).await;
+    while rx.try_recv().is_ok() {}
+
+    let (mut each, mut last) = (Series::default(), Series::default());
+    for round in 1..=rounds {
+        let seq = u32::try_from(round).context("too many rounds")?;
+        payload[..4].copy_from_slice(&seq.to_le_bytes());
+        let start = Instant::now();
+        publisher
+            .put(payload.clone())
+            .await
+            .map_err(|e| anyhow::anyhow!("raw put: {e}"))?;
+        let mut got = BTreeSet::new();
+        let mut latest = start;
+        let collect = async {
+            while got.len() < n {
+                match rx.recv().await {
+                    Some((i, s, at)) if s == seq && got.insert(i) => {
+                        each.0.push(at.duration_since(start));
+                        latest = latest.max(at);
+                    }
+                    Some(_) => {}
+                    None => anyhow::bail!("the raw subscribers stopped"),
+                }
+            }
+            anyhow::Ok(())
+        };
+        tokio::time::timeout(ROUND_TIMEOUT, collect)
+            .await
+            .with_context(|| format!("raw round {round}"))??;
+        last.0.push(latest.duration_since(start));
+        tokio::time::sleep(SETTLE).await;
+    }
+    drop(publisher);
+    drop(echo_sub);
+    drop(subscribers);
+    Ok((each, last))
+}
+
+/// What one cell's apply costs in CPU, median of 21 runs each.
+struct ApplyCost {
+    /// `VersionedSet::build` of the whole set: what a cell's feed does on every change.
+    build: Duration,
+    /// Of which: parsing every document.
+    parse_all: Duration,
+    /// Of which: validating the parsed documents as one set.
+    validate: Duration,
+    /// Parsing only the pushed document.
+    parse_pushed: Duration,
+    /// Documents in the set.
+    documents: usize,
+}
+
+fn median(mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<Duration> {
+    let mut times = Vec::new();
+    for _ in 0..21 {
+        let start = Instant::now();
+        f()?;
+        times.push(start.elapsed());
+    }
+    times.sort();
+    Ok(times[times.len() / 2])
+}
+
+fn apply_cost(set: &VersionedSet) -> anyhow::Result<ApplyCost> {
+    use ontology::skill;
+    let bad = |e: &dyn std::fmt::Debug| anyhow::anyhow!("the served set does not build: {e:?}");
+    let build = median(|| {
+        VersionedSet::build(set.documents.values().cloned()).map_err(|e| bad(&e))?;
+        Ok(())
+    })?;
+    let parse = |d: &msg::SkillDocument| skill::parse_str(&d.name, &d.xml).map_err(|e| bad(&e));
+    let parse_all = median(|| {
+        for d in set.documents.values() {
+            parse(d)?;
+        }
+        Ok(())
+    })?;
+    let parsed: Vec<skill::SkillDocument> = set
+        .documents
+        .values()
+        .map(parse)
+        .collect::<Result<_, _>>()?;
+    let validate = median(|| {
+        SkillSet::from_documents(parsed.clone()).map_err(|e| bad(&e))?;
+        Ok(())
+    })?;
+    let pushed = set
+        .documents
+        .get("inspect-part")
+        .context("inspect-part is not in the served set")?;
+    let parse_pushed = median(|| parse(pushed).map(|_| ()))?;
+    Ok(ApplyCost {
+        build,
+        parse_all,
+        validate,
+        parse_pushed,
+        documents: set.documents.len(),
+    })
+}
+
+/// Start `sessions.len()` FleetLinks and wait until each has applied `hash`.
+async fn start_links(
+    sessions: &[Session],
+    keys: &FleetKeys,
+    hash: &str,
+) -> anyhow::Result<Vec<FleetLink>> {
+    let mut links = Vec::new();
+    for (i, session) in sessions.iter().enumerate() {
+        let handle: SkillHandle = Arc::new(RwLock::new(Arc::new(SkillSet::default())));
+        links.push(FleetLink::start(session, keys, &format!("cell{i:03}"), handle).await?);
+    }
+    for link in &links {
+        let mut applied = link.watch_applied();
+        tokio::time::timeout(
+            ROUND_TIMEOUT,
+            applied.wait_for(|s| s.as_ref().is_some_and(|s| s.hash == hash)),
+        )
+        .await
+        .with_context(|| format!("{} applying the current set", link.cell()))?
+        .with_context(|| format!("{}'s link stopped", link.cell()))?;
+    }
+    Ok(links)
+}
+
+/// Measure one cell count.
+#[allow(clippy::too_many_arguments)]
+async fn measure(
+    n: usize,
+    rounds: usize,
+    hub: &Session,
+    endpoint: &str,
+    keys: &FleetKeys,
+    kb: &KbServer,
+    client: &KbClient,
+    acks: &mut mpsc::UnboundedReceiver<SeenAck>,
+    published: &mut mpsc::UnboundedReceiver<(u64, Instant)>,
+    base: &str,
+    push_count: &mut usize,
+) -> anyhow::Result<Row> {
+    eprintln!("{n} cells: opening sessions");
+    let sessions = open_cells(n, endpoint).await?;
+    let current = kb.current().await;
+    let doc = current
+        .documents
+        .get("inspect-part")
+        .context("inspect-part is not in the served set")?;
+    let size = msg::encode(doc).len();
+
+    eprintln!("{n} cells: raw fan-out ({size} B payload)");
+    let (raw, raw_last) = raw_fanout(hub, &sessions, keys, size, rounds, false).await?;
+    let (echo, _) = raw_fanout(hub, &sessions, keys, size, rounds, true).await?;
+
+    eprintln!("{n} cells: joining the fleet");
+    let hash = kb.current().await.hash.clone();
+    let links = start_links(&sessions, keys, &hash).await?;
+    let names: BTreeSet<String> = links.iter().map(|l| l.cell().to_string()).collect();
+    // One unmeasured push, so the ack subscription has reached every cell and the first
+    // measured push is like the others.
+    *push_count += 1;
+    let version = push(client, inspect_part(base, &format!("warm-up {push_count}"))).await?;
+    acks_of(acks, &names, version).await?;
+    tokio::time::sleep(SETTLE).await;
+    while acks.try_recv().is_ok() {}
+
+    eprintln!("{n} cells: {rounds} pushes");
+    let (mut rollout, mut rollout_last, mut push_reply) =
+        (Series::default(), Series::default(), Series::default());
+    let (mut to_publish, mut after_publish) = (Series::default(), Series::default());
+    while published.try_recv().is_ok() {}
+    for _ in 0..rounds {
+        *push_count += 1;
+        let xml = inspect_part(base, &push_count.to_string());
+        let start = Instant::now();
+        let version = push(client, xml).await?;
+        push_reply.0.push(start.elapsed());
+        let seen = acks_of(acks, &names, version).await?;
+        for at in seen.values() {
+            rollout.0.push(at.duration_since(start));
+        }
+        if let Some(latest) = seen.values().max() {
+            rollout_last.0.push(latest.duration_since(start));
+        }
+        // kb-store's own put, seen by a local subscriber on its session as it is made.
+        let mut put_at = None;
+        while let Ok((v, at)) = published.try_recv() {
+            if v == version {
+                put_at = Some(at);
+            }
+        }
+        let put_at = put_at.with_context(|| format!("no put of inspect-part v{version} seen"))?;
+        to_publish.0.push(put_at.duration_since(start));
+        for at in seen.values() {
+            after_publish.0.push(at.saturating_duration_since(put_at));
+        }
+        tokio::time::sleep(SETTLE).await;
+    }
+    for link in links {
+        link.close().await?;
+    }
+    for session in sessions {
+        session
+            .close()
+            .await
+            .map_err(|e| anyhow::anyhow!("closing a cell session: {e}"))?;
+    }
+    Ok(Row {
+        cells: n,
+        rollout,
+        rollout_last,
+        push_reply,
+        published: to_publish,
+        applied_after_publish: after_publish,
+        raw,
+        raw_last,
+        echo,
+    })
+}
+
+/// A `/proc/<pid>/status` field in KiB.
+fn proc_status_kib(pid: u32, field: &str) -> anyhow::Result<u64> {
+    let path = format!("/proc/{pid}/status");
+    let status = std::fs::read_to_string(&path).with_context(|| format!("reading {path}"))?;
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix(field))
+        .and_then(|rest| rest.trim().trim_end_matches("kB").trim().parse().ok())
+        .with_context(|| format!("no {field} in {path}"))
+}
+
+/// Resident memory of one agent child process, after it applied the set and one push.
+struct Memory {
+    rss_kib: u64,
+    hwm_kib: u64,
+}
+
+async fn agent_memory(
+    endpoint: &str,
+    keys: &FleetKeys,
+    client: &KbClient,
+    acks: &mut mpsc::UnboundedReceiver<SeenAck>,
+    base: &str,
+    push_count: &mut usize,
+) -> anyhow::Result<Memory> {
+    let exe = std::env::current_exe().context("finding the kitfleet binary")?;
+    let mut child = tokio::process::Command::new(exe)
+        .args(["bench", "rollout", "--agent-child", endpoint, "--fleet"])
+        .arg(keys.fleet())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .kill_on_drop(true)
+        .spawn()
+        .context("starting the agent child process")?;
+    let pid = child.id().context("the agent child has no pid")?;
+    let stdout = child.stdout.take().context("the agent child's stdout")?;
+    let mut lines = BufReader::new(stdout).lines();
+    let first = tokio::time::timeout(ROUND_TIMEOUT, lines.next_line())
+        .await
+        .context("waiting for the agent child to apply the set")??;
+    if !first.is_some_and(|l| l.starts_with("applied ")) {
+        anyhow::bail!("the agent child stopped before applying the set");
+    }
+    *push_count += 1;
+    let version = push(client, inspect_part(base, &format!("rss {push_count}"))).await?;
+    let only: BTreeSet<String> = [child::CELL.to_string()].into();
+    acks_of(acks, &only, version).await?;
+    // Let the swap's garbage (the old set, decode buffers) be freed before reading.
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let memory = Memory {
+        rss_kib: proc_status_kib(pid, "VmRSS:")?,
+        hwm_kib: proc_status_kib(pid, "VmHWM:")?,
+    };
+    // Closing stdin asks the child to leave the fleet and exit.
+    drop(child.stdin.take());
+    match tokio::time::timeout(Duration::from_secs(10), child.wait()).await {
+        Ok(status) => {
+            status.context("waiting for the agent child")?;
+        }
+        Err(_) => child
+            .kill()
+            .await
+            .context("stopping the agent child that did not exit")?,
+    }
+    Ok(memory)
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+fn verdict(met: bool) -> &'static str {
+    if met { "met" } else { "MISSED" }
+}
+
+async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
+    let pid = std::process::id();
+    let keys = FleetKeys::new(&format!("bench-rollout-{pid}")).context("fleet name")?;
+    let db: PathBuf = std::env::temp_dir().join(format!("kitfleet-bench-rollout-{pid}.db"));
+    let port = free_port()?;
+    let endpoint = wire::config::loopback_endpoint(port);
+    let hub = wire::session::open(wire::config::loopback(Some(port), &[])?).await?;
+    let url = args
+        .db
+        .clone()
+        .unwrap_or_else(|| format!("sqlite://{}", db.display()));
+    let store = Store::open(&url).await?;
+    let kb = KbServer::start(hub.clone(), keys.clone(), store, ServeOptions::default()).await?;
+    let client = KbClient::new(hub.clone(), keys.clone());
+    let (ack_tx, mut acks) = mpsc::unbounded_channel::<SeenAck>();
+    let _ack_sub = hub
+        .declare_subscriber(keys.cells_acks())
+        .callback(move |sample| {
+            let at = Instant::now();
+            if let Ok(ack) = msg::decode_payload::<msg::SkillApplied>(sample.payload()) {
+                let _ = ack_tx.send(SeenAck { at, ack });
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("subscribing to {}: {e}", keys.cells_acks()))?;
+
+    let (put_tx, mut puts) = mpsc::unbounded_channel::<(u64, Instant)>();
+    let _put_sub = hub
+        .declare_subscriber(keys.skills_all())
+        .callback(move |sample| {
+            let at = Instant::now();
+            if let Ok(doc) = msg::decode_payload::<msg::SkillDocument>(sample.payload())
+                && doc.name == "inspect-part"
+            {
+                let _ = put_tx.send((doc.version, at));
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("subscribing to {}: {e}", keys.skills_all()))?;
+
+    let base_path = ontology::skill::shipped_dir().join("extra/inspect-part.xml");
+    let base = std::fs::read_to_string(&base_path)
+        .with_context(|| format!("reading {}", base_path.display()))?;
+    let mut push_count = 0;
+    push_count += 1;
+    push(&client, inspect_part(&base, "0")).await?;
+    let cost = apply_cost(&*kb.current().await)?;
+
+    let mut rows = Vec::new();
+    for &n in &args.cells {
+        rows.push(
+            measure(
+                n,
+                args.pushes,
+                &hub,
+                &endpoint,
+                &keys,
+                &kb,
+                &client,
+                &mut acks,
+                &mut puts,
+                &base,
+                &mut push_count,
+            )
+            .await?,
+        );
+    }
+    let memory = if args.no_memory {
+        None
+    } else {
+        eprintln!("one agent process: resident memory");
+        Some(agent_memory(&endpoint, &keys, &client, &mut acks, &base, &mut push_count).await?)
+    };
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    kb.stop().await;
+    hub.close()
+        .await
+        .map_err(|e| anyhow::anyhow!("closing the Zenoh session: {e}"))?;
+    // The store is the bench's scratch file; a leftover one would only waste disk.
+    if args.db.is_none() {
+        for suffix in ["", "-wal", "-shm"] {
+            let _ = std::fs::remove_file(format!("{}{suffix}", db.display()));
+        }
+    }
+
+    let doc_size = base.len();
+    println!(
+        "bench rollout: skill push -> every cell applied, against a raw Zenoh fan-out ({cores} cores, one process)"
+    );
+    println!(
+        "  rollout: {} pushes per cell count of inspect-part.xml (~{doc_size} B, a changing comment, so each is a new version)",
+        args.pushes
+    );
+    println!(
+        "    through kb-store's push queryable (KbClient, as `kitfleet skill push`), store {}; per cell: push sent -> its SkillApplied ack received",
+        if args.db.is_some() {
+            url.as_str()
+        } else {
+            "a SQLite file in the temp dir"
+        }
+    );
+    println!(
+        "    each cell: FleetLink + SkillHandle on its own Zenoh peer session, tcp/127.0.0.1 to kb-store's session, where the acks are seen"
+    );
+    println!(
+        "  raw: one put of the same size from kb-store's session to one plain subscriber on each of the same sessions (one way; echo: until each subscriber's put comes back)"
+    );
+    println!(
+        "  one cell's apply (VersionedSet::build of the whole set, on every change): median {:.2} ms = parsing {} documents {:.2} ms + validating the set {:.2} ms;",
+        ms(cost.build),
+        cost.documents,
+        ms(cost.parse_all),
+        ms(cost.validate)
+    );
+    println!(
+        "    parsing only the pushed document would be {:.2} ms; here N cells' applies share {cores} cores (N x {:.2} ms of CPU per push), in a fleet each cell has its own",
+        ms(cost.parse_pushed),
+        ms(cost.build)
+    );
+    println!();
+    println!(
+        "{:>5}  {:<30} {:>8} {:>8} {:>8} {:>8}",
+        "cells", "path", "p50 ms", "p99 ms", "max ms", "samples"
+    );
+    let line = |n: usize, what: &str, s: &Series| {
+        println!(
+            "{n:>5}  {what:<30} {:>8.2} {:>8.2} {:>8.2} {:>8}",
+            s.p50(),
+            s.p99(),
+            s.max(),
+            s.0.len()
+        );
+    };
+    let mut met = true;
+    for r in &rows {
+        let cpu = ms(cost.build) * r.cells as f64 / cores.max(1) as f64;
+        println!(
+            "{:>5}  (the cells' applies alone keep {cores} cores busy {cpu:.1} ms per push)",
+            r.cells
+        );
+        line(r.cells, "rollout, per cell", &r.rollout);
+        line(r.cells, "rollout, last cell of a push", &r.rollout_last);
+        line(r.cells, "  push -> kb-store's put", &r.published);
+        line(r.cells, "  put -> cell applied", &r.applied_after_publish);
+        line(r.cells, "  push reply", &r.push_reply);
+        line(r.cells, "raw fan-out, per subscriber", &r.raw);
+        line(r.cells, "raw fan-out, last subscriber", &r.raw_last);
+        line(r.cells, "raw fan-out + echo, per sub", &r.echo);
+        let ratio = r.rollout.p99() / r.raw.p99();
+        let ratio_echo = r.rollout.p99() / r.echo.p99();
+        println!(
+            "{:>5}  rollout / raw at p99: {ratio:.1}x (one way), {ratio_echo:.1}x (with echo)",
+            r.cells
+        );
+        if r.cells == 100 {
+            let p99_met = r.rollout.p99() < TARGET_P99_MS;
+            let ratio_met = ratio <= TARGET_RATIO;
+            met &= p99_met && ratio_met;
+            println!(
+                "  target, 100 cells: applied p99 < {TARGET_P99_MS} ms: {:.2} ms {}; within {TARGET_RATIO}x of raw fan-out: {ratio:.1}x {}",
+                r.rollout.p99(),
+                verdict(p99_met),
+                verdict(ratio_met)
+            );
+        }
+    }
+    if let Some(m) = memory {
+        let mib = |kib: u64| kib as f64 / 1024.0;
+        let rss_met = mib(m.rss_kib) < TARGET_RSS_MIB;
+        met &= rss_met;
+        println!(
+            "one agent process (`kitfleet bench rollout --agent-child`: FleetLink + SkillHandle, no BuildKit/CRCL), after applying the set and one push:"
+        );
+        println!(
+            "  VmRSS {:.1} MiB (peak VmHWM {:.1} MiB); target < {TARGET_RSS_MIB} MiB: {}",
+            mib(m.rss_kib),
+            mib(m.hwm_kib),
+            verdict(rss_met)
+        );
+    }
+    Ok(if met {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }
