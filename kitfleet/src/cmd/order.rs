@@ -1,16 +1,335 @@
-//! `kitfleet order ...`: submit kit orders and follow them, through the orchestrator.
+//! `kitfleet order submit|list|status`: submit kit orders and follow them, through the
+//! orchestrator's queryables.
 
-use clap::Subcommand;
 use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::{Args, Subcommand, ValueEnum};
+use orchestrator::client::{self, ClientError};
+use wire::msg;
+use zenoh::Session;
+
+use super::fleet_args::{FleetArgs, runtime};
 
 /// Order commands.
 #[derive(Subcommand)]
 pub enum OrderCommand {
-    /// Submit an order (not yet).
-    Submit,
+    /// Submit an order; print its id, or the reason it is refused (exit 1).
+    Submit(SubmitArgs),
+    /// Every order: design, priority, kits done of total, and how many kits are in each state.
+    List(ListArgs),
+    /// One order, one line per kit: index, state, cell, current action or reason.
+    Status(StatusArgs),
+}
+
+/// How urgent an order is.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum PriorityArg {
+    /// In submission order.
+    Normal,
+    /// Ahead of every normal kit not yet started.
+    High,
+}
+
+/// Arguments of `kitfleet order submit`.
+#[derive(Args)]
+pub struct SubmitArgs {
+    /// The kit design, e.g. kit_design_a2b1c1.
+    #[arg(long)]
+    pub design: String,
+    /// How many kits.
+    #[arg(long, default_value_t = 1)]
+    pub count: u32,
+    /// normal or high.
+    #[arg(long, value_enum, default_value = "normal")]
+    pub priority: PriorityArg,
+    /// When the kits are due, in seconds from now.
+    #[arg(long, value_name = "SECS")]
+    pub due_in: Option<u64>,
+    /// Seconds to wait for the orchestrator's answer.
+    #[arg(long, value_name = "SECS", default_value_t = 5)]
+    pub timeout: u64,
+    /// Which fleet and how to reach it.
+    #[command(flatten)]
+    pub fleet: FleetArgs,
+}
+
+/// Arguments of `kitfleet order list`.
+#[derive(Args)]
+pub struct ListArgs {
+    /// Seconds to wait for the orchestrator's answer.
+    #[arg(long, value_name = "SECS", default_value_t = 5)]
+    pub timeout: u64,
+    /// Which fleet and how to reach it.
+    #[command(flatten)]
+    pub fleet: FleetArgs,
+}
+
+/// Arguments of `kitfleet order status`.
+#[derive(Args)]
+pub struct StatusArgs {
+    /// The order id `order submit` printed.
+    pub id: String,
+    /// Seconds to wait for the orchestrator's answer.
+    #[arg(long, value_name = "SECS", default_value_t = 5)]
+    pub timeout: u64,
+    /// Which fleet and how to reach it.
+    #[command(flatten)]
+    pub fleet: FleetArgs,
 }
 
 /// Run an `order` subcommand.
-pub fn run(_cmd: OrderCommand) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("order: not yet")
+pub fn run(cmd: OrderCommand) -> anyhow::Result<ExitCode> {
+    let rt = runtime()?;
+    match cmd {
+        OrderCommand::Submit(a) => rt.block_on(submit(a)),
+        OrderCommand::List(a) => rt.block_on(list(a)),
+        OrderCommand::Status(a) => rt.block_on(status(a)),
+    }
+}
+
+async fn close(session: Session) -> anyhow::Result<()> {
+    session
+        .close()
+        .await
+        .map_err(|e| anyhow::anyhow!("closing the Zenoh session: {e}"))
+}
+
+/// Print a client error the way operators read it; every one is exit 1.
+fn failed(e: &ClientError) -> ExitCode {
+    match e {
+        ClientError::Refused { reason } => eprintln!("refused: {reason}"),
+        other => eprintln!("error: {other}"),
+    }
+    ExitCode::FAILURE
+}
+
+fn now_ms() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| i64::try_from(d.as_millis()).unwrap_or(i64::MAX))
+}
+
+async fn submit(args: SubmitArgs) -> anyhow::Result<ExitCode> {
+    let (keys, session) = args.fleet.open().await?;
+    let priority = match args.priority {
+        PriorityArg::Normal => msg::Priority::Normal,
+        PriorityArg::High => msg::Priority::High,
+    };
+    let due_in_ms = args
+        .due_in
+        .map(|s| i64::try_from(s.saturating_mul(1000)).unwrap_or(i64::MAX));
+    let order = msg::KitOrder {
+        kit_design: args.design.clone(),
+        quantity: args.count,
+        priority: priority as i32,
+        due_at_ms: due_in_ms.map_or(0, |ms| now_ms().saturating_add(ms)),
+        ..Default::default()
+    };
+    let timeout = Duration::from_secs(args.timeout);
+    let code = match client::submit(&session, &keys, order, timeout).await {
+        Ok(id) => {
+            println!("{id}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => failed(&e),
+    };
+    close(session).await?;
+    Ok(code)
+}
+
+fn phase(kit: &msg::KitState) -> msg::KitPhase {
+    msg::KitPhase::try_from(kit.phase).unwrap_or(msg::KitPhase::Unspecified)
+}
+
+/// The state's name as the CLI shows it.
+fn phase_name(p: msg::KitPhase) -> &'static str {
+    match p {
+        msg::KitPhase::Queued => "queued",
+        msg::KitPhase::Assigned => "assigned",
+        msg::KitPhase::Building => "building",
+        msg::KitPhase::Built => "done",
+        msg::KitPhase::Blocked => "blocked",
+        msg::KitPhase::Failed => "failed",
+        msg::KitPhase::Cancelled => "cancelled",
+        msg::KitPhase::Unspecified => "unknown",
+    }
+}
+
+fn priority_name(p: i32) -> &'static str {
+    match msg::Priority::try_from(p) {
+        Ok(msg::Priority::High) => "high",
+        _ => "normal",
+    }
+}
+
+/// The order table's rows: ORDER DESIGN PRIORITY DONE QUEUED ASSIGNED BUILDING BLOCKED FAILED.
+fn table(listing: &msg::OrderListing) -> Vec<String> {
+    let mut rows = vec![format!(
+        "{:<8} {:<24} {:<8} {:>9} {:>6} {:>8} {:>8} {:>7} {:>6}",
+        "ORDER",
+        "DESIGN",
+        "PRIORITY",
+        "DONE",
+        "QUEUED",
+        "ASSIGNED",
+        "BUILDING",
+        "BLOCKED",
+        "FAILED"
+    )];
+    for summary in &listing.orders {
+        let order = summary.order.clone().unwrap_or_default();
+        let count = |p: msg::KitPhase| summary.kits.iter().filter(|k| phase(k) == p).count();
+        rows.push(format!(
+            "{:<8} {:<24} {:<8} {:>9} {:>6} {:>8} {:>8} {:>7} {:>6}",
+            order.order_id,
+            order.kit_design,
+            priority_name(order.priority),
+            format!("{}/{}", count(msg::KitPhase::Built), summary.kits.len()),
+            count(msg::KitPhase::Queued),
+            count(msg::KitPhase::Assigned),
+            count(msg::KitPhase::Building),
+            count(msg::KitPhase::Blocked),
+            count(msg::KitPhase::Failed),
+        ));
+    }
+    rows
+}
+
+/// One line per kit: index, state, cell, and the current action, verification or reason.
+fn kit_line(kit: &msg::KitState) -> String {
+    let p = phase(kit);
+    let cell = if kit.cell.is_empty() { "-" } else { &kit.cell };
+    let detail = match p {
+        msg::KitPhase::Building => kit.current_action.clone(),
+        msg::KitPhase::Built if kit.verified => "verified".to_string(),
+        msg::KitPhase::Built => "NOT verified".to_string(),
+        _ => kit.reason.clone(),
+    };
+    format!(
+        "{:>4}  {:<9} {:<16} {detail}",
+        kit.kit_index,
+        phase_name(p),
+        cell
+    )
+    .trim_end()
+    .to_string()
+}
+
+async fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
+    let (keys, session) = args.fleet.open().await?;
+    let timeout = Duration::from_secs(args.timeout);
+    let code = match client::list(&session, &keys, None, timeout).await {
+        Ok(listing) => {
+            if listing.orders.is_empty() {
+                eprintln!("no orders yet");
+            } else {
+                for row in table(&listing) {
+                    println!("{row}");
+                }
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => failed(&e),
+    };
+    close(session).await?;
+    Ok(code)
+}
+
+async fn status(args: StatusArgs) -> anyhow::Result<ExitCode> {
+    let (keys, session) = args.fleet.open().await?;
+    let timeout = Duration::from_secs(args.timeout);
+    let code = match client::list(&session, &keys, Some(&args.id), timeout).await {
+        Ok(listing) => {
+            for summary in &listing.orders {
+                let order = summary.order.clone().unwrap_or_default();
+                let done = summary
+                    .kits
+                    .iter()
+                    .filter(|k| phase(k) == msg::KitPhase::Built)
+                    .count();
+                println!(
+                    "order {}: {} x{} ({}), {done}/{} done",
+                    order.order_id,
+                    order.kit_design,
+                    order.quantity,
+                    priority_name(order.priority),
+                    summary.kits.len()
+                );
+                for kit in &summary.kits {
+                    println!("{}", kit_line(kit));
+                }
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => failed(&e),
+    };
+    close(session).await?;
+    Ok(code)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn kit(index: u32, phase: msg::KitPhase, cell: &str) -> msg::KitState {
+        msg::KitState {
+            kit_index: index,
+            phase: phase as i32,
+            cell: cell.into(),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn the_table_counts_kits_per_state() {
+        let listing = msg::OrderListing {
+            orders: vec![msg::OrderSummary {
+                order: Some(msg::KitOrder {
+                    order_id: "7".into(),
+                    kit_design: "kit_design_a2b1c1".into(),
+                    quantity: 3,
+                    priority: msg::Priority::High as i32,
+                    ..Default::default()
+                }),
+                kits: vec![
+                    kit(0, msg::KitPhase::Built, "c1"),
+                    kit(1, msg::KitPhase::Building, "c2"),
+                    kit(2, msg::KitPhase::Queued, ""),
+                ],
+            }],
+            error: String::new(),
+        };
+        let rows = table(&listing);
+        assert_eq!(rows.len(), 2);
+        let cols: Vec<&str> = rows[1].split_whitespace().collect();
+        assert_eq!(
+            cols,
+            [
+                "7",
+                "kit_design_a2b1c1",
+                "high",
+                "1/3",
+                "1",
+                "0",
+                "1",
+                "0",
+                "0"
+            ]
+        );
+    }
+
+    #[test]
+    fn a_kit_line_says_where_and_why() {
+        let mut k = kit(2, msg::KitPhase::Building, "c2");
+        k.current_action = "take-part".into();
+        assert_eq!(kit_line(&k), "   2  building  c2               take-part");
+        let mut k = kit(3, msg::KitPhase::Blocked, "");
+        k.reason = "no cell can build it now".into();
+        assert!(kit_line(&k).contains("blocked   -"), "{}", kit_line(&k));
+        assert!(kit_line(&k).ends_with("no cell can build it now"));
+        let mut k = kit(0, msg::KitPhase::Built, "c1");
+        k.verified = true;
+        assert!(kit_line(&k).ends_with("c1               verified"));
+    }
 }
