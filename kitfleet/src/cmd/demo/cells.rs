@@ -1,0 +1,187 @@
+//! One simulated cell of the demo: sim-cell (CRCL on a loopback port, vision and supply
+//! queryables) and its agent serving the fleet, each on its own Zenoh session so that killing
+//! the agent looks to the fleet exactly like a crashed process.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::Context;
+use cell_agent::buildkit::{BuildKitConfig, CellAgent};
+use cell_agent::events::NoSink;
+use cell_agent::fleet::FleetLink;
+use cell_agent::robot::Robot;
+use cell_agent::service::{CellService, ServiceConfig, ServiceSummary};
+use cell_agent::vision::ZenohVision;
+use cell_agent::world_model::WorldModel;
+use ontology::workstation::Workstation;
+use sim_cell::queryable::VisionQueryable;
+use sim_cell::supply::SupplyQueryable;
+use sim_cell::{FaultPlan, SimCell, SimConfig, TimeScale};
+use tokio::sync::watch;
+use tokio::task::JoinHandle;
+use wire::FleetKeys;
+
+/// How one demo cell is set up.
+pub struct CellPlan {
+    /// Its name on the fleet.
+    pub name: String,
+    /// The stock room behind it (`None`: never runs out).
+    pub supply: Option<BTreeMap<String, u32>>,
+    /// Its speed factor.
+    pub speed: f64,
+    /// Faults injected into its sim.
+    pub faults: FaultPlan,
+}
+
+/// A running demo cell.
+pub struct DemoCell {
+    /// Its name.
+    pub name: String,
+    _sim_session: zenoh::Session,
+    agent_session: zenoh::Session,
+    _vision: VisionQueryable,
+    _supply: SupplyQueryable,
+    crcl: JoinHandle<()>,
+    service: Option<JoinHandle<ServiceSummary>>,
+    stop: watch::Sender<bool>,
+}
+
+/// What every cell of the demo shares.
+pub struct Shared<'a> {
+    /// The fleet's keys.
+    pub keys: &'a FleetKeys,
+    /// The Zenoh config of a peer on the demo's fleet.
+    pub peer: &'a dyn Fn() -> anyhow::Result<zenoh::Config>,
+    /// The cell's initial workstation file and its parsed form.
+    pub init_file: &'a Path,
+    /// The same, parsed.
+    pub init: &'a Workstation,
+    /// Kit design → goal workstation.
+    pub goals: &'a BTreeMap<String, Workstation>,
+    /// Where the world models go.
+    pub data: &'a Path,
+    /// How fast simulated time runs.
+    pub time_scale: TimeScale,
+}
+
+impl DemoCell {
+    /// Start the sim and its agent; the agent serves kit assignments at once.
+    pub async fn start(plan: CellPlan, shared: &Shared<'_>) -> anyhow::Result<DemoCell> {
+        let config = SimConfig {
+            time_scale: shared.time_scale,
+            faults: plan.faults,
+            supply: plan.supply,
+            ..SimConfig::default()
+        };
+        let sim = SimCell::load(shared.init_file, config)
+            .with_context(|| format!("{}: loading the sim", plan.name))?;
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
+            .await
+            .context("binding a CRCL port")?;
+        let crcl_addr = listener.local_addr().context("the CRCL port")?;
+        let crcl = tokio::spawn({
+            let sim = sim.clone();
+            async move {
+                if let Err(e) = sim_cell::server::serve(listener, sim).await {
+                    tracing::warn!("a sim's CRCL server stopped: {e}");
+                }
+            }
+        });
+        let sim_session = wire::session::open((shared.peer)()?).await?;
+        let vision_key = shared.keys.cell_vision(&plan.name)?;
+        let vision =
+            sim_cell::queryable::serve_vision(&sim_session, &vision_key, sim.vision()).await?;
+        let supply_key = shared.keys.cell_supply(&plan.name)?;
+        let supply = sim_cell::supply::serve_supply(&sim_session, &supply_key, sim.clone()).await?;
+
+        let agent_session = wire::session::open((shared.peer)()?).await?;
+        let url = format!(
+            "sqlite://{}",
+            shared.data.join(format!("{}.sqlite", plan.name)).display()
+        );
+        let model = WorldModel::open(&url).await?;
+        model.create_schema().await?;
+        model.load(shared.init).await?;
+        let robot = Robot::connect(&crcl_addr.to_string(), Duration::from_secs(30))
+            .await
+            .with_context(|| format!("{}: connecting to CRCL at {crcl_addr}", plan.name))?;
+        let skills = ontology::skill::shipped().map_err(|e| {
+            anyhow::anyhow!(
+                "the shipped skills: {}",
+                e.iter()
+                    .map(ToString::to_string)
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            )
+        })?;
+        let vision_source =
+            ZenohVision::new(agent_session.clone(), vision_key, Duration::from_secs(5));
+        let mut agent = CellAgent::new(
+            plan.name.clone(),
+            Arc::new(skills),
+            robot,
+            Box::new(vision_source),
+            model,
+            shared.init.clone(),
+            Arc::new(NoSink),
+            BuildKitConfig::default(),
+        );
+        let link = FleetLink::start(
+            &agent_session,
+            shared.keys,
+            &plan.name,
+            agent.skill_handle(),
+        )
+        .await?;
+        agent.set_event_sink(link.event_sink());
+        let config = ServiceConfig {
+            speed: plan.speed,
+            ..ServiceConfig::default()
+        };
+        let service = CellService::start(
+            agent,
+            link,
+            agent_session.clone(),
+            shared.keys,
+            shared.goals.clone(),
+            config,
+        )
+        .await?;
+        let (stop, stopped) = watch::channel(false);
+        let service = tokio::spawn(service.run(stopped));
+        Ok(DemoCell {
+            name: plan.name,
+            _sim_session: sim_session,
+            agent_session,
+            _vision: vision,
+            _supply: supply,
+            crcl,
+            service: Some(service),
+            stop,
+        })
+    }
+
+    /// Kill the agent as a crash would: no kit finished, no goodbye, its session gone.
+    pub async fn kill(&mut self) {
+        if let Some(service) = self.service.take() {
+            service.abort();
+            let _ = service.await;
+        }
+        if let Err(e) = self.agent_session.close().await {
+            tracing::warn!("closing {}'s session: {e}", self.name);
+        }
+    }
+
+    /// Stop the agent after its kit in progress; what it did.
+    pub async fn stop(mut self) -> Option<ServiceSummary> {
+        let _ = self.stop.send(true);
+        let summary = match self.service.take() {
+            Some(s) => s.await.ok(),
+            None => None,
+        };
+        self.crcl.abort();
+        summary
+    }
+}

@@ -1,0 +1,513 @@
+//! `kitfleet demo`: a whole fleet in one process on embedded defaults.
+//!
+//! kb-store (SQLite), the orchestrator (SQLite) and N simulated cells built from NIST's
+//! Init1 workstation, each cell's sim and agent on their own Zenoh sessions, all clients of
+//! one loopback router session (which outside watchers can join too). It submits a batch of kit orders (some high priority), pushes the
+//! `inspect-part` skill partway through, kills one cell's agent mid-kit, and waits until every
+//! kit is built and verified, or blocked with its reason. The view is fed only by Zenoh.
+
+mod cells;
+mod view;
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use clap::Args;
+use kb_store::{KbClient, KbServer, ServeOptions};
+use orchestrator::KitDesign;
+use orchestrator::service::{Orchestrator, OrchestratorConfig};
+use sim_cell::{FaultPlan, TimeScale};
+use wire::msg::{self, KitPhase};
+use wire::{FleetKeys, Mode, ZenohArgs};
+
+use self::cells::{CellPlan, DemoCell, Shared};
+use self::view::View;
+use super::fleet_args::{FleetArgs, runtime};
+
+/// The skill the demo pushes partway through: the paper's own example (section 3.4).
+const INSPECT_PART: &str = include_str!("../../../../ontology/skills/extra/inspect-part.xml");
+
+/// `kitfleet demo`.
+#[derive(Args)]
+pub struct DemoArgs {
+    /// How many simulated cells.
+    #[arg(long, default_value_t = 3)]
+    cells: usize,
+    /// How many kits to order.
+    #[arg(long, default_value_t = 12)]
+    kits: u32,
+    /// Simulated seconds per wall second, or `instant` (a kit is about 6 simulated minutes).
+    #[arg(long, default_value = "100")]
+    time_scale: TimeScale,
+    /// A fault plan (JSON, see sim-cell's `faults` module) for the first cell's sim.
+    #[arg(long, value_name = "FILE")]
+    faults: Option<PathBuf>,
+    /// Where the SQLite files go (default: a new directory under the system temp dir).
+    #[arg(long, value_name = "DIR")]
+    data: Option<PathBuf>,
+    /// NIST's el-robotics-core directory (default: $KITFLEET_SHARED/kitting/el-robotics-core,
+    /// else ../shared/kitting/el-robotics-core).
+    #[arg(long, value_name = "DIR")]
+    nist: Option<PathBuf>,
+    /// Do not kill a cell partway.
+    #[arg(long)]
+    no_kill: bool,
+    /// Give up after this many seconds.
+    #[arg(long, default_value_t = 600)]
+    timeout: u64,
+    /// The fleet's router: `--listen` sets where it listens (default: a free loopback port),
+    /// `--connect` joins it to other routers, `--zenoh-config` is its config file.
+    #[command(flatten)]
+    fleet: FleetArgs,
+}
+
+/// Run the demo.
+pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
+    runtime()?.block_on(demo(args))
+}
+
+fn nist_dir(args: &DemoArgs) -> anyhow::Result<PathBuf> {
+    let dir = match (&args.nist, std::env::var_os("KITFLEET_SHARED")) {
+        (Some(d), _) => d.clone(),
+        (None, Some(shared)) => PathBuf::from(shared).join("kitting/el-robotics-core"),
+        (None, None) => PathBuf::from("../shared/kitting/el-robotics-core"),
+    };
+    if !dir.join("xml").is_dir() {
+        bail!(
+            "NIST's kitting data is not at {} (give --nist DIR or set KITFLEET_SHARED)",
+            dir.display()
+        );
+    }
+    Ok(dir)
+}
+
+fn free_loopback_port() -> anyhow::Result<u16> {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port")?;
+    Ok(l.local_addr().context("finding a free port")?.port())
+}
+
+/// The varied cells: a stock room that never runs out, one for half the kits, one with a
+/// single restock and no part c beyond what the cell holds; then again.
+fn cell_plans(n: usize, kits: u32, design: &KitDesign, faults: FaultPlan) -> Vec<CellPlan> {
+    let times = |k: u32, skip: Option<&str>| -> BTreeMap<String, u32> {
+        design
+            .needs()
+            .into_iter()
+            .filter(|(sku, _)| Some(*sku) != skip)
+            .map(|(sku, n)| (sku.to_string(), n * k))
+            .collect()
+    };
+    let short = design.parts.last().map(String::as_str);
+    (0..n)
+        .map(|i| {
+            let (supply, speed) = match i % 3 {
+                0 => (None, 1.0),
+                1 => (Some(times(kits / 2, None)), 1.25),
+                _ => (Some(times(1, short)), 0.8),
+            };
+            CellPlan {
+                name: format!("cell-{}", i + 1),
+                supply,
+                speed,
+                faults: if i == 0 {
+                    faults.clone()
+                } else {
+                    FaultPlan::default()
+                },
+            }
+        })
+        .collect()
+}
+
+/// The orders: pairs of kits, every third order high priority.
+fn order_batch(design: &str, kits: u32) -> Vec<msg::KitOrder> {
+    let mut orders = Vec::new();
+    let mut left = kits;
+    while left > 0 {
+        let quantity = left.min(2);
+        let priority = if orders.len() % 3 == 2 {
+            msg::Priority::High
+        } else {
+            msg::Priority::Normal
+        };
+        orders.push(msg::KitOrder {
+            kit_design: design.to_string(),
+            quantity,
+            priority: priority as i32,
+            ..Default::default()
+        });
+        left -= quantity;
+    }
+    orders
+}
+
+async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
+    let started = Instant::now();
+    let nist = nist_dir(&args)?;
+    let xml = nist.join("xml/kittingWorkstation/xmlInstanceFiles");
+    let init_file = xml.join("kittingInstancesInit1.xml");
+    let goal_file = xml.join("kittingInstancesGoal1.xml");
+    let init = ontology::workstation::load_file(&init_file)
+        .with_context(|| format!("loading {}", init_file.display()))?;
+    let goal = ontology::workstation::load_file(&goal_file)
+        .with_context(|| format!("loading {}", goal_file.display()))?;
+    let designs = KitDesign::all_from_workstation(&goal);
+    let design = designs.first().context("Goal1 has no kit design")?.clone();
+    let goals: BTreeMap<_, _> = goal
+        .kit_designs
+        .keys()
+        .map(|d| (d.clone(), goal.clone()))
+        .collect();
+    let faults = match &args.faults {
+        Some(path) => FaultPlan::load(path)?,
+        None => FaultPlan::default(),
+    };
+    let data = match &args.data {
+        Some(d) => d.clone(),
+        None => std::env::temp_dir().join(format!("kitfleet-demo-{}", std::process::id())),
+    };
+    std::fs::create_dir_all(&data).with_context(|| format!("creating {}", data.display()))?;
+
+    // The router every other session of the demo (and any outside watcher) connects to.
+    let listen = if args.fleet.listen.is_empty() {
+        vec![wire::config::loopback_endpoint(free_loopback_port()?)]
+    } else {
+        args.fleet.listen.clone()
+    };
+    let hub_args = ZenohArgs {
+        mode: Some(Mode::Router),
+        listen: listen.clone(),
+        connect: args.fleet.connect.clone(),
+        config_file: args.fleet.zenoh_config.clone(),
+        multicast: false,
+    };
+    let keys = args.fleet.keys()?;
+    let hub = wire::session::open(hub_args.to_config()?).await?;
+    let connect: Vec<String> = listen
+        .iter()
+        .map(|e| e.replace("0.0.0.0", "127.0.0.1"))
+        .collect();
+    // Clients of the router: Zenoh peers that reach each other only through a router
+    // without listening themselves are not routed to each other.
+    let peer = move || -> anyhow::Result<zenoh::Config> {
+        Ok(ZenohArgs {
+            mode: Some(Mode::Client),
+            connect: connect.clone(),
+            ..ZenohArgs::default()
+        }
+        .to_config()?)
+    };
+    println!(
+        "kitfleet demo: fleet `{}` on {} (watch it: kitfleet watch --fleet {} --connect {}); data in {}",
+        keys.fleet(),
+        listen.join(", "),
+        keys.fleet(),
+        listen[0],
+        data.display()
+    );
+
+    let sqlite = |name: &str| format!("sqlite://{}", data.join(name).display());
+    let kb = KbServer::start(
+        hub.clone(),
+        keys.clone(),
+        kb_store::Store::open(&sqlite("kb.sqlite")).await?,
+        ServeOptions::default(),
+    )
+    .await?;
+    let orch_session = wire::session::open(peer()?).await?;
+    let orch = Orchestrator::start(
+        &orch_session,
+        &keys,
+        orchestrator::store::Store::open(&sqlite("orders.sqlite")).await?,
+        designs.clone(),
+        OrchestratorConfig::default(),
+    )
+    .await?;
+
+    let plans = cell_plans(args.cells, args.kits, &design, faults);
+    let names: Vec<String> = plans.iter().map(|p| p.name.clone()).collect();
+    let watcher = wire::session::open(peer()?).await?;
+    let view = View::start(&watcher, &keys, &names, u64::from(args.kits)).await?;
+    let shared = Shared {
+        keys: &keys,
+        peer: &peer,
+        init_file: &init_file,
+        init: &init,
+        goals: &goals,
+        data: &data,
+        time_scale: args.time_scale,
+    };
+    let mut cells = Vec::new();
+    for plan in plans {
+        let supply = match &plan.supply {
+            None => "unlimited supply".to_string(),
+            Some(s) => format!("supply {s:?}"),
+        };
+        view.say(&format!(
+            "{}: Init1, speed {}, {supply}",
+            plan.name, plan.speed
+        ));
+        cells.push(DemoCell::start(plan, &shared).await?);
+    }
+
+    let order_ids = submit_all(&watcher, &keys, &design.name, args.kits, &view).await?;
+    let mut killed = None;
+    let result = drive(
+        &args,
+        &view,
+        &watcher,
+        &keys,
+        &mut cells,
+        &order_ids,
+        &mut killed,
+    )
+    .await;
+    view.finish();
+
+    let snapshot = orch.snapshot().await;
+    let listing = orchestrator::client::list(&watcher, &keys, None, Duration::from_secs(5)).await;
+    let mut summaries = BTreeMap::new();
+    for cell in cells {
+        let name = cell.name.clone();
+        summaries.insert(name, cell.stop().await);
+    }
+    orch.stop().await;
+    kb.stop().await;
+    let reassigned: u32 = snapshot.iter().map(|k| k.epoch.saturating_sub(1)).sum();
+    let seen = view::lock(&view.seen);
+    print_summary(
+        &seen,
+        &names,
+        killed.as_deref(),
+        reassigned,
+        started.elapsed(),
+    );
+    let listing = listing.context("listing the orders at the end")?;
+    let ok = report_kits(&listing, &seen);
+    drop(seen);
+    result?;
+    Ok(if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+/// Submit the batch; the orchestrator refuses until a cell that can build the design reported.
+async fn submit_all(
+    session: &zenoh::Session,
+    keys: &FleetKeys,
+    design: &str,
+    kits: u32,
+    view: &View,
+) -> anyhow::Result<Vec<String>> {
+    let mut ids = Vec::new();
+    for order in order_batch(design, kits) {
+        let deadline = Instant::now() + Duration::from_secs(30);
+        let id = loop {
+            match orchestrator::client::submit(session, keys, order.clone(), Duration::from_secs(5))
+                .await
+            {
+                Ok(id) => break id,
+                Err(e) if Instant::now() < deadline => {
+                    tracing::debug!("submitting: {e}; retrying");
+                    tokio::time::sleep(Duration::from_millis(200)).await;
+                }
+                Err(e) => return Err(e).context("submitting an order"),
+            }
+        };
+        let high = order.priority == msg::Priority::High as i32;
+        view.say(&format!(
+            "order {id}: {} x {}{}",
+            order.quantity,
+            order.kit_design,
+            if high { " (high priority)" } else { "" }
+        ));
+        ids.push(id);
+    }
+    Ok(ids)
+}
+
+/// Push the skill at a third of the kits, kill a cell at half, wait for every kit to end.
+async fn drive(
+    args: &DemoArgs,
+    view: &View,
+    session: &zenoh::Session,
+    keys: &FleetKeys,
+    cells: &mut [DemoCell],
+    order_ids: &[String],
+    killed_cell: &mut Option<String>,
+) -> anyhow::Result<()> {
+    let deadline = Instant::now() + Duration::from_secs(args.timeout);
+    let mut pushed = false;
+    let mut killed = args.no_kill || cells.len() < 2;
+    let third = (args.kits as usize).div_ceil(3);
+    loop {
+        if !pushed && view.done() >= third {
+            pushed = true;
+            push_inspect_part(session, keys, view).await?;
+        }
+        if !killed && view.done() >= (args.kits as usize) / 2 {
+            // The last cell with a kit on the go, not the first: it never runs out of stock.
+            let victim = view
+                .building()
+                .into_iter()
+                .filter(|(c, _)| c != &cells[0].name)
+                .last();
+            if let Some((name, (order, kit))) = victim
+                && let Some(cell) = cells.iter_mut().find(|c| c.name == name)
+            {
+                killed = true;
+                *killed_cell = Some(name.clone());
+                cell.kill().await;
+                view.say(&format!(
+                    "killed {name}'s agent mid-kit (order {order} kit {kit}): its kits go elsewhere"
+                ));
+            }
+        }
+        let listing =
+            orchestrator::client::list(session, keys, None, Duration::from_secs(5)).await?;
+        let ours = listing.orders.iter().filter(|o| {
+            o.order
+                .as_ref()
+                .is_some_and(|k| order_ids.contains(&k.order_id))
+        });
+        let open = ours
+            .flat_map(|o| &o.kits)
+            .filter(|k| !is_final(k.phase))
+            .count();
+        if open == 0 {
+            return Ok(());
+        }
+        if Instant::now() > deadline {
+            bail!("{open} kits still open after {} s", args.timeout);
+        }
+        tokio::time::sleep(Duration::from_millis(250)).await;
+    }
+}
+
+fn is_final(phase: i32) -> bool {
+    matches!(
+        KitPhase::try_from(phase),
+        Ok(KitPhase::Built | KitPhase::Blocked | KitPhase::Failed | KitPhase::Cancelled)
+    )
+}
+
+async fn push_inspect_part(
+    session: &zenoh::Session,
+    keys: &FleetKeys,
+    view: &View,
+) -> anyhow::Result<()> {
+    let client = KbClient::new(session.clone(), keys.clone());
+    let push = msg::SkillPush {
+        sources: vec![msg::SkillSource {
+            file: "inspect-part.xml".into(),
+            xml: INSPECT_PART.into(),
+            ..Default::default()
+        }],
+        origin: "kitfleet demo".into(),
+    };
+    let reply = client.push(&push).await.context("pushing inspect-part")?;
+    match reply.outcome {
+        Some(msg::skill_push_reply::Outcome::Accepted(a)) => {
+            let versions: Vec<String> = a
+                .skills
+                .iter()
+                .map(|s| format!("{} v{}", s.name, s.version))
+                .collect();
+            view.say(&format!(
+                "pushed {} to the fleet: kits started from now on plan with it",
+                versions.join(", ")
+            ));
+            Ok(())
+        }
+        Some(msg::skill_push_reply::Outcome::Rejected(r)) => {
+            let errors: Vec<String> = r
+                .errors
+                .iter()
+                .map(|e| format!("{}:{}:{}: {}", e.file, e.line, e.column, e.message))
+                .collect();
+            bail!("kb-store rejected inspect-part: {}", errors.join("; "))
+        }
+        None => bail!("kb-store sent an empty push reply"),
+    }
+}
+
+fn print_summary(
+    seen: &view::Seen,
+    names: &[String],
+    killed: Option<&str>,
+    reassigned: u32,
+    wall: Duration,
+) {
+    println!();
+    println!(
+        "{:<8} {:>6} {:>10} {:>17} {:>11}  {}",
+        "cell", "built", "not built", "actions verified", "recoveries", "state"
+    );
+    for name in names {
+        let t = seen.cells.get(name).cloned().unwrap_or_default();
+        let acked = seen
+            .acks
+            .keys()
+            .any(|(c, s)| c == name && s == "inspect-part");
+        let state = match (killed == Some(name.as_str()), acked) {
+            (true, _) => "lost (killed)",
+            (false, true) => "alive, inspect-part applied",
+            (false, false) => "alive",
+        };
+        println!(
+            "{:<8} {:>6} {:>10} {:>17} {:>11}  {state}",
+            name, t.built, t.not_built, t.actions_verified, t.recoveries
+        );
+    }
+    let with_inspection = seen
+        .actions
+        .iter()
+        .filter(|(k, a)| seen.done.contains(k) && a.contains("inspect-part"))
+        .count();
+    let moved = seen.builders.values().filter(|c| c.len() > 1).count();
+    println!(
+        "kits built and verified: {} ({} with inspect-part); reassignments: {reassigned} \
+         ({moved} kits started on more than one cell); wall time {:.1} s",
+        seen.done.len(),
+        with_inspection,
+        wall.as_secs_f64()
+    );
+}
+
+/// Every kit's end; true when each was built and verified, or blocked with a reason.
+fn report_kits(listing: &msg::OrderListing, seen: &view::Seen) -> bool {
+    let mut ok = true;
+    for o in &listing.orders {
+        for k in &o.kits {
+            let phase = KitPhase::try_from(k.phase).unwrap_or(KitPhase::Unspecified);
+            let fine = match phase {
+                KitPhase::Built => {
+                    k.verified || seen.done.contains(&(k.order_id.clone(), k.kit_index))
+                }
+                KitPhase::Blocked => !k.reason.is_empty(),
+                _ => false,
+            };
+            if !fine {
+                ok = false;
+                println!(
+                    "  order {} kit {}: {} {}",
+                    k.order_id,
+                    k.kit_index,
+                    phase.as_str_name(),
+                    k.reason
+                );
+            } else if phase == KitPhase::Blocked {
+                println!(
+                    "  order {} kit {}: blocked: {}",
+                    k.order_id, k.kit_index, k.reason
+                );
+            }
+        }
+    }
+    ok
+}
