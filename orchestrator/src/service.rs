@@ -84,7 +84,7 @@ struct Outstanding {
     kit: KitId,
     epoch: u32,
     assignment: msg::KitAssignment,
-    /// The cell reported it building (or the kit was restored building): no more re-puts.
+    /// The cell reported it building or finished: no more re-puts.
     acked: bool,
     /// Its kit row was written before the put; a failed write is retried before re-putting.
     persisted: bool,
@@ -103,6 +103,25 @@ struct State {
     reported: BTreeSet<CellId>,
     /// Whether the restore grace has passed and absent cells' restored kits were released.
     grace_done: bool,
+    stats: ServiceStats,
+}
+
+/// Counters of what the orchestrator did since it started, for summaries (`kitfleet demo`).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ServiceStats {
+    /// Assignments dispatched to cells (re-puts of the same assignment not counted).
+    pub dispatched: u64,
+    /// Dispatched assignments taken back from their cell: the cell was lost or faulted, or the
+    /// kit was completed elsewhere.
+    pub revoked: u64,
+    /// Completions recorded (first reports of a built kit).
+    pub completed: u64,
+    /// Of those, completions from a cell that no longer held the kit, reconciled.
+    pub reconciled: u64,
+    /// Completion reports of kits already completed, counted nowhere.
+    pub duplicates: u64,
+    /// BLOCKED reports taken.
+    pub blocked: u64,
 }
 
 struct Inner {
@@ -274,7 +293,9 @@ impl Orchestrator {
         let restored = kits.len();
         schedule.restore(kits);
         // A kit restored building stays on its cell: it is that cell's outstanding kit, so the
-        // cell gets no second one before it reports.
+        // cell gets no second one before it reports. It is put again until the cell reports
+        // it (cells deduplicate by kit and epoch): a cell whose agent restarted meanwhile
+        // starts it again instead of leaving it building forever.
         let mut outstanding = HashMap::new();
         for kit in schedule.kits() {
             if let KitState::Building { cell, .. } = &kit.state {
@@ -284,7 +305,7 @@ impl Orchestrator {
                         kit: kit.id,
                         epoch: kit.epoch,
                         assignment: assignment(kit, cell, kit.epoch),
-                        acked: true,
+                        acked: false,
                         persisted: true,
                     },
                 );
@@ -308,6 +329,7 @@ impl Orchestrator {
                 statuses: HashMap::new(),
                 reported: BTreeSet::new(),
                 grace_done: false,
+                stats: ServiceStats::default(),
             }),
             started: Instant::now(),
             run: format!("{}-{}", session.zid(), sql_store::now_ms()),
@@ -398,6 +420,11 @@ impl Orchestrator {
         kits
     }
 
+    /// What it did since it started.
+    pub async fn stats(&self) -> ServiceStats {
+        self.inner.state.lock().await.stats.clone()
+    }
+
     /// The store behind this orchestrator.
     pub fn store(&self) -> &Store {
         &self.inner.store
@@ -475,6 +502,7 @@ impl Inner {
                     if st.outstanding.get(cell).is_some_and(|o| o.kit == *kit)
                         && let Some(out) = st.outstanding.remove(cell)
                     {
+                        st.stats.revoked += 1;
                         self.revoke(cell, &out).await;
                     }
                 }
@@ -501,6 +529,7 @@ impl Inner {
             .collect();
         for cell in stale {
             if let Some(out) = st.outstanding.remove(&cell) {
+                st.stats.revoked += 1;
                 self.revoke(&cell, &out).await;
             }
         }
@@ -532,6 +561,7 @@ impl Inner {
                 persisted,
             };
             tracing::info!(kit = %kit.id, %cell, epoch = dispatch.epoch, "dispatching");
+            st.stats.dispatched += 1;
             if persisted {
                 self.put(&cell, &out.assignment).await;
             }
@@ -563,6 +593,8 @@ impl Inner {
                 tracing::warn!(%cell, "cell lost");
                 st.alive.remove(&cell);
                 st.reported.remove(&cell);
+                // A cell that comes back gets kits once it reports again, not on its old status.
+                st.statuses.remove(&cell);
                 let changes = st.schedule.cell_lost(&cell);
                 // Its dispatched kit is placed elsewhere: `settle` revokes it from the cell, in
                 // case it is only partitioned and hears the revocation.
@@ -671,12 +703,17 @@ impl Inner {
                     .await
                 {
                     Ok(Completed::First { reconciled }) => {
+                        st.stats.completed += 1;
+                        if reconciled {
+                            st.stats.reconciled += 1;
+                        }
                         tracing::info!(%kit, %cell, epoch, reconciled, verified = report.verified, "kit built")
                     }
                     Ok(Completed::Duplicate {
                         cell: first,
                         epoch: e,
                     }) => {
+                        st.stats.duplicates += 1;
                         tracing::debug!(%kit, %cell, "duplicate completion (first by {first} at epoch {e})")
                     }
                     Err(StoreError::UnknownKit(_)) => {
@@ -715,6 +752,7 @@ impl Inner {
                 }
                 match st.schedule.kit_blocked(kit, &cell, epoch, &reason) {
                     Ok(changes) => {
+                        st.stats.blocked += 1;
                         finished_here(&mut *st);
                         self.commit(&mut st, changes).await;
                     }

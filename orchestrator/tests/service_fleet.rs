@@ -384,6 +384,26 @@ impl TestCell {
             stock.iter().map(|(s, n)| (s.to_string(), *n)).collect();
     }
 
+    /// Report a fault (`Some(reason)`) or clear it.
+    fn set_fault(&self, reason: Option<&str>) {
+        let mut status = self.status.lock().unwrap();
+        match reason {
+            Some(why) => {
+                status.state = msg::CellState::Faulted as i32;
+                status.last_verification = Some(msg::VerificationSummary {
+                    action: "take-part".into(),
+                    passed: false,
+                    reason: why.into(),
+                    ..Default::default()
+                });
+            }
+            None => {
+                status.state = msg::CellState::Idle as i32;
+                status.last_verification = None;
+            }
+        }
+    }
+
     /// Build every assignment from now on by itself: a BUILDING report per action, `step` apart,
     /// then BUILT; a revocation arriving mid-kit abandons it.
     fn auto(&mut self, step: Duration) {
@@ -736,14 +756,21 @@ async fn a_lost_cells_kit_is_reassigned_and_completed_once() {
         revoked.revoked && seen(&revoked) == seen(&on_a),
         "{revoked:?}"
     );
-    eventually("a's kit on b", || async {
-        fleet
-            .kits()
-            .await
-            .iter()
-            .any(|k| k.kit_index == on_a.kit_index && k.cell == "b" && k.epoch > on_a.epoch)
+    // Reassigned at once (the requirement is 2 s; the bound here only says "seconds").
+    tokio::time::timeout(Duration::from_secs(10), async {
+        loop {
+            let moved =
+                fleet.kits().await.iter().any(|k| {
+                    k.kit_index == on_a.kit_index && k.cell == "b" && k.epoch > on_a.epoch
+                });
+            if moved {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
     })
-    .await;
+    .await
+    .expect("a's kit reassigned to b within seconds");
     b.report(&on_b, msg::KitPhase::Built, "").await;
     let moved = b.next_assignment().await;
     assert_eq!(kit_of(&moved), kit_of(&on_a));
@@ -771,6 +798,62 @@ async fn a_lost_cells_kit_is_reassigned_and_completed_once() {
     assert!(reconciled.reconciled);
     let kits = fleet.kits().await;
     assert!(kits.iter().all(|k| k.verified), "{kits:?}");
+    let stats = orch.stats().await;
+    assert_eq!(
+        (stats.completed, stats.reconciled, stats.duplicates),
+        (2, 1, 1),
+        "{stats:?}"
+    );
+    assert!(stats.revoked >= 2, "{stats:?}");
+    orch.stop().await;
+}
+
+/// A cell that reports a fault mid-kit is told to drop it, and the kit goes to the other cell;
+/// the faulted cell gets nothing while the fault lasts.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_faulted_cells_kit_goes_to_another_cell() {
+    let fleet = Fleet::sqlite("svc-fault").await;
+    let orch = fleet.start(vec![a2b1c1()]).await;
+    let mut a = fleet.cell("a", &full_stock()).await;
+    let mut b = fleet.cell("b", &full_stock()).await;
+    eventually("both cells known", || fleet.settled()).await;
+    fleet
+        .submit("kit_design_a2b1c1", 1, msg::Priority::Normal)
+        .await;
+    let (first, on_a) = tokio::select! {
+        x = a.next_assignment() => (x, true),
+        x = b.next_assignment() => (x, false),
+    };
+    let (faulty, other) = if on_a {
+        (&mut a, &mut b)
+    } else {
+        (&mut b, &mut a)
+    };
+    faulty
+        .report(&first, msg::KitPhase::Building, "take-part")
+        .await;
+    faulty.set_fault(Some("part gripper jammed"));
+    let revoked = faulty.next().await;
+    assert!(
+        revoked.revoked && seen(&revoked) == seen(&first),
+        "{revoked:?}"
+    );
+    let moved = other.next_assignment().await;
+    assert_eq!(kit_of(&moved), kit_of(&first));
+    assert!(moved.epoch > first.epoch);
+    // The faulted cell's late report of its old epoch changes nothing.
+    faulty
+        .report(&first, msg::KitPhase::Building, "place-part")
+        .await;
+    other
+        .report(&moved, msg::KitPhase::Building, "take-kitTray")
+        .await;
+    other.report(&moved, msg::KitPhase::Built, "").await;
+    eventually("the kit built", || fleet.all_built(1)).await;
+    let kit = fleet.kits().await.remove(0);
+    assert_eq!(kit.cell, other.name);
+    let given: Vec<_> = faulty.drain().into_iter().filter(|x| !x.revoked).collect();
+    assert!(given.is_empty(), "the faulted cell was given {given:?}");
     orch.stop().await;
 }
 
