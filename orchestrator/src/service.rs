@@ -337,7 +337,13 @@ impl Orchestrator {
             config,
         });
 
-        let mut tasks = Vec::new();
+        // Tasks go straight into the service, so a failure half-way stops those already running.
+        let mut service = Orchestrator {
+            inner: Arc::clone(&inner),
+            tasks: Vec::new(),
+            token: None,
+        };
+        let tasks = &mut service.tasks;
         let alive_key = keys.alive_cells();
         let alive = session
             .liveliness()
@@ -405,11 +411,8 @@ impl Orchestrator {
             .declare_token(&token_key)
             .await
             .map_err(zenoh_err(format!("liveliness token {token_key}")))?;
-        Ok(Orchestrator {
-            inner,
-            tasks,
-            token: Some(token),
-        })
+        service.token = Some(token);
+        Ok(service)
     }
 
     /// Every kit's current state, in order and index order.
