@@ -376,7 +376,7 @@ impl CellAgent {
                         }
                         Err(outcome) => {
                             self.state = Some(state);
-                            return outcome;
+                            return after_failed_recovery(&step, predicate, reason, outcome);
                         }
                     }
                 }
@@ -589,17 +589,25 @@ impl CellAgent {
         }
         // Line 9-12: every effect, after the world model records the bookkeeping ones.
         let t2 = Instant::now();
+        let before = Bookkeeping::of(state);
         apply_effects(skills, state, &sig, &binding);
         let post = self.check(skills, state, &sig.effects, &binding).await;
         let effect_us = t2.elapsed().as_micros() as u64;
         let mut ev = self.event(job, index, step, EventPhase::Effect, skills);
         let post = match post {
             Ok(p) => p,
-            Err(e) => return Err(self.fail(ev, "sensing", &e, state)),
+            Err(e) => {
+                before.restore(state);
+                return Err(self.fail(ev, "sensing", &e, state));
+            }
         };
         ev.predicates = post.clone();
         self.sink.emit(ev);
         if let Some(bad) = post.iter().find(|r| !r.holds) {
+            // The action did not do what it says, so its bookkeeping is not kept: a part
+            // dropped on the way to the kit must not count in the kit's quantities, or the
+            // replan from the sensed state would never take it (or another) again.
+            before.restore(state);
             let ev = self.event(job, index, step, EventPhase::Failed, skills);
             return Err(self.fail(
                 ev,
@@ -778,9 +786,6 @@ impl CellAgent {
                 missing: short,
             });
         }
-        if std::env::var("KF_DEBUG").is_ok() {
-            eprintln!("SENSED PROBLEM:\n{sensed}");
-        }
         match plan::solve(skills, &sensed, self.config.planner_timeout) {
             Ok(p) => Ok(p),
             Err(PlanError::Unsolvable(why)) => Err(KitOutcome::Blocked {
@@ -877,6 +882,29 @@ impl CellAgent {
     }
 }
 
+/// How a kit ends when recovery from a failed predicate finds no way on. A real shortage
+/// (SKUs missing) stays Blocked; otherwise the predicate that failed is what the kit failed
+/// on, with why the replan found nothing, rather than a Blocked that names no SKU.
+fn after_failed_recovery(
+    step: &PlanStep,
+    predicate: String,
+    reason: String,
+    outcome: KitOutcome,
+) -> KitOutcome {
+    let why = match outcome {
+        KitOutcome::Blocked { missing, reason } if missing.is_empty() => reason,
+        KitOutcome::Failed {
+            action, reason: r, ..
+        } if action == "replan" => r,
+        other => return other,
+    };
+    KitOutcome::Failed {
+        action: step.to_string(),
+        predicate,
+        reason: format!("{reason}; recovery found no plan from the sensed state: {why}"),
+    }
+}
+
 /// Every combination of one choice per position.
 fn product(choices: &[Vec<&str>]) -> Vec<Vec<String>> {
     let mut out: Vec<Vec<String>> = vec![vec![]];
@@ -968,6 +996,29 @@ fn missing_skus(state: &WorldState, problem: &Problem) -> BTreeMap<String, usize
         *e = (*e).max(n);
     }
     out
+}
+
+/// What an action's bookkeeping effects change, kept to be undone when its effects fail.
+struct Bookkeeping {
+    facts: BTreeSet<crate::state::Ground>,
+    fluents: BTreeMap<crate::state::Ground, f64>,
+    constants: BTreeMap<String, ConstantValue>,
+}
+
+impl Bookkeeping {
+    fn of(state: &WorldState) -> Bookkeeping {
+        Bookkeeping {
+            facts: state.facts.clone(),
+            fluents: state.fluents.clone(),
+            constants: state.constants.clone(),
+        }
+    }
+
+    fn restore(self, state: &mut WorldState) {
+        state.facts = self.facts;
+        state.fluents = self.fluents;
+        state.constants = self.constants;
+    }
 }
 
 /// The bookkeeping effects, recorded before effects are verified: WorldModel facts added or

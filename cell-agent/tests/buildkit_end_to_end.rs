@@ -69,13 +69,19 @@ async fn builds_from_init2_goal2() {
 
 /// A failed predicate says why: Init2/Goal2's out-of-tray slots make place-part's effect
 /// fail, and every failure names the relations measured (RCC-8 per plane), never nothing.
+/// The misplaced part leaves the kit a part short, so recovery's replan finds no plan; the
+/// kit fails on the predicate whether the planner proves that or runs out of time, so the
+/// planner is given little time to spend on it.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_failed_effect_names_what_was_measured() {
     let mut rig = rig(
         "kittingInstancesInit2.xml",
         FaultPlan::default(),
         skills(&[]),
-        BuildKitConfig::default(),
+        BuildKitConfig {
+            planner_timeout: std::time::Duration::from_secs(10),
+            ..BuildKitConfig::default()
+        },
     )
     .await;
     let outcome = rig.agent.build_kit(&job("kittingInstancesGoal2.xml")).await;

@@ -74,7 +74,56 @@ async fn vision_ready(v: &dyn VisionSource) {
 
 /// A rig on `init` with these faults, skills and config.
 pub async fn rig(init: &str, faults: FaultPlan, skills: SkillSet, config: BuildKitConfig) -> Rig {
-    let path = nist_file(init);
+    rig_at(&nist_file(init), faults, skills, config).await
+}
+
+/// A NIST instance file with one part more, written into `dir`: a copy of `part` named
+/// `name`, in the same parts tray at `at` (metres in the tray's frame), the tray's
+/// PartQuantity counting it.
+pub fn with_spare_part(
+    init: &str,
+    part: &str,
+    name: &str,
+    at: [f64; 2],
+    dir: &std::path::Path,
+) -> PathBuf {
+    let text = std::fs::read_to_string(nist_file(init)).expect("NIST file");
+    let open = format!("<Part>\n      <Name>{part}</Name>");
+    let start = text.find(&open).expect("the part's element");
+    let end = start + text[start..].find("</Part>").expect("its end") + "</Part>".len();
+    let mut copy = text[start..end].replace(part, name);
+    for (axis, v) in ["X", "Y"].iter().zip(at) {
+        let tag = format!("<{axis}>");
+        let from = copy.find(&tag).expect("a point coordinate") + tag.len();
+        let to = from + copy[from..].find('<').expect("its end");
+        copy.replace_range(from..to, &format!("{v:.6}"));
+    }
+    let quantity = text[..start]
+        .rfind("<PartQuantity>")
+        .expect("the tray's PartQuantity");
+    let q_from = quantity + "<PartQuantity>".len();
+    let q_to = q_from + text[q_from..].find('<').expect("its end");
+    let n: u32 = text[q_from..q_to].trim().parse().expect("a count");
+    let mut out = String::new();
+    out.push_str(&text[..q_from]);
+    out.push_str(&(n + 1).to_string());
+    out.push_str(&text[q_to..end]);
+    out.push_str("\n    ");
+    out.push_str(&copy);
+    out.push_str(&text[end..]);
+    let path = dir.join(format!("{name}-{init}"));
+    std::fs::write(&path, out).expect("write the instance file");
+    path
+}
+
+/// A rig on the instance file at `path`.
+pub async fn rig_at(
+    path: &std::path::Path,
+    faults: FaultPlan,
+    skills: SkillSet,
+    config: BuildKitConfig,
+) -> Rig {
+    let path = path.to_path_buf();
     let sim = SimCell::load(
         &path,
         SimConfig {
@@ -111,7 +160,7 @@ pub async fn rig(init: &str, faults: FaultPlan, skills: SkillSet, config: BuildK
     let url = format!("sqlite://{}", dir.path().join("cell.sqlite").display());
     let model = WorldModel::open(&url).await.expect("world model");
     model.create_schema().await.expect("schema");
-    let ws = workstation(init);
+    let ws = ontology::workstation::load_file(&path).expect("workstation loads");
     model.load(&ws).await.expect("load");
 
     let robot = Robot::connect(&format!("127.0.0.1:{port}"), TIMEOUT)
