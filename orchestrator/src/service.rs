@@ -729,7 +729,7 @@ impl Inner {
                         return;
                     }
                 }
-                finished_here(&mut *st);
+                finished_here(&mut st);
                 match st.schedule.kit_done(kit, &cell, epoch, report.verified) {
                     Completion::Reconciled { revoked } => {
                         tracing::info!(%kit, %cell, ?revoked, "stale completion reconciled")
@@ -756,7 +756,7 @@ impl Inner {
                 match st.schedule.kit_blocked(kit, &cell, epoch, &reason) {
                     Ok(changes) => {
                         st.stats.blocked += 1;
-                        finished_here(&mut *st);
+                        finished_here(&mut st);
                         self.commit(&mut st, changes).await;
                     }
                     Err(stale) => tracing::debug!(%cell, "ignoring a blocked report: {stale}"),
@@ -775,7 +775,7 @@ impl Inner {
                         {
                             tracing::error!(%kit, "persisting a failure: {e}");
                         }
-                        finished_here(&mut *st);
+                        finished_here(&mut st);
                         self.settle(&mut st).await;
                     }
                     Err(stale) => tracing::debug!(%cell, "ignoring a failed report: {stale}"),
