@@ -22,7 +22,7 @@ use crate::execute::{self, Binding, CellIo, ExecError};
 use crate::plan::{self, PlanError, PlanStep};
 use crate::robot::Robot;
 use crate::spatial::DEFAULT_TOLERANCE;
-use crate::state::{ConstantValue, Observation, Sighting, WorldState};
+use crate::state::{ConstantValue, Ground, Observation, Sighting, WorldState};
 use crate::vision::{VisionSource, checked, isometry_of};
 use crate::world_model::WorldModel;
 
@@ -179,6 +179,10 @@ enum StepFailure {
         predicate: String,
         reason: String,
         held: Option<String>,
+        /// A precondition defined as Bound that failed, ground: the SystemConstant it reads
+        /// was bound again since (for another object) or consumed, which a re-run of the
+        /// vision action that bound it may repair.
+        unbound: Option<Ground>,
     },
     /// The controller reported an error.
     Fault(String),
@@ -329,6 +333,7 @@ impl CellAgent {
         let mut done = Vec::new();
         let mut recoveries = 0u32;
         let mut i = 0usize;
+        let mut rebound_at: Option<usize> = None;
         while i < steps.len() {
             let skills = self.skills();
             let step = steps[i].clone();
@@ -348,7 +353,39 @@ impl CellAgent {
                     predicate,
                     reason,
                     held,
+                    unbound,
                 }) => {
+                    // Late binding: the vision action that bound the constant ran earlier in
+                    // the kit, and the single buffer it fills was bound again since (the
+                    // planner treats found-ness per object, the cell has one FOUND_* buffer
+                    // per kind). Binding it again just before the action that needs it is
+                    // no failure of the world, so it costs no recovery; once per step.
+                    if let Some(fact) = unbound.filter(|_| rebound_at != Some(i))
+                        && let Some(again) = binder_of(&skills, &done, &fact)
+                    {
+                        rebound_at = Some(i);
+                        let at = done.len() as u32;
+                        let ok = self
+                            .step(&skills, &mut state, job, at, &again)
+                            .await
+                            .is_ok();
+                        let mut ev = self.event(job, index, &step, EventPhase::Failed, &skills);
+                        ev.recovery = Some(RecoveryInfo {
+                            attempted: true,
+                            strategy: "rebind".into(),
+                            attempt: 0,
+                            succeeded: ok,
+                            detail: format!(
+                                "{predicate}: ran {again} again to bind its SystemConstant \
+                                 for this action"
+                            ),
+                        });
+                        self.sink.emit(ev);
+                        if ok {
+                            done.push(again);
+                            continue;
+                        }
+                    }
                     if recoveries >= self.config.max_recoveries {
                         self.state = Some(state);
                         return KitOutcome::Failed {
@@ -530,6 +567,7 @@ impl CellAgent {
                 predicate: step.action.clone(),
                 reason: why,
                 held: None,
+                unbound: None,
             });
         };
         let binding: Binding = sig
@@ -550,14 +588,30 @@ impl CellAgent {
         };
         ev.predicates = pre.clone();
         self.sink.emit(ev);
-        if let Some(bad) = pre.iter().find(|r| !r.holds) {
+        if let Some(k) = pre.iter().position(|r| !r.holds) {
+            let bad = &pre[k];
             let ev = self.event(job, index, step, EventPhase::Failed, skills);
-            return Err(self.fail(
+            let mut failure = self.fail(
                 ev,
                 &format!("precondition {} {}", bad.predicate, bad.args.join(" ")),
                 &bad.reason,
                 state,
-            ));
+            );
+            // `check` evaluates the preconditions in order, so result k is statement k.
+            if let (
+                StepFailure::Predicate { unbound, .. },
+                Some(Statement::Predicate {
+                    name, assert: true, ..
+                }),
+            ) = (&mut failure, sig.preconditions.get(k))
+                && matches!(
+                    skills.predicate(name).map(|p| &p.definition),
+                    Some(Definition::Bound { .. })
+                )
+            {
+                *unbound = Some((name.clone(), bad.args.clone()));
+            }
+            return Err(failure);
         }
         // Line 8: execute.
         let t1 = Instant::now();
@@ -644,6 +698,7 @@ impl CellAgent {
             predicate: predicate.to_string(),
             reason: reason.to_string(),
             held: execute::held_object(state),
+            unbound: None,
         }
     }
 
@@ -882,6 +937,34 @@ impl CellAgent {
     }
 }
 
+/// The latest step done that is a vision action asserting `fact` as an effect: the one whose
+/// binding a re-run renews.
+fn binder_of(skills: &SkillSet, done: &[PlanStep], fact: &Ground) -> Option<PlanStep> {
+    done.iter().rev().find_map(|s| {
+        let v = skills.vision_action(&s.action)?;
+        let binding: Binding = v
+            .action
+            .params
+            .iter()
+            .map(|p| p.name.clone())
+            .zip(s.args.iter().cloned())
+            .collect();
+        v.action
+            .effects
+            .iter()
+            .any(|e| match e {
+                Statement::Predicate {
+                    name,
+                    args,
+                    assert: true,
+                    ..
+                } => *name == fact.0 && crate::evaluate::resolve_all(args, &binding) == fact.1,
+                _ => false,
+            })
+            .then(|| s.clone())
+    })
+}
+
 /// How a kit ends when recovery from a failed predicate finds no way on. A real shortage
 /// (SKUs missing) stays Blocked; otherwise the predicate that failed is what the kit failed
 /// on, with why the replan found nothing, rather than a Blocked that names no SKU.
@@ -1000,8 +1083,8 @@ fn missing_skus(state: &WorldState, problem: &Problem) -> BTreeMap<String, usize
 
 /// What an action's bookkeeping effects change, kept to be undone when its effects fail.
 struct Bookkeeping {
-    facts: BTreeSet<crate::state::Ground>,
-    fluents: BTreeMap<crate::state::Ground, f64>,
+    facts: BTreeSet<Ground>,
+    fluents: BTreeMap<Ground, f64>,
     constants: BTreeMap<String, ConstantValue>,
 }
 

@@ -13,9 +13,17 @@ async fn build(init: &str, goal: &str, faults: FaultPlan) {
     let mut rig = rig(init, faults, skills(&[]), BuildKitConfig::default()).await;
     let outcome = rig.agent.build_kit(&job(goal)).await;
     expect_built(&outcome, &rig.events);
-    let KitOutcome::Built { steps, report, .. } = outcome else {
+    let KitOutcome::Built {
+        steps,
+        report,
+        recoveries,
+    } = outcome
+    else {
         unreachable!()
     };
+    // Without faults nothing needs recovering: a FOUND_* buffer bound again for another
+    // object is bound once more by its vision action, late, not replanned around.
+    assert_eq!(recoveries, 0, "a fault-free kit needs no recovery");
     // Every action verified: a Done event per step, every predicate in it true.
     let events = rig.events.events();
     let done = events
