@@ -410,6 +410,7 @@ impl CellAgent {
                         Ok(new) => {
                             steps = new;
                             i = 0;
+                            rebound_at = None;
                         }
                         Err(outcome) => {
                             self.state = Some(state);

@@ -10,7 +10,11 @@ use sim_cell::FaultPlan;
 use wire::msg::EventPhase;
 
 async fn build(init: &str, goal: &str, faults: FaultPlan) {
-    let mut rig = rig(init, faults, skills(&[]), BuildKitConfig::default()).await;
+    build_at(&nist_file(init), goal, faults).await;
+}
+
+async fn build_at(init: &std::path::Path, goal: &str, faults: FaultPlan) {
+    let mut rig = rig_at(init, faults, skills(&[]), BuildKitConfig::default()).await;
     let outcome = rig.agent.build_kit(&job(goal)).await;
     expect_built(&outcome, &rig.events);
     let KitOutcome::Built {
@@ -38,7 +42,15 @@ async fn build(init: &str, goal: &str, faults: FaultPlan) {
     }
     // The kit against its design, from vision.
     assert!(report.complete(), "{report:#?}");
-    assert_eq!(report.slots.len(), 4);
+    assert_eq!(
+        report.slots.len(),
+        rig.agent
+            .initial_workstation()
+            .kit_designs
+            .values()
+            .find(|d| d.name == report.design)
+            .map_or(0, |d| d.parts.len())
+    );
     // And from the sim's own picture.
     let snap = rig.sim.snapshot();
     let filled: Vec<_> = snap
@@ -46,7 +58,7 @@ async fn build(init: &str, goal: &str, faults: FaultPlan) {
         .iter()
         .filter(|s| s.tray == report.tray)
         .collect();
-    assert_eq!(filled.len(), 4, "{filled:#?}");
+    assert_eq!(filled.len(), report.slots.len(), "{filled:#?}");
     assert!(filled.iter().all(|s| s.part.is_some()), "{filled:#?}");
     for s in filled {
         let part = s.part.as_ref().expect("filled");
@@ -65,7 +77,7 @@ async fn builds_a2b1c1_from_init1_goal1() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "not yet: NIST's kit_design_a3b6c4 (Init2/Goal2) puts 9 of its 13 slots outside the 0.5 x 0.4 m kit tray of its own KitTraySku (e.g. b_6 at (0.152, -0.306)); sim-cell places parts at the design's slots, so place-part's effect part-has-physicalLocation-refObject-kit is correctly refused (xy DC from kit_2). Goal2's own part poses fit the tray; the design data needs correcting, not the agent"]
+#[ignore = "not yet: NIST's kit_design_a3b6c4 (Init2/Goal2) puts 9 of its 13 slots outside the 0.5 x 0.4 m kit tray of its own KitTraySku (e.g. b_6 at (0.152, -0.306)); sim-cell places parts at the design's slots, so place-part's effect part-has-physicalLocation-refObject-kit is correctly refused (xy DC from kit_2). Goal2's own part poses fit the tray; the design data needs correcting, not the agent: builds_from_init2_goal2_with_the_design_where_goal2_puts_the_parts builds the kit with the design's slots taken from Goal2"]
 async fn builds_from_init2_goal2() {
     build(
         "kittingInstancesInit2.xml",
@@ -73,6 +85,34 @@ async fn builds_from_init2_goal2() {
         FaultPlan::default(),
     )
     .await;
+}
+
+/// Init2/Goal2 with kit_design_a3b6c4's slots where Goal2 puts its parts (inside the tray).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn builds_from_init2_goal2_with_the_design_where_goal2_puts_the_parts() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let slots: Vec<(String, String)> = [("a", 3), ("b", 6), ("c", 4)]
+        .iter()
+        .flat_map(|(k, n)| {
+            (1..=*n).map(move |i| {
+                (
+                    format!("part_ref_and_pose_kit_a3b6c4_{k}_{i}"),
+                    format!("part_{k}_{i}"),
+                )
+            })
+        })
+        .collect();
+    let pairs: Vec<(&str, &str)> = slots
+        .iter()
+        .map(|(s, p)| (s.as_str(), p.as_str()))
+        .collect();
+    let init = with_design_from_goal(
+        "kittingInstancesInit2.xml",
+        "kittingInstancesGoal2.xml",
+        &pairs,
+        dir.path(),
+    );
+    build_at(&init, "kittingInstancesGoal2.xml", FaultPlan::default()).await;
 }
 
 /// A failed predicate says why: Init2/Goal2's out-of-tray slots make place-part's effect

@@ -116,6 +116,68 @@ pub fn with_spare_part(
     path
 }
 
+/// The text of every `<X>`, `<Y>`, `<Z>`, `<I>`, `<J>`, `<K>` value in `block`, in order, with
+/// its byte range.
+fn pose_values(block: &str) -> Vec<(std::ops::Range<usize>, String)> {
+    let mut out = Vec::new();
+    let mut at = 0;
+    while let Some(open) = block[at..].find('<') {
+        let start = at + open;
+        let tag = block[start + 1..].split('>').next().unwrap_or_default();
+        let from = start + tag.len() + 2;
+        if ["X", "Y", "Z", "I", "J", "K"].contains(&tag) {
+            let to = from + block[from..].find('<').expect("a value's end");
+            out.push((from..to, block[from..to].to_string()));
+            at = to;
+        } else {
+            at = from.min(block.len());
+        }
+    }
+    out
+}
+
+/// The element `<open>...</close>` that contains `name`'s `<Name>` first, as a byte range.
+fn element_of(text: &str, name: &str, open: &str, close: &str) -> std::ops::Range<usize> {
+    let named = text
+        .find(&format!("<Name>{name}</Name>"))
+        .unwrap_or_else(|| panic!("{name} in the instance file"));
+    let start = text[..named].rfind(open).expect("its element");
+    let end = named + text[named..].find(close).expect("its end") + close.len();
+    start..end
+}
+
+/// An Init file whose kit design takes its slot poses from where the Goal file puts each
+/// part in the kit: NIST's kit_design_a3b6c4 places 9 of its 13 slots outside its own kit
+/// tray, while Goal2's part poses fit it. `slots` pairs each design slot with the goal part
+/// whose pose it takes (both files give them relative to the kit tray / kit).
+pub fn with_design_from_goal(
+    init: &str,
+    goal: &str,
+    slots: &[(&str, &str)],
+    dir: &std::path::Path,
+) -> PathBuf {
+    let mut text = std::fs::read_to_string(nist_file(init)).expect("Init file");
+    let goal_text = std::fs::read_to_string(nist_file(goal)).expect("Goal file");
+    for (slot, part) in slots {
+        let g = element_of(&goal_text, part, "<Part>", "</Part>");
+        let want: Vec<String> = pose_values(&goal_text[g])
+            .into_iter()
+            .map(|(_, v)| v)
+            .collect();
+        let d = element_of(&text, slot, "<PartRefAndPose>", "</PartRefAndPose>");
+        let mut block = text[d.clone()].to_string();
+        let have = pose_values(&block);
+        assert_eq!(have.len(), want.len(), "{slot} and {part} are both poses");
+        for ((range, _), v) in have.into_iter().zip(want).rev() {
+            block.replace_range(range, &v);
+        }
+        text.replace_range(d, &block);
+    }
+    let path = dir.join(format!("corrected-{init}"));
+    std::fs::write(&path, text).expect("write the instance file");
+    path
+}
+
 /// A rig on the instance file at `path`.
 pub async fn rig_at(
     path: &std::path::Path,
