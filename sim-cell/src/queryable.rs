@@ -29,7 +29,7 @@ pub const DEFAULT_ORIENTATION_TOLERANCE: f64 = 0.1;
 
 /// Why the queryable could not be declared.
 #[derive(Debug, thiserror::Error)]
-#[error("declaring the vision queryable on {key}: {source}")]
+#[error("declaring the queryable on {key}: {source}")]
 pub struct QueryableError {
     /// The key expression.
     pub key: String,
@@ -63,6 +63,33 @@ pub async fn serve_vision(
     key: &str,
     vision: Vision,
 ) -> Result<VisionQueryable, QueryableError> {
+    let task = serve_protobuf(
+        session,
+        key,
+        move |q: Result<VisionQuery, String>| match q {
+            Ok(q) => answer(&vision, &q),
+            Err(e) => error_reply(&vision, e),
+        },
+    )
+    .await?;
+    Ok(VisionQueryable {
+        task,
+        key: key.to_string(),
+    })
+}
+
+/// Declare a queryable on `key` that decodes each query's payload as `Q` and replies with
+/// what `respond` makes of it (given the decoding error when it is not a `Q`): every query is
+/// answered, none is left to time out.
+pub(crate) async fn serve_protobuf<Q, R>(
+    session: &zenoh::Session,
+    key: &str,
+    respond: impl Fn(Result<Q, String>) -> R + Send + 'static,
+) -> Result<JoinHandle<()>, QueryableError>
+where
+    Q: prost::Message + prost::Name + Default,
+    R: prost::Message,
+{
     let queryable = session
         .declare_queryable(key.to_string())
         .await
@@ -70,28 +97,21 @@ pub async fn serve_vision(
             key: key.to_string(),
             source,
         })?;
-    let task = tokio::spawn(async move {
+    Ok(tokio::spawn(async move {
         while let Ok(query) = queryable.recv_async().await {
             let bytes = query
                 .payload()
                 .map(|p| p.to_bytes().into_owned())
                 .unwrap_or_default();
-            let reply = match msg::decode::<VisionQuery>(&bytes) {
-                Ok(q) => answer(&vision, &q),
-                Err(e) => error_reply(&vision, e.to_string()),
-            };
+            let reply = respond(msg::decode::<Q>(&bytes).map_err(|e| e.to_string()));
             if let Err(e) = query
                 .reply(query.key_expr().clone(), msg::encode(&reply))
                 .await
             {
-                tracing::warn!("vision reply not sent: {e}");
+                tracing::warn!("reply on {} not sent: {e}", query.key_expr());
             }
         }
-    });
-    Ok(VisionQueryable {
-        task,
-        key: key.to_string(),
-    })
+    }))
 }
 
 /// The reply to one query.

@@ -12,9 +12,10 @@ use std::collections::BTreeMap;
 
 use ontology::workstation::ObjectClass;
 use tokio::task::JoinHandle;
-use wire::msg::{self, SupplyReply, SupplyRequest};
+use wire::msg::{SupplyReply, SupplyRequest};
 
 use crate::SimCell;
+use crate::queryable::{QueryableError, serve_protobuf};
 use crate::world::{Mount, World};
 
 /// What a supply that never runs out adds to each SKU's count: more than any fleet asks of
@@ -112,16 +113,6 @@ pub fn draw(world: &mut World, supply: &mut BTreeMap<String, u32>) {
     }
 }
 
-/// Why the supply queryable could not be declared.
-#[derive(Debug, thiserror::Error)]
-#[error("declaring the supply queryable on {key}: {source}")]
-pub struct SupplyQueryableError {
-    /// The key expression.
-    pub key: String,
-    /// Zenoh's error.
-    pub source: zenoh::Error,
-}
-
 /// The running supply queryable; dropping it undeclares it.
 #[derive(Debug)]
 pub struct SupplyQueryable {
@@ -159,34 +150,18 @@ pub async fn serve_supply(
     session: &zenoh::Session,
     key: &str,
     cell: SimCell,
-) -> Result<SupplyQueryable, SupplyQueryableError> {
-    let queryable = session
-        .declare_queryable(key.to_string())
-        .await
-        .map_err(|source| SupplyQueryableError {
-            key: key.to_string(),
-            source,
-        })?;
-    let task = tokio::spawn(async move {
-        while let Ok(query) = queryable.recv_async().await {
-            let bytes = query
-                .payload()
-                .map(|p| p.to_bytes().into_owned())
-                .unwrap_or_default();
-            let reply = match msg::decode::<SupplyRequest>(&bytes) {
-                Ok(r) => answer(&cell, &r),
-                Err(e) => SupplyReply {
-                    error: format!("not a SupplyRequest: {e}"),
-                    ..SupplyReply::default()
-                },
-            };
-            if let Err(e) = query
-                .reply(query.key_expr().clone(), msg::encode(&reply))
-                .await
-            {
-                tracing::warn!("replying to a supply request: {e}");
-            }
-        }
-    });
+) -> Result<SupplyQueryable, QueryableError> {
+    let task = serve_protobuf(
+        session,
+        key,
+        move |r: Result<SupplyRequest, String>| match r {
+            Ok(r) => answer(&cell, &r),
+            Err(e) => SupplyReply {
+                error: format!("not a SupplyRequest: {e}"),
+                ..SupplyReply::default()
+            },
+        },
+    )
+    .await?;
     Ok(SupplyQueryable { task })
 }
