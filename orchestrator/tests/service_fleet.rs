@@ -1039,3 +1039,51 @@ async fn postgres_restart_mid_batch_loses_and_duplicates_nothing() {
     let server = PgServer::start();
     restart_mid_batch(Fleet::on("svc-restart-pg", server.url(), None).await).await;
 }
+
+/// The demo runs the client in the orchestrator's own process and session: that works too.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_client_works_on_the_orchestrators_own_session() {
+    let fleet = Fleet::sqlite("svc-same-session").await;
+    let orch = fleet.start(vec![a2b1c1()]).await;
+    let mut cell = fleet.cell("c1", &full_stock()).await;
+    cell.auto(Duration::from_millis(10));
+    eventually("c1 known", || fleet.settled()).await;
+    let session = &fleet.session;
+    let id = orchestrator::client::submit(
+        session,
+        &fleet.keys,
+        order("kit_design_a2b1c1", 2, msg::Priority::High),
+        ASK,
+    )
+    .await
+    .unwrap();
+    eventually("both kits built", || async {
+        let listing = orchestrator::client::list(session, &fleet.keys, Some(&id), ASK)
+            .await
+            .unwrap();
+        listing.orders.len() == 1
+            && listing.orders[0]
+                .kits
+                .iter()
+                .all(|k| k.phase == msg::KitPhase::Built as i32 && k.verified)
+    })
+    .await;
+    let unknown = orchestrator::client::list(session, &fleet.keys, Some("424242"), ASK).await;
+    assert!(
+        matches!(&unknown, Err(orchestrator::client::ClientError::Refused { reason }) if reason.contains("unknown order 424242")),
+        "{unknown:?}"
+    );
+    let kits = orch.snapshot().await;
+    assert_eq!(kits.len(), 2);
+    assert!(kits.iter().all(|k| k.state.is_final()));
+    orch.stop().await;
+    // Stopped: nobody answers.
+    let gone = orchestrator::client::list(session, &fleet.keys, None, Duration::from_secs(1)).await;
+    assert!(
+        matches!(
+            gone,
+            Err(orchestrator::client::ClientError::NoOrchestrator { .. })
+        ),
+        "{gone:?}"
+    );
+}
