@@ -1,0 +1,306 @@
+//! A fleet of real `kitfleet` processes on loopback: kb-store as the Zenoh router, the
+//! orchestrator, and sim-cells with their agents, every process a client of the router.
+//! Children are killed when the [`Fleet`] drops, however the test ends.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use wire::msg::{self, KitPhase};
+
+/// The binary under test.
+pub const KITFLEET: &str = env!("CARGO_BIN_EXE_kitfleet");
+/// The kit every test orders.
+pub const DESIGN: &str = "kit_design_a2b1c1";
+
+/// A NIST workstation instance file.
+pub fn nist_file(name: &str) -> PathBuf {
+    test_peers::nist(&format!("xml/kittingWorkstation/xmlInstanceFiles/{name}"))
+}
+
+/// The running processes, their logs, and a client session on their router.
+pub struct Fleet {
+    children: Vec<(String, Child)>,
+    /// Where logs and databases go.
+    pub dir: tempfile::TempDir,
+    /// The router's endpoint.
+    pub endpoint: String,
+    /// The fleet's name (unique per test).
+    pub name: String,
+    /// The fleet's keys.
+    pub keys: wire::FleetKeys,
+    /// A client session of the test's own.
+    pub session: zenoh::Session,
+}
+
+impl Drop for Fleet {
+    fn drop(&mut self) {
+        for (_, child) in &mut self.children {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+impl Fleet {
+    /// kb-store (the router), the orchestrator and `cells` sims with their agents.
+    pub async fn start(cells: usize, time_scale: &str) -> Fleet {
+        let port = test_peers::free_port();
+        let endpoint = wire::config::loopback_endpoint(port);
+        let name = format!("procs{port}");
+        let keys = wire::FleetKeys::new(&name).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let mut fleet = Fleet {
+            children: Vec::new(),
+            dir,
+            endpoint: endpoint.clone(),
+            name,
+            keys,
+            // An isolated peer (no endpoints, no scouting), replaced once the router is up.
+            session: zenoh::open(wire::config::loopback(None, &[]).unwrap())
+                .await
+                .unwrap(),
+        };
+        let kb_db = fleet.db("kb.sqlite");
+        fleet.spawn(
+            "kb",
+            &[
+                "kb",
+                "serve",
+                "--db",
+                &kb_db,
+                "--fleet",
+                &fleet.name.clone(),
+                "--mode",
+                "router",
+                "--listen",
+                &endpoint,
+            ],
+        );
+        // Clients that find no router at start give up, so the router goes first.
+        fleet
+            .wait_until("kb-store's router", Duration::from_secs(60), async || {
+                std::net::TcpStream::connect(("127.0.0.1", port))
+                    .ok()
+                    .map(drop)
+            })
+            .await;
+        fleet.session = zenoh::open(
+            wire::ZenohArgs {
+                mode: Some(wire::Mode::Client),
+                connect: vec![endpoint.clone()],
+                ..Default::default()
+            }
+            .to_config()
+            .unwrap(),
+        )
+        .await
+        .unwrap();
+        fleet.start_orchestrator("orchestrator");
+        for i in 1..=cells {
+            fleet.start_cell(i, time_scale);
+        }
+        fleet
+    }
+
+    /// A SQLite URL in the fleet's directory.
+    pub fn db(&self, file: &str) -> String {
+        format!("sqlite://{}", self.dir.path().join(file).display())
+    }
+
+    /// The orchestrator's SQLite file.
+    pub fn orders_db(&self) -> PathBuf {
+        self.dir.path().join("orders.sqlite")
+    }
+
+    /// `--fleet F --mode client --connect E`.
+    pub fn flags(&self) -> Vec<String> {
+        [
+            "--fleet",
+            &self.name,
+            "--mode",
+            "client",
+            "--connect",
+            &self.endpoint,
+        ]
+        .map(String::from)
+        .to_vec()
+    }
+
+    /// Start (or restart) the orchestrator under the process name `name`.
+    pub fn start_orchestrator(&mut self, name: &str) {
+        let goal = path(&nist_file("kittingInstancesGoal1.xml"));
+        let mut args = vec![
+            "orchestrator".to_string(),
+            "serve".into(),
+            "--db".into(),
+            path(&self.orders_db()),
+            "--designs".into(),
+            goal,
+            "--redispatch-ms".into(),
+            "300".into(),
+        ];
+        args.extend(self.flags());
+        self.spawn_owned(name, args);
+    }
+
+    fn start_cell(&mut self, i: usize, time_scale: &str) {
+        let (init, goal) = (
+            path(&nist_file("kittingInstancesInit1.xml")),
+            path(&nist_file("kittingInstancesGoal1.xml")),
+        );
+        let cell = format!("cell-{i}");
+        let crcl_port = test_peers::free_port().to_string();
+        let mut sim: Vec<String> = [
+            "sim",
+            "serve",
+            "--workstation",
+            &init,
+            "--port",
+            &crcl_port,
+            "--time-scale",
+            time_scale,
+            "--cell",
+            &cell,
+        ]
+        .map(String::from)
+        .to_vec();
+        sim.extend(self.flags());
+        self.spawn_owned(&format!("sim-{i}"), sim);
+        let crcl = format!("127.0.0.1:{crcl_port}");
+        let world = self.db(&format!("{cell}.sqlite"));
+        let mut agent: Vec<String> = [
+            "cell",
+            "run",
+            "--workstation",
+            &init,
+            "--goal",
+            &goal,
+            "--crcl",
+            &crcl,
+            "--cell",
+            &cell,
+            "--db",
+            &world,
+        ]
+        .map(String::from)
+        .to_vec();
+        agent.extend(self.flags());
+        self.spawn_owned(&cell, agent);
+    }
+
+    fn spawn_owned(&mut self, name: &str, args: Vec<String>) {
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        self.spawn(name, &refs);
+    }
+
+    /// Start `kitfleet ARGS...` as `name`, its output to `name.log`.
+    pub fn spawn(&mut self, name: &str, args: &[&str]) {
+        let log = std::fs::File::create(self.dir.path().join(format!("{name}.log"))).unwrap();
+        let child = Command::new(KITFLEET)
+            .args(args)
+            .stdout(log.try_clone().unwrap())
+            .stderr(log)
+            .stdin(Stdio::null())
+            .spawn()
+            .unwrap_or_else(|e| panic!("spawning {name}: {e}"));
+        self.children.push((name.to_string(), child));
+    }
+
+    /// SIGKILL a child: no goodbye, no token undeclared.
+    pub fn kill(&mut self, name: &str) {
+        let (_, child) = self
+            .children
+            .iter_mut()
+            .find(|(n, _)| n == name)
+            .expect("a child of that name");
+        child.kill().unwrap();
+        child.wait().unwrap();
+    }
+
+    /// Every log, for a failing test's output.
+    pub fn dump(&self) {
+        for (name, _) in &self.children {
+            let text = std::fs::read_to_string(self.dir.path().join(format!("{name}.log")));
+            eprintln!("---- {name} ----\n{}", text.unwrap_or_default());
+        }
+    }
+
+    /// Poll `probe` until it gives a value; dump the logs and panic after `timeout`.
+    pub async fn wait_until<T>(
+        &self,
+        what: &str,
+        timeout: Duration,
+        mut probe: impl AsyncFnMut() -> Option<T>,
+    ) -> T {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(v) = probe().await {
+                return v;
+            }
+            if Instant::now() > deadline {
+                self.dump();
+                panic!("timed out waiting for {what}");
+            }
+            tokio::time::sleep(Duration::from_millis(200)).await;
+        }
+    }
+
+    /// `kitfleet order submit` of `count` kits; true when accepted.
+    pub fn submit(&self, count: u32) -> bool {
+        let out = Command::new(KITFLEET)
+            .args([
+                "order",
+                "submit",
+                "--design",
+                DESIGN,
+                "--count",
+                &count.to_string(),
+            ])
+            .args(self.flags())
+            .output()
+            .unwrap();
+        out.status.success()
+    }
+
+    /// Submit, retrying while no cell has reported yet (the orchestrator refuses until one can
+    /// build the design).
+    pub async fn submit_accepted(&self, count: u32) {
+        self.wait_until(
+            "an order to be accepted",
+            Duration::from_secs(60),
+            async || self.submit(count).then_some(()),
+        )
+        .await;
+    }
+
+    /// Every kit's state, from the orchestrator.
+    pub async fn kits(&self) -> Option<Vec<msg::KitState>> {
+        let l = orchestrator::client::list(&self.session, &self.keys, None, Duration::from_secs(3))
+            .await
+            .ok()?;
+        Some(l.orders.iter().flat_map(|o| o.kits.clone()).collect())
+    }
+
+    /// Wait until there are `n` kits and every one has ended.
+    pub async fn all_ended(&self, n: usize, timeout: Duration) -> Vec<msg::KitState> {
+        self.wait_until("every kit to end", timeout, async || {
+            let ks = self.kits().await?;
+            let finals = [KitPhase::Built, KitPhase::Blocked, KitPhase::Failed];
+            (ks.len() == n && ks.iter().all(|k| finals.contains(&phase(k)))).then_some(ks)
+        })
+        .await
+    }
+}
+
+/// A kit's phase.
+pub fn phase(k: &msg::KitState) -> KitPhase {
+    KitPhase::try_from(k.phase).unwrap_or(KitPhase::Unspecified)
+}
+
+/// A path as a string argument.
+pub fn path(p: &Path) -> String {
+    p.display().to_string()
+}
