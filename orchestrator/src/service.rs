@@ -753,10 +753,29 @@ impl Inner {
                         .collect();
                     reason = format!("{reason} (missing {})", list.join(", "));
                 }
+                // A cell given back a kit it once reported blocked (its stock changed since) may
+                // answer the new assignment with that old final state: it is not building the
+                // kit, so the report is taken for the epoch it holds now, rather than leaving
+                // the kit (and the cell's one dispatch slot) waiting for a report that never
+                // comes. Any other report of an older epoch is stale.
+                let epoch = match st.outstanding.get(&cell) {
+                    Some(out) if out.kit == kit && out.epoch > epoch && !out.acked => {
+                        tracing::warn!(%cell, %kit, reported = epoch, current = out.epoch,
+                            "the cell answered a new assignment with its old blocked report: taken as the current one");
+                        out.epoch
+                    }
+                    _ => epoch,
+                };
                 match st.schedule.kit_blocked(kit, &cell, epoch, &reason) {
                     Ok(changes) => {
                         st.stats.blocked += 1;
-                        finished_here(&mut st);
+                        if st
+                            .outstanding
+                            .get(&cell)
+                            .is_some_and(|o| o.kit == kit && o.epoch == epoch)
+                        {
+                            st.outstanding.remove(&cell);
+                        }
                         self.commit(&mut st, changes).await;
                     }
                     Err(stale) => tracing::debug!(%cell, "ignoring a blocked report: {stale}"),

@@ -971,6 +971,28 @@ async fn a_blocked_kit_moves_on_then_stays_blocked_without_a_loop() {
     })
     .await;
     assert_eq!(kit_of(&retried), kit_of(&first));
+    assert!(retried.epoch > moved.epoch);
+    assert_eq!(retried.cell, "a", "only a's report changed");
+    // A cell that answers the new assignment with its old blocked report (it remembers the
+    // kit's final state) is not left holding the kit: it stays blocked, with the reason.
+    let old_on_a = if second == "b" { &first } else { &moved };
+    a.report(
+        old_on_a,
+        msg::KitPhase::Blocked,
+        "not enough parts: 1 of 2 stock_keeping_unit_part_a",
+    )
+    .await;
+    eventually("the kit blocked again", || async {
+        fleet.kits().await[0].phase == msg::KitPhase::Blocked as i32
+    })
+    .await;
+    assert_eq!(orch.stats().await.blocked, 3);
+    // ... and the cell takes other kits.
+    fleet
+        .submit("kit_design_a2b1c1", 2, msg::Priority::Normal)
+        .await;
+    let next = a.next_assignment().await;
+    assert_ne!(kit_of(&next), kit_of(&first));
     orch.stop().await;
 }
 
