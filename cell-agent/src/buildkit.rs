@@ -474,7 +474,7 @@ impl CellAgent {
             .objects
             .iter()
             .map(|o| {
-                let pose = isometry_of(&o.pose.clone().unwrap_or_default());
+                let pose = isometry_of(&o.pose.unwrap_or_default());
                 (
                     o.name.clone(),
                     Sighting {
@@ -740,11 +740,11 @@ impl CellAgent {
         held: Option<String>,
     ) -> Result<Vec<PlanStep>, KitOutcome> {
         let mut detail = String::new();
-        if let (Some(part), Some(reject)) = (held, self.config.reject_pose) {
-            if state.class_of(&part) == Some(&ObjectClass::Part) {
-                detail = format!("set {part} aside at the reject location; ");
-                self.reject(state, &part, reject).await?;
-            }
+        if let (Some(part), Some(reject)) = (held, self.config.reject_pose)
+            && state.class_of(&part) == Some(&ObjectClass::Part)
+        {
+            detail = format!("set {part} aside at the reject location; ");
+            self.reject(state, &part, reject).await?;
         }
         // Nothing vision found before the failure is trusted: the SystemConstants (the FOUND_*
         // buffers and the flags that guard them, such as NIST's part-found-flag) return to
@@ -917,16 +917,16 @@ impl CellAgent {
             })
             .collect();
         for f in skills.functions() {
-            if let Some(c) = &f.constant {
-                if let Some(v) = state.fluent(&(f.name.clone(), vec![]), Some(c)) {
-                    numeric_init.push((
-                        Atom {
-                            name: f.name.clone(),
-                            args: vec![],
-                        },
-                        v,
-                    ));
-                }
+            if let Some(c) = &f.constant
+                && let Some(v) = state.fluent(&(f.name.clone(), vec![]), Some(c))
+            {
+                numeric_init.push((
+                    Atom {
+                        name: f.name.clone(),
+                        args: vec![],
+                    },
+                    v,
+                ));
             }
         }
         Ok(Problem {

@@ -317,13 +317,7 @@ async fn locate(
         .objects
         .iter()
         .find(|o| !state.rejected.contains(&o.name) && !in_a_slot(state, &o.name))
-        .map(|o| {
-            (
-                o.name.clone(),
-                isometry_of(&o.pose.clone().unwrap_or_default()),
-                at,
-            )
-        }))
+        .map(|o| (o.name.clone(), isometry_of(&o.pose.unwrap_or_default()), at)))
 }
 
 /// Whether a part already fills a kit slot (it is not there to be taken).

@@ -107,7 +107,7 @@ impl VisionSource for ZenohVision {
 
 /// A wire pose as an isometry; degenerate axes give the identity rotation.
 pub fn isometry_of(p: &msg::Pose) -> Isometry3<f64> {
-    let pt = p.point.clone().unwrap_or_default();
+    let pt = p.point.unwrap_or_default();
     let v = |v: &Option<msg::Vector>, d: Vector3<f64>| {
         v.as_ref().map_or(d, |v| Vector3::new(v.i, v.j, v.k))
     };
