@@ -1,0 +1,143 @@
+//! A skill rolled out to a working fleet of real processes: three agents, each on its own
+//! sim-cell, build kits; `kitfleet skill push` of the paper's `inspect-part` mid-run reports
+//! every cell's acknowledgement; kits started after a cell applied it plan, run and verify
+//! `inspect-part`; no action is interrupted by the swap; every kit is built and verified.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::process::Command;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use common::{Fleet, KITFLEET, phase};
+use wire::msg::{self, BuildKitEvent, EventPhase, KitPhase};
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn inspect_part_pushed_mid_run_reaches_every_cell_and_its_next_kits() {
+    let fleet = Fleet::start(3, "100").await;
+    let events = Arc::new(Mutex::new(Vec::<BuildKitEvent>::new()));
+    let sub = fleet
+        .session
+        .declare_subscriber(fleet.keys.cells_events())
+        .await
+        .unwrap();
+    let sink = Arc::clone(&events);
+    let _collect = tokio::spawn(async move {
+        while let Ok(s) = sub.recv_async().await {
+            if let Ok(e) = msg::decode::<BuildKitEvent>(&s.payload().to_bytes()) {
+                sink.lock().unwrap().push(e);
+            }
+        }
+    });
+    let acks = Arc::new(Mutex::new(BTreeMap::<String, i64>::new()));
+    let ack_sub = fleet
+        .session
+        .declare_subscriber(fleet.keys.cells_acks())
+        .await
+        .unwrap();
+    let ack_sink = Arc::clone(&acks);
+    let _acks = tokio::spawn(async move {
+        while let Ok(s) = ack_sub.recv_async().await {
+            if let Ok(a) = msg::decode::<msg::SkillApplied>(&s.payload().to_bytes())
+                && a.skill == "inspect-part"
+            {
+                ack_sink.lock().unwrap().insert(a.cell, a.applied_at_ms);
+            }
+        }
+    });
+
+    for _ in 0..4 {
+        fleet.submit_accepted(3).await;
+    }
+    fleet
+        .wait_until("three kits built", Duration::from_secs(240), async || {
+            let ks = fleet.kits().await?;
+            (ks.iter().filter(|k| phase(k) == KitPhase::Built).count() >= 3).then_some(())
+        })
+        .await;
+    let doc = ontology::skill::shipped_dir().join("extra/inspect-part.xml");
+    let out = Command::new(KITFLEET)
+        .args(["skill", "push"])
+        .arg(&doc)
+        .args(["--wait", "30"])
+        .args(fleet.flags())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for cell in ["cell-1", "cell-2", "cell-3"] {
+        assert!(
+            stdout.contains(&format!("{cell}: applied inspect-part v1")),
+            "{cell} acknowledged:\n{stdout}"
+        );
+    }
+
+    let end = fleet.all_ended(12, Duration::from_secs(300)).await;
+    for k in &end {
+        assert_eq!(phase(k), KitPhase::Built, "{k:?}");
+        assert!(k.verified, "{k:?}");
+    }
+    // The last events can trail the final kit report.
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let events = events.lock().unwrap().clone();
+    let acks = acks.lock().unwrap().clone();
+
+    // No action interrupted: every action that started ended, under one skill set.
+    let mut actions: BTreeMap<(String, String, u32, u32), Vec<&BuildKitEvent>> = BTreeMap::new();
+    for e in &events {
+        let key = (
+            e.cell.clone(),
+            e.order_id.clone(),
+            e.kit_index,
+            e.step_index,
+        );
+        actions.entry(key).or_default().push(e);
+    }
+    for (key, es) in &actions {
+        let ended = es.iter().any(|e| {
+            matches!(
+                EventPhase::try_from(e.phase),
+                Ok(EventPhase::Done | EventPhase::Failed)
+            )
+        });
+        assert!(ended, "action {key:?} started and never ended");
+        let hashes: std::collections::BTreeSet<_> =
+            es.iter().map(|e| e.skill_set_hash.as_str()).collect();
+        assert_eq!(hashes.len(), 1, "action {key:?} ran under two skill sets");
+    }
+
+    // Kits a cell started after applying the skill use it.
+    let mut kits: BTreeMap<(String, String, u32), Vec<&BuildKitEvent>> = BTreeMap::new();
+    for e in &events {
+        kits.entry((e.cell.clone(), e.order_id.clone(), e.kit_index))
+            .or_default()
+            .push(e);
+    }
+    let mut after_per_cell: BTreeMap<String, u32> = BTreeMap::new();
+    for ((cell, order, kit), es) in &kits {
+        let applied = acks[cell];
+        let first = es.iter().map(|e| e.at_ms).min().unwrap();
+        if first <= applied {
+            continue;
+        }
+        *after_per_cell.entry(cell.clone()).or_default() += 1;
+        let inspected = es.iter().any(|e| {
+            e.action == "inspect-part" && EventPhase::try_from(e.phase) == Ok(EventPhase::Done)
+        });
+        assert!(
+            inspected,
+            "{cell} started order {order} kit {kit} after applying inspect-part, yet never ran it"
+        );
+    }
+    for cell in ["cell-1", "cell-2", "cell-3"] {
+        assert!(
+            after_per_cell.get(cell).is_some_and(|n| *n > 0),
+            "{cell} built a kit after applying the push: {after_per_cell:?}"
+        );
+    }
+}
