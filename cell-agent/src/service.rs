@@ -258,15 +258,21 @@ impl CellService {
                 .retain(|p| (p.order_id.as_str(), p.kit_index) != (key.0.as_str(), key.1));
             return;
         }
-        if let Some(done) = self
+        let done = self
             .recent
             .iter()
             .find(|k| (k.order_id.as_str(), k.kit_index) == (key.0.as_str(), key.1))
-            .cloned()
-        {
-            // The orchestrator missed the final report: say it again.
-            self.put_kit(&done).await;
-            return;
+            .cloned();
+        if let Some(done) = done {
+            // A built kit is never built again; a blocked or failed one is tried again when it
+            // comes back under a new epoch (the cell's stock changed, say).
+            if done.phase == KitPhase::Built as i32 || done.epoch >= a.epoch {
+                // The orchestrator missed the final report: say it again.
+                self.put_kit(&done).await;
+                return;
+            }
+            self.recent
+                .retain(|k| (k.order_id.as_str(), k.kit_index) != (key.0.as_str(), key.1));
         }
         match self.seen.get(&key) {
             Some(&epoch) if epoch >= a.epoch => return,
