@@ -4,11 +4,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use anyhow::Context;
 use clap::{Args, Subcommand};
 use kb_store::{KbServer, ServeOptions, Store};
 
-use super::fleet_args::{FleetArgs, runtime};
+use super::fleet_args::{FleetArgs, runtime, shutdown};
 
 /// Knowledge-base commands.
 #[derive(Subcommand)]
@@ -64,9 +63,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         current.documents.len(),
         &current.hash[..12]
     );
-    tokio::signal::ctrl_c()
-        .await
-        .context("waiting for Ctrl-C")?;
+    shutdown().await?;
     server.stop().await;
     session
         .close()

@@ -9,7 +9,7 @@ use orchestrator::KitDesign;
 use orchestrator::service::{Orchestrator, OrchestratorConfig};
 use orchestrator::store::Store;
 
-use super::fleet_args::{FleetArgs, runtime};
+use super::fleet_args::{FleetArgs, runtime, shutdown};
 
 /// Orchestrator commands.
 #[derive(Subcommand)]
@@ -44,16 +44,6 @@ pub fn run(cmd: OrchestratorCommand) -> anyhow::Result<ExitCode> {
     }
 }
 
-/// Ctrl-C or SIGTERM, whichever comes first.
-async fn interrupted() -> anyhow::Result<()> {
-    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-        .context("listening for SIGTERM")?;
-    tokio::select! {
-        r = tokio::signal::ctrl_c() => r.context("waiting for Ctrl-C"),
-        _ = term.recv() => Ok(()),
-    }
-}
-
 async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     let designs = KitDesign::from_files(&args.designs)?;
     let store = Store::open(&args.db)
@@ -76,7 +66,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         kits.len(),
         open
     );
-    interrupted().await?;
+    shutdown().await?;
     orchestrator.stop().await;
     session
         .close()

@@ -7,7 +7,7 @@ use sim_cell::{FaultPlan, SimCell, SimConfig, TimeScale};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use super::fleet_args::{FleetArgs, runtime};
+use super::fleet_args::{FleetArgs, runtime, shutdown};
 
 /// Simulator commands.
 #[derive(Subcommand)]
@@ -87,7 +87,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     );
     tokio::select! {
         served = sim_cell::server::serve(listener, cell) => served?,
-        stop = tokio::signal::ctrl_c() => stop.context("waiting for Ctrl-C")?,
+        stop = shutdown() => stop?,
     }
     Ok(ExitCode::SUCCESS)
 }
