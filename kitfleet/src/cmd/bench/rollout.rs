@@ -53,9 +53,12 @@ pub struct RolloutBenchArgs {
     /// Cell counts to measure, comma separated.
     #[arg(long, value_delimiter = ',', default_values_t = [10, 100])]
     cells: Vec<usize>,
-    /// Measured pushes (and raw puts) per cell count, each a new version.
+    /// Measured pushes per cell count, each a new version.
     #[arg(long, default_value_t = 20)]
     pushes: usize,
+    /// Measured raw puts per cell count and mode (cheap, so more than pushes: a steadier p99).
+    #[arg(long, default_value_t = 100)]
+    raw_puts: usize,
     /// kb-store's database; default: a scratch SQLite file in the temp dir (on disk, so every
     /// push waits for a durable commit as in production).
     #[arg(long, value_name = "URL")]
@@ -76,8 +79,8 @@ pub fn run(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
     if let Some(endpoint) = &args.agent_child {
         return child::run(endpoint, &args.fleet);
     }
-    if args.pushes == 0 || args.cells.is_empty() || args.cells.contains(&0) {
-        anyhow::bail!("--pushes and every --cells count must be at least 1");
+    if args.pushes == 0 || args.raw_puts == 0 || args.cells.is_empty() || args.cells.contains(&0) {
+        anyhow::bail!("--pushes, --raw-puts and every --cells count must be at least 1");
     }
     if cfg!(debug_assertions) {
         eprintln!("note: a debug build; run `cargo run --release` for figures worth quoting");
@@ -376,6 +379,8 @@ struct ApplyCost {
     validate: Duration,
     /// Parsing only the pushed document.
     parse_pushed: Duration,
+    /// Cloning the merged set, as FleetLink's swap does to point the handle at it.
+    clone: Duration,
     /// Documents in the set.
     documents: usize,
 }
@@ -419,11 +424,16 @@ fn apply_cost(set: &VersionedSet) -> anyhow::Result<ApplyCost> {
         .get("inspect-part")
         .context("inspect-part is not in the served set")?;
     let parse_pushed = median(|| parse(pushed).map(|_| ()))?;
+    let clone = median(|| {
+        std::hint::black_box(Arc::new(set.set.clone()));
+        Ok(())
+    })?;
     Ok(ApplyCost {
         build,
         parse_all,
         validate,
         parse_pushed,
+        clone,
         documents: set.documents.len(),
     })
 }
@@ -457,6 +467,7 @@ async fn start_links(
 async fn measure(
     n: usize,
     rounds: usize,
+    raw_rounds: usize,
     hub: &Session,
     endpoint: &str,
     keys: &FleetKeys,
@@ -477,8 +488,8 @@ async fn measure(
     let size = msg::encode(doc).len();
 
     eprintln!("{n} cells: raw fan-out ({size} B payload)");
-    let (raw, raw_last) = raw_fanout(hub, &sessions, keys, size, rounds, false).await?;
-    let (echo, _) = raw_fanout(hub, &sessions, keys, size, rounds, true).await?;
+    let (raw, raw_last) = raw_fanout(hub, &sessions, keys, size, raw_rounds, false).await?;
+    let (echo, _) = raw_fanout(hub, &sessions, keys, size, raw_rounds, true).await?;
 
     eprintln!("{n} cells: joining the fleet");
     let hash = kb.current().await.hash.clone();
@@ -675,6 +686,7 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
             measure(
                 n,
                 args.pushes,
+                args.raw_puts,
                 &hub,
                 &endpoint,
                 &keys,
@@ -695,6 +707,11 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         Some(agent_memory(&endpoint, &keys, &client, &mut acks, &base, &mut push_count).await?)
     };
     let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    // Others' load on the machine moves the p99s most; say what it was.
+    let load = std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|l| l.split_whitespace().next().map(str::to_string))
+        .unwrap_or_else(|| "unknown".into());
     kb.stop().await;
     hub.close()
         .await
@@ -708,7 +725,7 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
 
     let doc_size = base.len();
     println!(
-        "bench rollout: skill push -> every cell applied, against a raw Zenoh fan-out ({cores} cores, one process)"
+        "bench rollout: skill push -> every cell applied, against a raw Zenoh fan-out ({cores} cores, one process; load average {load} at the end)"
     );
     println!(
         "  rollout: {} pushes per cell count of inspect-part.xml (~{doc_size} B, a changing comment, so each is a new version)",
@@ -726,7 +743,8 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         "    each cell: FleetLink + SkillHandle on its own Zenoh peer session, tcp/127.0.0.1 to kb-store's session, where the acks are seen"
     );
     println!(
-        "  raw: one put of the same size from kb-store's session to one plain subscriber on each of the same sessions (one way; echo: until each subscriber's put comes back)"
+        "  raw: {} puts of the same size from kb-store's session to one plain subscriber on each of the same sessions (one way; echo: until each subscriber's put comes back)",
+        args.raw_puts
     );
     println!(
         "  one cell's apply (VersionedSet::build of the whole set, on every change): median {:.2} ms = parsing {} documents {:.2} ms + validating the set {:.2} ms;",
@@ -736,9 +754,13 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         ms(cost.validate)
     );
     println!(
-        "    parsing only the pushed document would be {:.2} ms; here N cells' applies share {cores} cores (N x {:.2} ms of CPU per push), in a fleet each cell has its own",
-        ms(cost.parse_pushed),
-        ms(cost.build)
+        "    the swap's clone of the set {:.2} ms; parsing only the pushed document would be {:.2} ms",
+        ms(cost.clone),
+        ms(cost.parse_pushed)
+    );
+    println!(
+        "    here N cells' applies share {cores} cores (N x {:.2} ms of CPU per push); in a fleet each cell has its own",
+        ms(cost.build + cost.clone)
     );
     println!();
     println!(
@@ -756,7 +778,7 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
     };
     let mut met = true;
     for r in &rows {
-        let cpu = ms(cost.build) * r.cells as f64 / cores.max(1) as f64;
+        let cpu = ms(cost.build + cost.clone) * r.cells as f64 / cores.max(1) as f64;
         println!(
             "{:>5}  (the cells' applies alone keep {cores} cores busy {cpu:.1} ms per push)",
             r.cells
@@ -772,8 +794,10 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         let ratio = r.rollout.p99() / r.raw.p99();
         let ratio_echo = r.rollout.p99() / r.echo.p99();
         println!(
-            "{:>5}  rollout / raw at p99: {ratio:.1}x (one way), {ratio_echo:.1}x (with echo)",
-            r.cells
+            "{:>5}  rollout / raw: p99 {ratio:.1}x (one way), {ratio_echo:.1}x (with echo); p50 {:.1}x, {:.1}x",
+            r.cells,
+            r.rollout.p50() / r.raw.p50(),
+            r.rollout.p50() / r.echo.p50()
         );
         if r.cells == 100 {
             let p99_met = r.rollout.p99() < TARGET_P99_MS;
