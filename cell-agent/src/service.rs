@@ -36,9 +36,11 @@ use zenoh::Session;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
 
-use crate::buildkit::{CellAgent, KitJob, KitOutcome};
+use crate::buildkit::{CellAgent, KitJob, KitOutcome, skill_hash};
 use crate::events::EventSink;
 use crate::fleet::{FleetError, FleetLink};
+use crate::plan::PlanStep;
+use kb_store::PlanClient;
 
 /// How a serving cell behaves.
 #[derive(Debug, Clone)]
@@ -52,6 +54,11 @@ pub struct ServiceConfig {
     pub recent_kits: usize,
     /// The speed factor the cell reports (2.0: it runs plans twice as fast as nominal).
     pub speed: f64,
+    /// The cell's workstation file as text: with it, each kit's plan is pulled from kb-store's
+    /// plan library first (planned locally when kb-store is down or has none).
+    pub workstation_xml: Option<String>,
+    /// How long kb-store may take to answer a plan request.
+    pub plan_timeout: Duration,
 }
 
 impl Default for ServiceConfig {
@@ -61,6 +68,8 @@ impl Default for ServiceConfig {
             supply_timeout: Duration::from_secs(5),
             recent_kits: 64,
             speed: 1.0,
+            workstation_xml: None,
+            plan_timeout: Duration::from_secs(10),
         }
     }
 }
@@ -90,6 +99,8 @@ pub struct ServiceSummary {
     pub actions_verified: u64,
     /// Recoveries made.
     pub recoveries: u64,
+    /// Kits whose plan came from kb-store (the rest were planned by the cell).
+    pub plans_pulled: u64,
     /// The StateDescription of the arm fault that stopped the cell, if one did.
     pub fault: Option<String>,
 }
@@ -106,6 +117,7 @@ pub struct CellService {
     agent: CellAgent,
     link: FleetLink,
     session: Session,
+    keys: FleetKeys,
     goals: BTreeMap<String, Workstation>,
     config: ServiceConfig,
     supply_key: String,
@@ -181,6 +193,7 @@ impl CellService {
             agent,
             link,
             session,
+            keys: keys.clone(),
             goals,
             config,
             kits,
@@ -318,11 +331,13 @@ impl CellService {
         self.put_kit(&self.kit_state(&current, KitPhase::Building))
             .await;
         self.status_building(&current).await;
+        let plan = self.pull_plan(&current.assignment.kit_design).await;
+        self.summary.plans_pulled += u64::from(plan.is_some());
         let job = KitJob {
             order_id: current.assignment.order_id.clone(),
             kit_index: current.assignment.kit_index,
             goal,
-            plan: None,
+            plan,
         };
         let caps = capabilities(
             self.agent.initial_workstation(),
@@ -464,6 +479,52 @@ impl CellService {
         self.recent.push_back(state);
         while self.recent.len() > self.config.recent_kits {
             self.recent.pop_front();
+        }
+    }
+
+    /// The plan kb-store has for `design` from this cell's workstation under the cell's skill
+    /// set, or `None` (the agent plans itself) when kb-store is down, has no goal for the
+    /// design, or answers for another skill set.
+    async fn pull_plan(&self, design: &str) -> Option<Vec<PlanStep>> {
+        let xml = self.config.workstation_xml.as_deref()?;
+        let hash = skill_hash(&self.agent.skills());
+        let client = PlanClient::new(self.session.clone(), self.keys.clone())
+            .with_timeout(self.config.plan_timeout);
+        match client
+            .plan_for_workstation(self.link.cell(), design, xml, &hash)
+            .await
+        {
+            Ok(reply) if reply.skill_set_hash == hash => {
+                tracing::info!(
+                    design,
+                    from_library = reply.from_library,
+                    steps = reply.steps.len(),
+                    "plan pulled from kb-store"
+                );
+                Some(
+                    reply
+                        .steps
+                        .into_iter()
+                        .map(|s| PlanStep {
+                            action: s.action,
+                            args: s.args,
+                        })
+                        .collect(),
+                )
+            }
+            Ok(reply) => {
+                tracing::info!(
+                    design,
+                    theirs = %reply.skill_set_hash,
+                    ours = %hash,
+                    "kb-store planned under another skill set; planning here"
+                );
+                None
+            }
+            Err(e) => {
+                tracing::info!(design, "no plan from kb-store ({e}); planning here");
+                None
+            }
         }
     }
 

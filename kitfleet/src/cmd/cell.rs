@@ -229,8 +229,11 @@ async fn serve(
         keys,
         printer,
     } = joined;
+    let xml = std::fs::read_to_string(&args.workstation)
+        .with_context(|| format!("reading {}", args.workstation.display()))?;
     let config = ServiceConfig {
         speed: args.speed,
+        workstation_xml: Some(xml),
         ..ServiceConfig::default()
     };
     let designs = goals.keys().cloned().collect::<Vec<_>>().join(", ");
@@ -257,12 +260,14 @@ async fn serve(
     .context("the cell service")?;
     printer.abort();
     println!(
-        "cell {}: {} kits built, {} not built, {} actions verified, {} recoveries",
+        "cell {}: {} kits built, {} not built, {} actions verified, {} recoveries, {} plans \
+         from kb-store",
         args.cell,
         summary.kits_built,
         summary.kits_not_built,
         summary.actions_verified,
-        summary.recoveries
+        summary.recoveries,
+        summary.plans_pulled
     );
     Ok(match summary.fault {
         Some(f) => {

@@ -136,8 +136,11 @@ impl DemoCell {
         )
         .await?;
         agent.set_event_sink(link.event_sink());
+        let xml = std::fs::read_to_string(shared.init_file)
+            .with_context(|| format!("reading {}", shared.init_file.display()))?;
         let config = ServiceConfig {
             speed: plan.speed,
+            workstation_xml: Some(xml),
             ..ServiceConfig::default()
         };
         let service = CellService::start(

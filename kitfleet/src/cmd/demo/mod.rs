@@ -210,13 +210,10 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
     );
 
     let sqlite = |name: &str| format!("sqlite://{}", data.join(name).display());
-    let kb = KbServer::start(
-        hub.clone(),
-        keys.clone(),
-        kb_store::Store::open(&sqlite("kb.sqlite")).await?,
-        ServeOptions::default(),
-    )
-    .await?;
+    let kb_store = kb_store::Store::open(&sqlite("kb.sqlite")).await?;
+    // NIST's workstations, so that kb-store plans each kit from the goal of its design.
+    kb_store::server::register_dir(&kb_store, &xml).await?;
+    let kb = KbServer::start(hub.clone(), keys.clone(), kb_store, ServeOptions::default()).await?;
     let orch_session = wire::session::open(peer()?).await?;
     let orch = Orchestrator::start(
         &orch_session,
