@@ -1,0 +1,88 @@
+//! `kitfleet cell run --kit`: one kit built against a real `kitfleet sim serve` process over
+//! TCP, each action shown as it verifies, and the verification report at the end.
+
+mod common;
+
+use std::process::Command;
+use std::time::Duration;
+
+use common::{DESIGN, Fleet, KITFLEET, nist_file, path};
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn one_kit_is_built_with_progress_and_a_verification_report() {
+    let mut fleet = Fleet::start(0, "instant").await;
+    let init = path(&nist_file("kittingInstancesInit1.xml"));
+    let goal = path(&nist_file("kittingInstancesGoal1.xml"));
+    let port = test_peers::free_port();
+    let mut sim: Vec<String> = [
+        "sim",
+        "serve",
+        "--workstation",
+        &init,
+        "--port",
+        &port.to_string(),
+        "--time-scale",
+        "instant",
+        "--cell",
+        "solo",
+    ]
+    .map(String::from)
+    .to_vec();
+    sim.extend(fleet.flags());
+    let refs: Vec<&str> = sim.iter().map(String::as_str).collect();
+    fleet.spawn("sim", &refs);
+    fleet
+        .wait_until("the sim's CRCL port", Duration::from_secs(60), async || {
+            std::net::TcpStream::connect(("127.0.0.1", port))
+                .ok()
+                .map(drop)
+        })
+        .await;
+    let world = fleet.db("solo.sqlite");
+    let out = Command::new(KITFLEET)
+        .args([
+            "cell",
+            "run",
+            "--workstation",
+            &init,
+            "--goal",
+            &goal,
+            "--kit",
+            DESIGN,
+        ])
+        .args([
+            "--crcl",
+            &format!("127.0.0.1:{port}"),
+            "--cell",
+            "solo",
+            "--db",
+            &world,
+        ])
+        .args(fleet.flags())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let verified = stdout
+        .lines()
+        .filter(|l| l.trim_start().starts_with("ok "))
+        .count();
+    assert!(
+        verified >= 30,
+        "each action shown as it verifies:\n{stdout}"
+    );
+    assert!(stdout.contains(&format!("built {DESIGN}")), "{stdout}");
+    assert!(
+        stdout.contains("verification: every slot holds a part of its SKU"),
+        "{stdout}"
+    );
+    let slots = stdout
+        .lines()
+        .filter(|l| l.trim_start().starts_with("slot "))
+        .count();
+    assert_eq!(slots, 4, "a2b1c1's four slots reported:\n{stdout}");
+}
