@@ -4,7 +4,6 @@
 mod common;
 
 use std::process::Command;
-use std::time::Duration;
 
 use common::{DESIGN, Fleet, KITFLEET, nist_file, path};
 
@@ -31,13 +30,7 @@ async fn one_kit_is_built_with_progress_and_a_verification_report() {
     sim.extend(fleet.flags());
     let refs: Vec<&str> = sim.iter().map(String::as_str).collect();
     fleet.spawn("sim", &refs);
-    fleet
-        .wait_until("the sim's CRCL port", Duration::from_secs(60), async || {
-            std::net::TcpStream::connect(("127.0.0.1", port))
-                .ok()
-                .map(drop)
-        })
-        .await;
+    fleet.wait_for_port("the sim's CRCL port", port).await;
     let world = fleet.db("solo.sqlite");
     let out = Command::new(KITFLEET)
         .args([

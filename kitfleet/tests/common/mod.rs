@@ -80,13 +80,7 @@ impl Fleet {
             ],
         );
         // Clients that find no router at start give up, so the router goes first.
-        fleet
-            .wait_until("kb-store's router", Duration::from_secs(60), async || {
-                std::net::TcpStream::connect(("127.0.0.1", port))
-                    .ok()
-                    .map(drop)
-            })
-            .await;
+        fleet.wait_for_port("kb-store's router", port).await;
         fleet.session = zenoh::open(
             wire::ZenohArgs {
                 mode: Some(wire::Mode::Client),
@@ -246,6 +240,16 @@ impl Fleet {
             }
             tokio::time::sleep(Duration::from_millis(200)).await;
         }
+    }
+
+    /// Wait until something accepts TCP connections on loopback `port`.
+    pub async fn wait_for_port(&self, what: &str, port: u16) {
+        self.wait_until(what, Duration::from_secs(60), async || {
+            std::net::TcpStream::connect(("127.0.0.1", port))
+                .ok()
+                .map(drop)
+        })
+        .await;
     }
 
     /// `kitfleet order submit` of `count` kits; true when accepted.
