@@ -4,7 +4,8 @@
 //! appears (at start if kb-store is up, after kb-store restarts, after a partition heals),
 //! queries the whole current set; see [`crate::publish`] for why. Documents are merged by
 //! version (a higher version of a name replaces a lower one, never the reverse), and the
-//! merged documents are validated as a set by the ontology. A set that does not validate yet
+//! merged documents are validated as a set by the ontology (each time whole; only the parsing
+//! of documents already seen is kept, see [`ParsedDocs`]). A set that does not validate yet
 //! — the first documents of a multi-document push, before the rest have arrived — is held
 //! back, never yielded: the consumer only ever sees sets kb-store accepted.
 //!
@@ -24,15 +25,19 @@ use zenoh::sample::SampleKind;
 
 use crate::client::query_all;
 use crate::error::ClientError;
-use crate::skillset::VersionedSet;
+use crate::skillset::{ParsedDocs, VersionedSet, set_hash};
 
 /// How long the feed waits for kb-store to answer a resync query.
 const RESYNC_TIMEOUT: Duration = Duration::from_secs(10);
 
-/// The latest versions seen, and the hash of the last set yielded.
+/// The latest versions seen, the hash of the last set yielded, and the documents parsed so far.
+#[derive(Default)]
 struct Merged {
     docs: BTreeMap<String, msg::SkillDocument>,
     yielded: String,
+    /// So that a change parses only the documents that changed, not the whole set: with many
+    /// cells on one host, re-parsing every document on every push was most of a rollout.
+    parsed: ParsedDocs,
 }
 
 impl Merged {
@@ -50,12 +55,21 @@ impl Merged {
 
     /// The merged set if it validates and differs from the last one yielded.
     fn next_set(&mut self) -> Option<VersionedSet> {
-        match VersionedSet::build(self.docs.values().cloned()) {
-            Ok(set) if set.hash != self.yielded => {
+        // The same names and contents as the set last yielded are never yielded again, so
+        // there is nothing to parse or validate.
+        let hash = set_hash(
+            self.docs
+                .values()
+                .map(|d| (d.name.as_str(), d.content_hash.as_str())),
+        );
+        if hash == self.yielded {
+            return None;
+        }
+        match self.parsed.build(self.docs.values().cloned()) {
+            Ok(set) => {
                 self.yielded = set.hash.clone();
                 Some(set)
             }
-            Ok(_) => None,
             Err(errors) => {
                 // Expected between the puts of one multi-document push; anything else means
                 // kb-store and this cell disagree about the ontology.
@@ -96,10 +110,7 @@ impl SkillFeed {
         let (tx, rx) = watch::channel(None);
         let session = session.clone();
         let task = tokio::spawn(async move {
-            let mut merged = Merged {
-                docs: BTreeMap::new(),
-                yielded: String::new(),
-            };
+            let mut merged = Merged::default();
             loop {
                 let changed = tokio::select! {
                     sample = live.recv_async() => match sample {

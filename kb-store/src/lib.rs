@@ -11,7 +11,8 @@
 //! Client side:
 //! - [`feed`]: [`SkillFeed`], each new validated skill set for a cell agent, and [`feed::acks`].
 //! - [`client`]: [`KbClient`] (push, list, show) and [`PlanClient`].
-//! - [`skillset`]: [`VersionedSet`], the set and its hash as kb-store and cells both build it.
+//! - [`skillset`]: [`VersionedSet`], the set and its hash as kb-store and cells both build it,
+//!   and [`skillset::ParsedDocs`], which keeps parsed documents so a new set parses only its changes.
 
 pub mod client;
 pub mod error;

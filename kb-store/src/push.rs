@@ -5,6 +5,7 @@
 //! the errors, so a rejected push changes nothing anywhere.
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use ontology::skill::{self, SkillError};
 use wire::msg;
@@ -107,19 +108,20 @@ pub fn check(
         });
     }
     // The pushed documents carry their file names, so their errors point into the files;
-    // the documents kept from the current set carry their stored labels.
-    let mut candidate: Vec<skill::SkillDocument> = parsed.iter().map(|(_, d)| d.clone()).collect();
-    candidate.extend(
-        current
-            .set
-            .documents()
-            .iter()
-            .filter(|d| !candidate.iter().any(|p| p.name == d.name))
-            .map(|d| (**d).clone())
-            .collect::<Vec<_>>(),
-    );
+    // the documents kept from the current set carry their stored labels. Those are shared
+    // with the running set, not copied: a push costs its own documents, not the whole set's.
+    let mut candidate: Vec<Arc<skill::SkillDocument>> =
+        parsed.into_iter().map(|(_, d)| Arc::new(d)).collect();
+    let kept: Vec<Arc<skill::SkillDocument>> = current
+        .set
+        .documents()
+        .iter()
+        .filter(|d| !candidate.iter().any(|p| p.name == d.name))
+        .cloned()
+        .collect();
+    candidate.extend(kept);
     candidate.sort_by(|a, b| a.name.cmp(&b.name));
-    skill::SkillSet::from_documents(candidate)
+    skill::SkillSet::from_shared(candidate)
         .map_err(|errs| errs.iter().map(validation_error).collect::<Vec<_>>())?;
     Ok(accepted)
 }

@@ -3,7 +3,9 @@
 //!
 //! Pushes are serialised: each is checked against the set current when it starts, stored in
 //! one transaction, swapped in, and only then put on the skill keys, so a query made after a
-//! put always sees the version it announced.
+//! put always sees the version it announced. The set swapped in is built from the current
+//! one and the versions just stored, not read back from SQL, and only those versions are
+//! parsed: the store is read whole only at start, where it is the source of truth.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -21,7 +23,7 @@ use crate::error::ServeError;
 use crate::plans::{self, PlanFailure, Registered};
 use crate::publish;
 use crate::push;
-use crate::skillset::{VersionedSet, content_hash};
+use crate::skillset::{ParsedDocs, VersionedSet, content_hash};
 use crate::store::{NewVersion, Store, StoredSkill};
 
 /// Settings of a kb-store.
@@ -46,7 +48,9 @@ struct Inner {
     options: ServeOptions,
     current: RwLock<Arc<VersionedSet>>,
     registered: Arc<Vec<Registered>>,
-    push_lock: Mutex<()>,
+    /// Serialises pushes, and holds the parsed documents of `current`, so that the set after
+    /// a push parses only the documents it stored.
+    push_lock: Mutex<ParsedDocs>,
 }
 
 /// A running kb-store; [`KbServer::stop`] undeclares everything.
@@ -136,9 +140,30 @@ async fn load_registered(store: &Store) -> Result<Vec<Registered>, ServeError> {
     Ok(out)
 }
 
-async fn current_set(store: &Store) -> Result<VersionedSet, ServeError> {
+/// The current set as the store holds it (at start: SQL is the source of truth), its parsed
+/// documents kept in `parsed`.
+async fn current_set(store: &Store, parsed: &mut ParsedDocs) -> Result<VersionedSet, ServeError> {
     let latest = store.latest().await?;
-    VersionedSet::build(latest.iter().map(StoredSkill::to_msg))
+    parsed
+        .build(latest.iter().map(StoredSkill::to_msg))
+        .map_err(|e| ServeError::InvalidStoredSet(strings(&e)))
+}
+
+/// The set after `stored` was committed on top of `current`: what [`current_set`] would read
+/// back, since pushes are serialised and the store's latest versions were `current`'s before
+/// this push. Built from `current`'s documents, so only the stored ones are parsed; still
+/// validated whole.
+fn next_set(
+    current: &VersionedSet,
+    stored: &[StoredSkill],
+    parsed: &mut ParsedDocs,
+) -> Result<VersionedSet, ServeError> {
+    let mut docs = current.documents.clone();
+    for skill in stored {
+        docs.insert(skill.name.clone(), skill.to_msg());
+    }
+    parsed
+        .build(docs.into_values())
         .map_err(|e| ServeError::InvalidStoredSet(strings(&e)))
 }
 
@@ -156,7 +181,8 @@ impl KbServer {
         options: ServeOptions,
     ) -> Result<KbServer, ServeError> {
         seed(&store).await?;
-        let current = current_set(&store).await?;
+        let mut parsed = ParsedDocs::default();
+        let current = current_set(&store, &mut parsed).await?;
         let registered = load_registered(&store).await?;
         tracing::info!(
             skills = current.documents.len(),
@@ -171,7 +197,7 @@ impl KbServer {
             options,
             current: RwLock::new(Arc::new(current)),
             registered: Arc::new(registered),
-            push_lock: Mutex::new(()),
+            push_lock: Mutex::new(parsed),
         });
         let tasks = vec![
             Self::serve(&inner, inner.keys.push(), Inner::on_push).await?,
@@ -261,7 +287,7 @@ fn internal(message: String) -> msg::SkillPushReply {
 
 impl Inner {
     async fn push(&self, push: &msg::SkillPush) -> msg::SkillPushReply {
-        let _serial = self.push_lock.lock().await;
+        let mut parsed = self.push_lock.lock().await;
         let current = Arc::clone(&*self.current.read().await);
         let accepted = match push::check(&current, &push.sources) {
             Ok(a) => a,
@@ -306,7 +332,7 @@ impl Inner {
             }
         };
         if !stored.is_empty() {
-            match current_set(&self.store).await {
+            match next_set(&current, &stored, &mut parsed) {
                 Ok(next) => *self.current.write().await = Arc::new(next),
                 Err(e) => return internal(e.to_string()),
             }

@@ -5,7 +5,8 @@
 //! the same way, so a cell's `skill_set_hash` in a status or plan request means exactly the
 //! versions kb-store recorded under that hash.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
+use std::sync::Arc;
 
 use ontology::skill::{self, SkillError, SkillProblem, SkillSet};
 use sha2::{Digest, Sha256};
@@ -51,19 +52,52 @@ impl VersionedSet {
     pub fn build(
         documents: impl IntoIterator<Item = msg::SkillDocument>,
     ) -> Result<VersionedSet, Vec<SkillError>> {
+        ParsedDocs::default().build(documents)
+    }
+
+    /// Each document's name and version.
+    pub fn versions(&self) -> BTreeMap<String, u64> {
+        self.documents
+            .iter()
+            .map(|(n, d)| (n.clone(), d.version))
+            .collect()
+    }
+}
+
+/// One parsed document and what it was parsed from.
+#[derive(Debug, Clone)]
+struct Parsed {
+    version: u64,
+    content_hash: String,
+    doc: Arc<skill::SkillDocument>,
+}
+
+/// Parsed documents kept from one set to the next, so that building a set parses only the
+/// documents that changed; the set is still merged and validated whole every time.
+///
+/// An entry is reused only for the same name, version and content hash: the version is in
+/// every location label of the parsed document ([`label`]), so a document re-pushed with old
+/// content under a new version is parsed again, and every set is exactly what
+/// [`VersionedSet::build`] of the same documents would give.
+#[derive(Debug, Clone, Default)]
+pub struct ParsedDocs {
+    by_name: HashMap<String, Parsed>,
+}
+
+impl ParsedDocs {
+    /// [`VersionedSet::build`], parsing only documents not parsed by an earlier call; parsed
+    /// documents of names no longer in the set are forgotten.
+    pub fn build(
+        &mut self,
+        documents: impl IntoIterator<Item = msg::SkillDocument>,
+    ) -> Result<VersionedSet, Vec<SkillError>> {
         let documents: BTreeMap<String, msg::SkillDocument> =
             documents.into_iter().map(|d| (d.name.clone(), d)).collect();
-        let mut parsed = Vec::new();
+        self.by_name.retain(|name, _| documents.contains_key(name));
+        let mut parsed = Vec::with_capacity(documents.len());
         let mut errors = Vec::new();
         for doc in documents.values() {
-            match skill::parse_str(&label(&doc.name, doc.version), &doc.xml) {
-                Ok(p) if p.name != doc.name => errors.push(SkillError::new(
-                    &p.loc,
-                    SkillProblem::Structure(format!(
-                        "the document is named `{}` but was published as `{}`",
-                        p.name, doc.name
-                    )),
-                )),
+            match self.parse(doc) {
                 Ok(p) => parsed.push(p),
                 Err(e) => errors.push(e),
             }
@@ -71,7 +105,7 @@ impl VersionedSet {
         if !errors.is_empty() {
             return Err(errors);
         }
-        let set = SkillSet::from_documents(parsed)?;
+        let set = SkillSet::from_shared(parsed)?;
         let hash = set_hash(
             documents
                 .values()
@@ -84,11 +118,187 @@ impl VersionedSet {
         })
     }
 
-    /// Each document's name and version.
-    pub fn versions(&self) -> BTreeMap<String, u64> {
-        self.documents
+    /// The parsed `doc`, from the cache or parsed now and kept. A document that does not
+    /// parse, or names itself differently, is not kept: it is an error every time, as it
+    /// would be without the cache.
+    fn parse(&mut self, doc: &msg::SkillDocument) -> Result<Arc<skill::SkillDocument>, SkillError> {
+        if let Some(p) = self.by_name.get(&doc.name)
+            && p.version == doc.version
+            && p.content_hash == doc.content_hash
+        {
+            return Ok(Arc::clone(&p.doc));
+        }
+        let p = skill::parse_str(&label(&doc.name, doc.version), &doc.xml)?;
+        if p.name != doc.name {
+            return Err(SkillError::new(
+                &p.loc,
+                SkillProblem::Structure(format!(
+                    "the document is named `{}` but was published as `{}`",
+                    p.name, doc.name
+                )),
+            ));
+        }
+        let p = Arc::new(p);
+        self.by_name.insert(
+            doc.name.clone(),
+            Parsed {
+                version: doc.version,
+                content_hash: doc.content_hash.clone(),
+                doc: Arc::clone(&p),
+            },
+        );
+        Ok(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn doc(name: &str, version: u64, xml: String) -> msg::SkillDocument {
+        msg::SkillDocument {
+            name: name.into(),
+            version,
+            content_hash: content_hash(&xml),
+            xml,
+            ..Default::default()
+        }
+    }
+
+    /// The shipped documents at version 1, plus inspect-part.
+    fn shipped_docs() -> BTreeMap<String, msg::SkillDocument> {
+        let dir = skill::shipped_dir();
+        let mut files: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "xml"))
+            .collect();
+        files.push(dir.join("extra/inspect-part.xml"));
+        files
             .iter()
-            .map(|(n, d)| (n.clone(), d.version))
+            .map(|p| {
+                let name = p.file_stem().unwrap().to_string_lossy().into_owned();
+                let d = doc(&name, 1, std::fs::read_to_string(p).unwrap());
+                (name, d)
+            })
             .collect()
+    }
+
+    fn tagged(d: &msg::SkillDocument, version: u64, tag: &str) -> msg::SkillDocument {
+        let xml = d.xml.replacen(
+            "<SkillDocument",
+            &format!("<!-- {tag} -->\n<SkillDocument"),
+            1,
+        );
+        doc(&d.name, version, xml)
+    }
+
+    /// Everything a set is made of, comparable: documents, hash and parsed documents.
+    fn same(a: &VersionedSet, b: &VersionedSet) {
+        assert_eq!(a.documents, b.documents);
+        assert_eq!(a.hash, b.hash);
+        let parsed = |s: &VersionedSet| {
+            s.set
+                .documents()
+                .iter()
+                .map(|d| (**d).clone())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(parsed(a), parsed(b));
+    }
+
+    #[test]
+    fn a_cached_build_parses_only_the_changed_document_and_equals_a_fresh_one() {
+        let mut docs = shipped_docs();
+        let mut cache = ParsedDocs::default();
+        let first = cache.build(docs.values().cloned()).unwrap();
+        same(
+            &first,
+            &VersionedSet::build(docs.values().cloned()).unwrap(),
+        );
+
+        let pushed = tagged(&docs["inspect-part"], 2, "push 2");
+        docs.insert(pushed.name.clone(), pushed);
+        let second = cache.build(docs.values().cloned()).unwrap();
+        same(
+            &second,
+            &VersionedSet::build(docs.values().cloned()).unwrap(),
+        );
+        for (a, b) in first.set.documents().iter().zip(second.set.documents()) {
+            assert_eq!(
+                Arc::ptr_eq(a, b),
+                a.name != "inspect-part",
+                "only inspect-part is parsed again ({})",
+                a.name
+            );
+        }
+        assert_eq!(
+            second.set.document("inspect-part").unwrap().loc.file,
+            "kb:inspect-part@v2"
+        );
+    }
+
+    #[test]
+    fn the_same_text_under_a_new_version_is_parsed_again_for_its_label() {
+        let mut docs = shipped_docs();
+        let mut cache = ParsedDocs::default();
+        cache.build(docs.values().cloned()).unwrap();
+        let mut again = docs["constants"].clone();
+        again.version = 3;
+        docs.insert(again.name.clone(), again);
+        let set = cache.build(docs.values().cloned()).unwrap();
+        same(&set, &VersionedSet::build(docs.values().cloned()).unwrap());
+        assert_eq!(
+            set.set.document("constants").unwrap().loc.file,
+            "kb:constants@v3"
+        );
+    }
+
+    #[test]
+    fn an_invalid_set_is_rejected_with_the_errors_of_a_fresh_build() {
+        let mut docs = shipped_docs();
+        let mut cache = ParsedDocs::default();
+        cache.build(docs.values().cloned()).unwrap();
+        // Without the FOUND_* constants the shipped actions that use them no longer validate.
+        let gutted = docs["constants"]
+            .xml
+            .lines()
+            .filter(|l| !l.contains("FOUND_SLOT"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        docs.insert("constants".into(), doc("constants", 2, gutted));
+        let cached = cache.build(docs.values().cloned()).unwrap_err();
+        let fresh = VersionedSet::build(docs.values().cloned()).unwrap_err();
+        assert!(!cached.is_empty());
+        assert_eq!(cached, fresh);
+        // A document that does not parse is an error every time, not remembered as parsed.
+        docs.insert("constants".into(), doc("constants", 3, "<oops".into()));
+        for _ in 0..2 {
+            let errors = cache.build(docs.values().cloned()).unwrap_err();
+            assert_eq!(
+                errors,
+                VersionedSet::build(docs.values().cloned()).unwrap_err()
+            );
+        }
+    }
+
+    #[test]
+    fn a_document_published_under_another_name_is_rejected_cached_or_not() {
+        let mut docs = shipped_docs();
+        let mut cache = ParsedDocs::default();
+        cache.build(docs.values().cloned()).unwrap();
+        let mut renamed = docs["inspect-part"].clone();
+        renamed.name = "not-inspect-part".into();
+        renamed.version = 2;
+        docs.insert(renamed.name.clone(), renamed);
+        for _ in 0..2 {
+            let errors = cache.build(docs.values().cloned()).unwrap_err();
+            assert!(
+                errors
+                    .iter()
+                    .any(|e| e.to_string().contains("published as `not-inspect-part`")),
+                "{errors:?}"
+            );
+        }
     }
 }

@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use kb_store::{KbClient, SkillFeed, Store};
+use kb_store::{KbClient, SkillFeed, Store, VersionedSet};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_fresh_store_serves_the_shipped_set_and_a_valid_push_becomes_version_2() {
@@ -198,4 +198,44 @@ async fn a_restarted_kb_store_on_the_same_file_loses_nothing_and_the_feed_resync
     kb.stop().await;
     kb_session.close().await.unwrap();
     cell.close().await.unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_set_served_after_each_push_is_the_one_the_store_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let url = sqlite_url(dir.path());
+    let keys = keys("push-served");
+    let (kb_session, _endpoint) = listener().await;
+    let kb = start_kb(&kb_session, &keys, &url).await;
+    // constants v2, then the shipped text again as v3 (the same content as v1 under a new
+    // version), then a new document.
+    let pushes = [
+        ("constants.xml", constants_v2()),
+        ("constants.xml", shipped("constants.xml")),
+        ("inspect-part.xml", shipped("extra/inspect-part.xml")),
+    ];
+    for (file, xml) in pushes {
+        accepted(&kb.push(&push_of(&[(file, xml)])).await);
+        let served = kb.current().await;
+        let latest = kb.store().latest().await.unwrap();
+        let read_back = VersionedSet::build(latest.iter().map(|s| s.to_msg())).unwrap();
+        assert_eq!(served.documents, read_back.documents, "after {file}");
+        assert_eq!(served.hash, read_back.hash, "after {file}");
+        let parsed = |s: &VersionedSet| {
+            s.set
+                .documents()
+                .iter()
+                .map(|d| (**d).clone())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(parsed(&served), parsed(&read_back), "after {file}");
+    }
+    let served = kb.current().await;
+    assert_eq!(served.versions()["constants"], 3);
+    assert_eq!(
+        served.set.document("constants").unwrap().loc.file,
+        "kb:constants@v3"
+    );
+    kb.stop().await;
+    kb_session.close().await.unwrap();
 }

@@ -89,6 +89,13 @@ impl SkillSet {
         Self::build(docs.into_iter().map(Arc::new).collect())
     }
 
+    /// Merge and validate documents already shared with another set (a cache of parsed
+    /// documents, or the running set), without copying them; the same checks and results as
+    /// [`Self::from_documents`] on the same documents in the same order.
+    pub fn from_shared(docs: Vec<Arc<SkillDocument>>) -> Result<SkillSet, Vec<SkillError>> {
+        Self::build(docs)
+    }
+
     /// A new set with `doc` added, or replacing the document of the same name; `self` is
     /// left as it was, so that a rejected push keeps the running set.
     pub fn with(&self, doc: SkillDocument) -> Result<SkillSet, Vec<SkillError>> {
