@@ -78,7 +78,10 @@ pub fn redacted(url: &str) -> String {
 }
 
 /// Connect to `url` and run the dialect's migrations. SQLite gets one connection, which
-/// serialises writers instead of failing them with SQLITE_BUSY.
+/// serialises writers instead of failing them with SQLITE_BUSY, in WAL mode with
+/// `synchronous=NORMAL`: a commit survives the process being killed (what a restart test and
+/// a crashed service need) without an fsync per commit, which cost 10-20 ms a push; only a
+/// power loss or OS crash can take the last commits back.
 pub async fn open(
     url: &str,
     migrator: impl FnOnce(Dialect) -> Migrator,
@@ -91,6 +94,15 @@ pub async fn open(
     };
     let pool = AnyPoolOptions::new()
         .max_connections(connections)
+        .after_connect(move |conn, _| {
+            Box::pin(async move {
+                if dialect == Dialect::Sqlite {
+                    sqlx::query("PRAGMA journal_mode=WAL").execute(&mut *conn).await?;
+                    sqlx::query("PRAGMA synchronous=NORMAL").execute(&mut *conn).await?;
+                }
+                Ok(())
+            })
+        })
         .connect(&url)
         .await
         .map_err(|source| OpenError::Connect {
