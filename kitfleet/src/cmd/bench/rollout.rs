@@ -371,8 +371,10 @@ async fn raw_fanout(
 
 /// What one cell's apply costs in CPU, median of 21 runs each.
 struct ApplyCost {
-    /// `VersionedSet::build` of the whole set: what a cell's feed does on every change.
+    /// A warm `ParsedDocs::build` after one document changed: what a cell's feed does on a push.
     build: Duration,
+    /// `VersionedSet::build` of the whole set from nothing (a cell joining).
+    cold: Duration,
     /// Of which: parsing every document.
     parse_all: Duration,
     /// Of which: validating the parsed documents as one set.
@@ -399,8 +401,24 @@ fn median(mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<Duration>
 fn apply_cost(set: &VersionedSet) -> anyhow::Result<ApplyCost> {
     use ontology::skill;
     let bad = |e: &dyn std::fmt::Debug| anyhow::anyhow!("the served set does not build: {e:?}");
-    let build = median(|| {
+    let cold = median(|| {
         VersionedSet::build(set.documents.values().cloned()).map_err(|e| bad(&e))?;
+        Ok(())
+    })?;
+    // A feed that has the set, then sees inspect-part change: each run is a new version.
+    let mut feed = kb_store::skillset::ParsedDocs::default();
+    feed.build(set.documents.values().cloned())
+        .map_err(|e| bad(&e))?;
+    let mut version = set.documents.get("inspect-part").map_or(1, |d| d.version);
+    let build = median(|| {
+        version += 1;
+        let docs = set.documents.values().cloned().map(|mut d| {
+            if d.name == "inspect-part" {
+                d.version = version;
+            }
+            d
+        });
+        feed.build(docs).map_err(|e| bad(&e))?;
         Ok(())
     })?;
     let parse = |d: &msg::SkillDocument| skill::parse_str(&d.name, &d.xml).map_err(|e| bad(&e));
@@ -430,6 +448,7 @@ fn apply_cost(set: &VersionedSet) -> anyhow::Result<ApplyCost> {
     })?;
     Ok(ApplyCost {
         build,
+        cold,
         parse_all,
         validate,
         parse_pushed,
@@ -747,8 +766,9 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         args.raw_puts
     );
     println!(
-        "  one cell's apply (VersionedSet::build of the whole set, on every change): median {:.2} ms = parsing {} documents {:.2} ms + validating the set {:.2} ms;",
+        "  one cell's apply of a push (parsing the changed document, validating the set): median {:.2} ms; from nothing (a joining cell) {:.2} ms = parsing {} documents {:.2} ms + validating the set {:.2} ms;",
         ms(cost.build),
+        ms(cost.cold),
         cost.documents,
         ms(cost.parse_all),
         ms(cost.validate)
