@@ -159,9 +159,9 @@ impl<'a> Checker<'a> {
     /// An argument that must be an object of type `want`; `any` allows `<Arg any>`.
     fn object_arg(&mut self, arg: &Arg, want: &str, scope: &Scope<'_>, any: bool) {
         let types = self.set.types();
-        let ty = match &arg.value {
+        let ty: &str = match &arg.value {
             ArgValue::Param(p) => match scope.get(p.as_str()) {
-                Some(t) => t.to_string(),
+                Some(t) => t,
                 None => {
                     return self.report(
                         &arg.loc,
@@ -182,7 +182,7 @@ impl<'a> Checker<'a> {
                         },
                     );
                 }
-                t.clone()
+                t
             }
             other => {
                 return self.report(
@@ -194,7 +194,7 @@ impl<'a> Checker<'a> {
             }
         };
         // Unknown types were reported where the parameter was declared.
-        if types.contains(&ty) && !types.is_a(&ty, want) {
+        if types.contains(ty) && !types.is_a(ty, want) {
             self.report(
                 &arg.loc,
                 SkillProblem::Mismatch(format!("`{ty}` is not a {want}")),
@@ -265,15 +265,15 @@ impl<'a> Checker<'a> {
                 },
             );
         };
-        let types: Vec<&str> = target.params.iter().map(|p| p.ty.as_str()).collect();
-        let explicit: &[&str] = match join {
-            JoinType::Parameter if last => &types[..types.len().saturating_sub(1)],
-            JoinType::Parameter => types.get(1..).unwrap_or(&[]),
-            JoinType::And | JoinType::Or => &types,
+        let params = target.params.as_slice();
+        let explicit: &[Parameter] = match join {
+            JoinType::Parameter if last => &params[..params.len().saturating_sub(1)],
+            JoinType::Parameter => params.get(1..).unwrap_or(&[]),
+            JoinType::And | JoinType::Or => params,
         };
         if self.arity("ISR", &op.relation, explicit.len(), &op.args, &op.loc) {
-            for (a, t) in op.args.iter().zip(explicit) {
-                self.object_arg(a, t, scope, false);
+            for (a, p) in op.args.iter().zip(explicit) {
+                self.object_arg(a, &p.ty, scope, false);
             }
         }
     }
