@@ -177,14 +177,12 @@ impl DemoCell {
         }
     }
 
-    /// Stop the agent after its kit in progress; what it did.
-    pub async fn stop(mut self) -> Option<ServiceSummary> {
+    /// Stop the agent after its kit in progress.
+    pub async fn stop(mut self) {
         let _ = self.stop.send(true);
-        let summary = match self.service.take() {
-            Some(s) => s.await.ok(),
-            None => None,
-        };
+        if let Some(service) = self.service.take() {
+            let _ = service.await;
+        }
         self.crcl.abort();
-        summary
     }
 }

@@ -266,12 +266,12 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
 
     let snapshot = orch.snapshot().await;
     let listing = orchestrator::client::list(&watcher, &keys, None, Duration::from_secs(5)).await;
-    let mut summaries = BTreeMap::new();
-    for cell in cells {
-        let name = cell.name.clone();
-        summaries.insert(name, cell.stop().await);
-    }
+    // The orchestrator goes first: cells leaving afterwards are not losses to reassign.
     orch.stop().await;
+    // The summary counts what the fleet saw on Zenoh, not what each agent says of itself.
+    for cell in cells {
+        cell.stop().await;
+    }
     kb.stop().await;
     let reassigned: u32 = snapshot.iter().map(|k| k.epoch.saturating_sub(1)).sum();
     let seen = view::lock(&view.seen);
