@@ -125,10 +125,7 @@ pub struct CellService {
     orders: Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
     orchestrator: Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
     progress: mpsc::UnboundedReceiver<BuildKitEvent>,
-    pending: VecDeque<KitAssignment>,
-    /// (order, kit) → the highest epoch heard, so re-puts and old epochs are dropped.
-    seen: BTreeMap<(String, u32), u64>,
-    recent: VecDeque<msg::KitState>,
+    inbox: Inbox,
     stock: BTreeMap<String, u32>,
     status: CellStatus,
     summary: ServiceSummary,
@@ -200,9 +197,7 @@ impl CellService {
             orders,
             orchestrator,
             progress,
-            pending: VecDeque::new(),
-            seen: BTreeMap::new(),
-            recent: VecDeque::new(),
+            inbox: Inbox::default(),
             stock,
             summary: ServiceSummary::default(),
         };
@@ -223,7 +218,7 @@ impl CellService {
     pub async fn run(mut self, mut stop: watch::Receiver<bool>) -> ServiceSummary {
         let mut tick = tokio::time::interval(self.config.status_period);
         while !*stop.borrow() && self.summary.fault.is_none() {
-            if let Some(next) = self.pending.pop_front() {
+            if let Some(next) = self.inbox.pending.pop_front() {
                 self.build(next).await;
                 continue;
             }
@@ -252,49 +247,14 @@ impl CellService {
         summary
     }
 
-    /// Take one assignment sample: queue it, drop it as a repeat, or take a kit back.
+    /// Take one assignment sample while idle: queue it, drop it, or report a finished kit again.
     async fn take_assignment(&mut self, sample: &zenoh::sample::Sample) {
-        let bytes = sample.payload().to_bytes();
-        let a = match msg::decode::<KitAssignment>(&bytes) {
-            Ok(a) => a,
-            Err(e) => {
-                tracing::warn!(
-                    "ignoring a malformed assignment on {}: {e}",
-                    sample.key_expr()
-                );
-                return;
-            }
-        };
-        let key = (a.order_id.clone(), a.kit_index);
-        if a.revoked {
-            self.pending
-                .retain(|p| (p.order_id.as_str(), p.kit_index) != (key.0.as_str(), key.1));
-            return;
+        if let Some(a) = decode_assignment(sample)
+            && let Heard::Finished(done) = self.inbox.hear(a, None)
+        {
+            // The orchestrator missed the final report: say it again.
+            self.put_kit(&done).await;
         }
-        let done = self
-            .recent
-            .iter()
-            .find(|k| (k.order_id.as_str(), k.kit_index) == (key.0.as_str(), key.1))
-            .cloned();
-        if let Some(done) = done {
-            // A built kit is never built again; a blocked or failed one is tried again when it
-            // comes back under a new epoch (the cell's stock changed, say).
-            if done.phase == KitPhase::Built as i32 || done.epoch >= a.epoch {
-                // The orchestrator missed the final report: say it again.
-                self.put_kit(&done).await;
-                return;
-            }
-            self.recent
-                .retain(|k| (k.order_id.as_str(), k.kit_index) != (key.0.as_str(), key.1));
-        }
-        match self.seen.get(&key) {
-            Some(&epoch) if epoch >= a.epoch => return,
-            _ => {}
-        }
-        self.seen.insert(key.clone(), a.epoch);
-        self.pending
-            .retain(|p| (p.order_id.as_str(), p.kit_index) != (key.0.as_str(), key.1));
-        self.pending.push_back(a);
     }
 
     /// The orchestrator's token appeared: put the recent final states again.
@@ -302,7 +262,7 @@ impl CellService {
         if sample.kind() != SampleKind::Put {
             return;
         }
-        for k in self.recent.clone() {
+        for k in self.inbox.recent.clone() {
             self.put_kit(&k).await;
         }
         self.publish_status().await;
@@ -359,14 +319,21 @@ impl CellService {
                         report = current.action != before;
                     }
                     sample = self.orders.recv_async() => {
-                        if let Ok(s) = sample {
+                        let building =
+                            (current.assignment.order_id.as_str(), current.assignment.kit_index);
+                        let heard = sample
+                            .ok()
+                            .and_then(|s| decode_assignment(&s))
+                            .map(|a| self.inbox.hear(a, Some(building)));
+                        match heard {
                             // A re-put of this kit means the orchestrator has not heard yet.
-                            report = queue_while_building(
-                                &mut self.pending,
-                                &mut self.seen,
-                                &current,
-                                &s,
-                            );
+                            Some(Heard::Building) => report = true,
+                            Some(Heard::Finished(done)) => {
+                                if let Err(e) = self.kits.put(msg::encode(&done)).await {
+                                    tracing::warn!("putting a finished kit's state again: {e}");
+                                }
+                            }
+                            _ => {}
                         }
                     }
                     _ = tick.tick() => {
@@ -476,9 +443,9 @@ impl CellService {
         state.reason = reason;
         fill(&mut state);
         self.put_kit(&state).await;
-        self.recent.push_back(state);
-        while self.recent.len() > self.config.recent_kits {
-            self.recent.pop_front();
+        self.inbox.recent.push_back(state);
+        while self.inbox.recent.len() > self.config.recent_kits {
+            self.inbox.recent.pop_front();
         }
     }
 
@@ -688,34 +655,74 @@ fn follow(current: &mut Current, status: &mut CellStatus, event: &BuildKitEvent)
     }
 }
 
-/// An assignment heard while a kit is being built: queue a new one, drop repeats; a kit taken
-/// back while it is being built is finished anyway (the orchestrator reconciles it). True
-/// when it was the kit being built, put again: its progress should be reported.
-fn queue_while_building(
-    pending: &mut VecDeque<KitAssignment>,
-    seen: &mut BTreeMap<(String, u32), u64>,
-    current: &Current,
-    sample: &zenoh::sample::Sample,
-) -> bool {
-    let Ok(a) = msg::decode::<KitAssignment>(&sample.payload().to_bytes()) else {
-        tracing::warn!("ignoring a malformed assignment on {}", sample.key_expr());
-        return false;
-    };
-    let key = (a.order_id.clone(), a.kit_index);
-    let building = (
-        current.assignment.order_id.as_str(),
-        current.assignment.kit_index,
-    );
-    if (key.0.as_str(), key.1) == building {
-        return !a.revoked;
+/// A `KitAssignment` from a sample; a malformed one is logged and dropped.
+fn decode_assignment(sample: &zenoh::sample::Sample) -> Option<KitAssignment> {
+    match msg::decode::<KitAssignment>(&sample.payload().to_bytes()) {
+        Ok(a) => Some(a),
+        Err(e) => {
+            tracing::warn!(
+                "ignoring a malformed assignment on {}: {e}",
+                sample.key_expr()
+            );
+            None
+        }
     }
-    pending.retain(|p| (p.order_id.as_str(), p.kit_index) != (key.0.as_str(), key.1));
-    if a.revoked || seen.get(&key).is_some_and(|&e| e > a.epoch) {
-        return false;
+}
+
+/// What an assignment heard comes to.
+enum Heard {
+    /// Queued to be built.
+    Queued,
+    /// A repeat, an old epoch or a kit taken back: nothing to do.
+    Dropped,
+    /// The kit being built, put again: the orchestrator has not heard of it yet.
+    Building,
+    /// A kit this cell finished: its final state, to report again.
+    Finished(msg::KitState),
+}
+
+/// The kits heard of: those waiting, the highest epoch of each, and recent final states.
+#[derive(Default)]
+struct Inbox {
+    pending: VecDeque<KitAssignment>,
+    /// (order, kit) → the highest epoch heard, so re-puts and old epochs are dropped.
+    seen: BTreeMap<(String, u32), u64>,
+    recent: VecDeque<msg::KitState>,
+}
+
+impl Inbox {
+    /// Take an assignment, deduplicated by (order, kit, epoch), while `building` is built. A
+    /// kit taken back before it starts is dropped; one taken back while it is built is
+    /// finished anyway (the orchestrator reconciles it). A built kit is never built again; a
+    /// blocked or failed one is tried again under a new epoch (the cell's stock changed, say).
+    fn hear(&mut self, a: KitAssignment, building: Option<(&str, u32)>) -> Heard {
+        let same = |order: &str, index: u32| (order, index) == (a.order_id.as_str(), a.kit_index);
+        if building.is_some_and(|(o, i)| same(o, i)) {
+            return if a.revoked {
+                Heard::Dropped
+            } else {
+                Heard::Building
+            };
+        }
+        if a.revoked {
+            self.pending.retain(|p| !same(&p.order_id, p.kit_index));
+            return Heard::Dropped;
+        }
+        if let Some(done) = self.recent.iter().find(|k| same(&k.order_id, k.kit_index)) {
+            if done.phase == KitPhase::Built as i32 || done.epoch >= a.epoch {
+                return Heard::Finished(done.clone());
+            }
+            self.recent.retain(|k| !same(&k.order_id, k.kit_index));
+        }
+        let key = (a.order_id.clone(), a.kit_index);
+        if self.seen.get(&key).is_some_and(|&e| e >= a.epoch) {
+            return Heard::Dropped;
+        }
+        self.seen.insert(key, a.epoch);
+        self.pending.retain(|p| !same(&p.order_id, p.kit_index));
+        self.pending.push_back(a);
+        Heard::Queued
     }
-    seen.insert(key, a.epoch);
-    pending.push_back(a);
-    false
 }
 
 /// SKU → parts and bare kit trays a workstation file lays out (the stock of a cell without a
@@ -758,5 +765,89 @@ pub fn capabilities(ws: &Workstation, skills: &SkillSet, speed: f64) -> msg::Cap
         effectors,
         speed,
         tool_change_secs: 0.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn assignment(order: &str, kit: u32, epoch: u64) -> KitAssignment {
+        KitAssignment {
+            order_id: order.into(),
+            kit_index: kit,
+            epoch,
+            ..KitAssignment::default()
+        }
+    }
+
+    fn finished(order: &str, kit: u32, epoch: u64, phase: KitPhase) -> msg::KitState {
+        msg::KitState {
+            order_id: order.into(),
+            kit_index: kit,
+            epoch,
+            phase: phase as i32,
+            ..msg::KitState::default()
+        }
+    }
+
+    #[test]
+    fn re_puts_and_old_epochs_are_dropped_and_revocations_unqueue() {
+        let mut inbox = Inbox::default();
+        assert!(matches!(
+            inbox.hear(assignment("1", 0, 1), None),
+            Heard::Queued
+        ));
+        assert!(matches!(
+            inbox.hear(assignment("1", 0, 1), None),
+            Heard::Dropped
+        ));
+        assert!(matches!(
+            inbox.hear(assignment("1", 0, 0), None),
+            Heard::Dropped
+        ));
+        assert_eq!(inbox.pending.len(), 1);
+        let mut revoked = assignment("1", 0, 1);
+        revoked.revoked = true;
+        assert!(matches!(inbox.hear(revoked, None), Heard::Dropped));
+        assert!(inbox.pending.is_empty());
+    }
+
+    #[test]
+    fn the_kit_being_built_is_reported_not_queued() {
+        let mut inbox = Inbox::default();
+        let heard = inbox.hear(assignment("1", 0, 1), Some(("1", 0)));
+        assert!(matches!(heard, Heard::Building));
+        assert!(inbox.pending.is_empty());
+        assert!(matches!(
+            inbox.hear(assignment("2", 0, 1), Some(("1", 0))),
+            Heard::Queued
+        ));
+    }
+
+    #[test]
+    fn a_built_kit_is_reported_again_and_a_blocked_one_retried_under_a_new_epoch() {
+        let mut inbox = Inbox::default();
+        inbox.recent.push_back(finished("1", 0, 1, KitPhase::Built));
+        inbox
+            .recent
+            .push_back(finished("1", 1, 1, KitPhase::Blocked));
+        assert!(matches!(
+            inbox.hear(assignment("1", 0, 2), None),
+            Heard::Finished(_)
+        ));
+        assert!(matches!(
+            inbox.hear(assignment("1", 1, 1), None),
+            Heard::Finished(_)
+        ));
+        assert!(matches!(
+            inbox.hear(assignment("1", 1, 2), None),
+            Heard::Queued
+        ));
+        assert_eq!(
+            inbox.recent.len(),
+            1,
+            "the blocked report is forgotten once retried"
+        );
     }
 }
