@@ -1,7 +1,7 @@
 //! Where BuildKit's structured events go: `kitfleet.v1.BuildKitEvent`s into an `EventSink`
 //! (a channel for the CLI and tests, Zenoh's `cells/<cell>/events` for the fleet).
 
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use wire::msg::BuildKitEvent;
 
@@ -37,6 +37,16 @@ impl EventSink for RecordingSink {
         if let Ok(mut v) = self.0.lock() {
             v.push(event);
         }
+    }
+}
+
+/// Every event to both sinks, in order.
+pub struct Both(pub Arc<dyn EventSink>, pub Arc<dyn EventSink>);
+
+impl EventSink for Both {
+    fn emit(&self, event: BuildKitEvent) {
+        self.0.emit(event.clone());
+        self.1.emit(event);
     }
 }
 

@@ -5,6 +5,7 @@ pub mod evaluate;
 pub mod events;
 pub mod execute;
 pub mod fleet;
+pub mod join;
 pub mod plan;
 pub mod robot;
 pub mod service;

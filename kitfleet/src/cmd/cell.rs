@@ -11,17 +11,15 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::{Arc, OnceLock};
+use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{Context, bail};
 use cell_agent::buildkit::{BuildKitConfig, CellAgent, KitJob, KitOutcome};
-use cell_agent::events::{ChannelSink, EventSink};
+use cell_agent::events::ChannelSink;
 use cell_agent::fleet::FleetLink;
-use cell_agent::robot::Robot;
+use cell_agent::join::{CellSpec, join_fleet};
 use cell_agent::service::{CellService, ServiceConfig};
-use cell_agent::vision::ZenohVision;
-use cell_agent::world_model::WorldModel;
 use clap::{Args, Subcommand};
 use wire::msg::{BuildKitEvent, CellState, CellStatus, CrclCommandState, EventPhase};
 
@@ -137,37 +135,24 @@ async fn join(args: &RunArgs) -> anyhow::Result<Joined> {
             args.workstation.with_extension("sqlite").display()
         )
     });
-    let model = WorldModel::open(&url).await?;
-    model.create_schema().await?;
-    model.load(&init).await?;
     let (keys, session) = args.fleet.open().await?;
-    let key = keys.cell_vision(&args.cell).context("--cell")?;
-    let vision = ZenohVision::new(session.clone(), key, Duration::from_secs(5));
-    let robot = Robot::connect(&args.crcl, Duration::from_secs(120))
-        .await
-        .with_context(|| format!("connecting to CRCL at {}", args.crcl))?;
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
-    let config = BuildKitConfig {
-        max_recoveries: args.max_recoveries,
-        ..BuildKitConfig::default()
-    };
-    let fleet_sink = Arc::new(OnceLock::new());
-    let sink = Arc::new(Tee(ChannelSink(tx), Arc::clone(&fleet_sink)));
-    let agent = CellAgent::new(
-        args.cell.clone(),
-        Arc::new(skills),
-        robot,
-        Box::new(vision),
-        model,
+    let spec = CellSpec {
+        cell: &args.cell,
         init,
-        sink,
-        config,
-    );
-    let link = FleetLink::start(&session, &keys, &args.cell, agent.skill_handle())
+        skills,
+        world_model: &url,
+        crcl: &args.crcl,
+        crcl_timeout: Duration::from_secs(120),
+        config: BuildKitConfig {
+            max_recoveries: args.max_recoveries,
+            ..BuildKitConfig::default()
+        },
+        local_events: Arc::new(ChannelSink(tx)),
+    };
+    let (agent, link) = join_fleet(&session, &keys, spec)
         .await
-        .context("joining the fleet")?;
-    // Set once, before the first action: every event reaches the fleet.
-    let _ = fleet_sink.set(link.event_sink());
+        .context("starting the cell agent")?;
     if args.kb_wait > 0 {
         let mut applied = link.watch_applied();
         let wait = Duration::from_secs(args.kb_wait);
@@ -326,18 +311,6 @@ async fn run_one_kit(joined: Joined, kit: String, goal: Workstation) -> anyhow::
     }
     let _ = printer.await;
     Ok(print_outcome(&outcome))
-}
-
-/// Every event to the terminal's printer and, once the link is up, to the fleet.
-struct Tee(ChannelSink, Arc<OnceLock<Arc<dyn EventSink>>>);
-
-impl EventSink for Tee {
-    fn emit(&self, event: BuildKitEvent) {
-        if let Some(fleet) = self.1.get() {
-            fleet.emit(event.clone());
-        }
-        self.0.emit(event);
-    }
 }
 
 /// One line per finished or failed action.

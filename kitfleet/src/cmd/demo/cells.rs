@@ -8,13 +8,10 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Context;
-use cell_agent::buildkit::{BuildKitConfig, CellAgent};
+use cell_agent::buildkit::BuildKitConfig;
 use cell_agent::events::NoSink;
-use cell_agent::fleet::FleetLink;
-use cell_agent::robot::Robot;
+use cell_agent::join::{CellSpec, join_fleet};
 use cell_agent::service::{CellService, ServiceConfig, ServiceSummary};
-use cell_agent::vision::ZenohVision;
-use cell_agent::world_model::WorldModel;
 use ontology::workstation::Workstation;
 use sim_cell::queryable::VisionQueryable;
 use sim_cell::supply::SupplyQueryable;
@@ -101,12 +98,6 @@ impl DemoCell {
             "sqlite://{}",
             shared.data.join(format!("{}.sqlite", plan.name)).display()
         );
-        let model = WorldModel::open(&url).await?;
-        model.create_schema().await?;
-        model.load(shared.init).await?;
-        let robot = Robot::connect(&crcl_addr.to_string(), Duration::from_secs(30))
-            .await
-            .with_context(|| format!("{}: connecting to CRCL at {crcl_addr}", plan.name))?;
         let skills = ontology::skill::shipped().map_err(|e| {
             anyhow::anyhow!(
                 "the shipped skills: {}",
@@ -116,26 +107,19 @@ impl DemoCell {
                     .join("; ")
             )
         })?;
-        let vision_source =
-            ZenohVision::new(agent_session.clone(), vision_key, Duration::from_secs(5));
-        let mut agent = CellAgent::new(
-            plan.name.clone(),
-            Arc::new(skills),
-            robot,
-            Box::new(vision_source),
-            model,
-            shared.init.clone(),
-            Arc::new(NoSink),
-            BuildKitConfig::default(),
-        );
-        let link = FleetLink::start(
-            &agent_session,
-            shared.keys,
-            &plan.name,
-            agent.skill_handle(),
-        )
-        .await?;
-        agent.set_event_sink(link.event_sink());
+        let spec = CellSpec {
+            cell: &plan.name,
+            init: shared.init.clone(),
+            skills,
+            world_model: &url,
+            crcl: &crcl_addr.to_string(),
+            crcl_timeout: Duration::from_secs(30),
+            config: BuildKitConfig::default(),
+            local_events: Arc::new(NoSink),
+        };
+        let (agent, link) = join_fleet(&agent_session, shared.keys, spec)
+            .await
+            .with_context(|| format!("starting {}'s agent", plan.name))?;
         let xml = std::fs::read_to_string(shared.init_file)
             .with_context(|| format!("reading {}", shared.init_file.display()))?;
         let config = ServiceConfig {
