@@ -47,7 +47,9 @@ async fn inspect_part_pushed_mid_run_reaches_every_cell_and_its_next_kits() {
         }
     });
 
-    for _ in 0..4 {
+    // Half the kits before the push and half after it, so every cell has kits to start once it
+    // applied the skill however the first half happened to be spread.
+    for _ in 0..2 {
         fleet.submit_accepted(3).await;
     }
     fleet
@@ -77,6 +79,9 @@ async fn inspect_part_pushed_mid_run_reaches_every_cell_and_its_next_kits() {
         );
     }
 
+    for _ in 0..2 {
+        fleet.submit_accepted(3).await;
+    }
     let end = fleet.all_ended(12, Duration::from_secs(300)).await;
     for k in &end {
         assert_eq!(phase(k), KitPhase::Built, "{k:?}");
@@ -137,7 +142,7 @@ async fn inspect_part_pushed_mid_run_reaches_every_cell_and_its_next_kits() {
     for cell in ["cell-1", "cell-2", "cell-3"] {
         assert!(
             after_per_cell.get(cell).is_some_and(|n| *n > 0),
-            "{cell} built a kit after applying the push: {after_per_cell:?}"
+            "{cell} built a kit after applying the push: {after_per_cell:?}\nkits: {end:?}"
         );
     }
 }
