@@ -242,7 +242,7 @@ impl FleetLink {
 
 /// Point the agent's handle at `set`; the next action reads it.
 fn swap(skills: &SkillHandle, set: &VersionedSet) {
-    let new = Arc::new(set.set.clone());
+    let new = Arc::clone(&set.set);
     match skills.write() {
         Ok(mut s) => *s = new,
         Err(e) => *e.into_inner() = new,

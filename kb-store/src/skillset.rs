@@ -41,8 +41,9 @@ pub fn label(name: &str, version: u64) -> String {
 pub struct VersionedSet {
     /// The documents by name, as published (xml included).
     pub documents: BTreeMap<String, msg::SkillDocument>,
-    /// The merged set, as BuildKit and the PDDL generator use it.
-    pub set: SkillSet,
+    /// The merged set, as BuildKit and the PDDL generator use it; shared, so that a cell's
+    /// swap points its handle at it instead of copying it.
+    pub set: Arc<SkillSet>,
     /// [`set_hash`] of the documents.
     pub hash: String,
 }
@@ -105,7 +106,7 @@ impl ParsedDocs {
         if !errors.is_empty() {
             return Err(errors);
         }
-        let set = SkillSet::from_shared(parsed)?;
+        let set = Arc::new(SkillSet::from_shared(parsed)?);
         let hash = set_hash(
             documents
                 .values()

@@ -21,6 +21,10 @@ pub use parse::{NAMESPACE, parse_file, parse_str};
 pub use pddl::DOMAIN_NAME;
 pub use set::SkillSet;
 
+/// A map keyed by names from skill documents: every cell validates the whole set on each push,
+/// and SipHash's DoS resistance buys nothing for names an operator pushed.
+type NameMap<K, V> = std::collections::HashMap<K, V, foldhash::fast::RandomState>;
+
 /// The directory of the shipped kitting skill set (`ontology/skills`).
 pub fn shipped_dir() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("skills")

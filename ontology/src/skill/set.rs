@@ -1,12 +1,12 @@
 //! A validated set of skill documents, as a cell runs it; replaced whole when a document is
 //! pushed, so that a rejected push leaves the running set untouched.
 
+use super::NameMap;
 use super::error::{SkillError, SkillProblem};
 use super::model::*;
 use super::types::TypeTree;
 use super::validate;
 use crate::xml::SourceLoc;
-use std::collections::HashMap;
 use std::sync::Arc;
 
 /// Where an active definition lives: document index, item index.
@@ -16,7 +16,7 @@ type At = (usize, usize);
 #[derive(Debug, Clone, Default)]
 struct Table {
     order: Vec<At>,
-    by_name: HashMap<String, usize>,
+    by_name: NameMap<String, usize>,
 }
 
 impl Table {
@@ -125,7 +125,7 @@ impl SkillSet {
 
     fn type_tree(docs: &[Arc<SkillDocument>], errors: &mut Vec<SkillError>) -> TypeTree {
         let mut tree = TypeTree::ontology();
-        let mut declared: HashMap<&str, &SourceLoc> = HashMap::new();
+        let mut declared: NameMap<&str, &SourceLoc> = NameMap::default();
         for t in docs.iter().flat_map(|d| &d.types) {
             if tree.contains(&t.name) {
                 let first = declared.get(t.name.as_str()).map_or_else(

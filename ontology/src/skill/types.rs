@@ -1,7 +1,7 @@
 //! The ontology classes a skill parameter may name, and the rule of section 2: every parameter
 //! type derives from `SolidObject` or `SystemConstant`.
 
-use std::collections::HashMap;
+use super::NameMap;
 use std::sync::OnceLock;
 
 /// The root of every physical object.
@@ -65,7 +65,7 @@ pub const DATA_THING: &str = "DataThing";
 #[derive(Debug, Clone, Default)]
 pub struct TypeTree {
     /// Name to index into `names` and `parents`.
-    ids: HashMap<String, usize>,
+    ids: NameMap<String, usize>,
     names: Vec<String>,
     /// Each type's declared parent, which need not be known.
     parents: Vec<Option<String>>,
@@ -85,6 +85,13 @@ struct Resolved {
 impl TypeTree {
     /// The ontology classes and the two roots.
     pub fn ontology() -> Self {
+        // Every set a cell builds starts from it: built once, then copied.
+        static BASE: std::sync::LazyLock<TypeTree> =
+            std::sync::LazyLock::new(TypeTree::build_ontology);
+        BASE.clone()
+    }
+
+    fn build_ontology() -> Self {
         let mut tree = TypeTree::default();
         for (c, p) in ONTOLOGY_CLASSES {
             tree.insert(c, Some(p));

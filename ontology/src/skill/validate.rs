@@ -1,13 +1,13 @@
 //! Checks across a whole skill set: every reference resolves, every call has its arity, every
 //! parameter type derives from SolidObject or SystemConstant, recursive ISRs do not loop.
 
+use super::NameMap;
 use super::basis::{ArgKind, Arity, JoinType, ValueType};
 use super::error::{SkillError, SkillProblem};
 use super::model::*;
 use super::set::SkillSet;
 use super::types::SOLID_OBJECT;
 use crate::xml::SourceLoc;
-use std::collections::HashMap;
 
 /// Every problem in the set, in document order.
 pub(super) fn check(set: &SkillSet) -> Vec<SkillError> {
@@ -23,7 +23,7 @@ pub(super) fn check(set: &SkillSet) -> Vec<SkillError> {
 }
 
 /// The parameters in scope: name to type.
-type Scope<'a> = HashMap<&'a str, &'a str>;
+type Scope<'a> = NameMap<&'a str, &'a str>;
 
 struct Checker<'a> {
     set: &'a SkillSet,
@@ -95,7 +95,7 @@ impl<'a> Checker<'a> {
 
     /// Check declared parameters and return them as a scope.
     fn params(&mut self, params: &'a [Parameter]) -> Scope<'a> {
-        let mut scope = Scope::new();
+        let mut scope = Scope::default();
         for p in params {
             let types = self.set.types();
             if !types.contains(&p.ty) {
@@ -488,7 +488,7 @@ impl<'a> Checker<'a> {
 
     /// Recursive ISRs must bottom out in measurable or observable ones.
     fn cycles(&mut self) {
-        let mut state: HashMap<&str, bool> = HashMap::new(); // false: on the path, true: done
+        let mut state: NameMap<&str, bool> = NameMap::default(); // false: on the path, true: done
         let names: Vec<&str> = self.set.relations().map(|r| r.name.as_str()).collect();
         for name in names {
             let mut path = Vec::new();
@@ -499,7 +499,7 @@ impl<'a> Checker<'a> {
     fn visit(
         &mut self,
         name: &'a str,
-        state: &mut HashMap<&'a str, bool>,
+        state: &mut NameMap<&'a str, bool>,
         path: &mut Vec<&'a str>,
     ) {
         match state.get(name) {

@@ -381,8 +381,6 @@ struct ApplyCost {
     validate: Duration,
     /// Parsing only the pushed document.
     parse_pushed: Duration,
-    /// Cloning the merged set, as FleetLink's swap does to point the handle at it.
-    clone: Duration,
     /// Documents in the set.
     documents: usize,
 }
@@ -442,17 +440,12 @@ fn apply_cost(set: &VersionedSet) -> anyhow::Result<ApplyCost> {
         .get("inspect-part")
         .context("inspect-part is not in the served set")?;
     let parse_pushed = median(|| parse(pushed).map(|_| ()))?;
-    let clone = median(|| {
-        std::hint::black_box(Arc::new(set.set.clone()));
-        Ok(())
-    })?;
     Ok(ApplyCost {
         build,
         cold,
         parse_all,
         validate,
         parse_pushed,
-        clone,
         documents: set.documents.len(),
     })
 }
@@ -774,13 +767,12 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         ms(cost.validate)
     );
     println!(
-        "    the swap's clone of the set {:.2} ms; parsing only the pushed document would be {:.2} ms",
-        ms(cost.clone),
+        "    of which parsing the pushed document {:.2} ms (the swap itself only moves a pointer)",
         ms(cost.parse_pushed)
     );
     println!(
         "    here N cells' applies share {cores} cores (N x {:.2} ms of CPU per push); in a fleet each cell has its own",
-        ms(cost.build + cost.clone)
+        ms(cost.build)
     );
     println!();
     println!(
@@ -798,7 +790,7 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
     };
     let mut met = true;
     for r in &rows {
-        let cpu = ms(cost.build + cost.clone) * r.cells as f64 / cores.max(1) as f64;
+        let cpu = ms(cost.build) * r.cells as f64 / cores.max(1) as f64;
         println!(
             "{:>5}  (the cells' applies alone keep {cores} cores busy {cpu:.1} ms per push)",
             r.cells
