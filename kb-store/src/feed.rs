@@ -33,7 +33,7 @@ const RESYNC_TIMEOUT: Duration = Duration::from_secs(10);
 /// The latest versions seen, the hash of the last set yielded, and the documents parsed so far.
 #[derive(Default)]
 struct Merged {
-    docs: BTreeMap<String, msg::SkillDocument>,
+    docs: BTreeMap<String, Arc<msg::SkillDocument>>,
     yielded: String,
     /// So that a change parses only the documents that changed, not the whole set: with many
     /// cells on one host, re-parsing every document on every push was most of a rollout.
@@ -48,7 +48,7 @@ impl Merged {
             .get(&doc.name)
             .is_none_or(|known| doc.version > known.version);
         if newer {
-            self.docs.insert(doc.name.clone(), doc);
+            self.docs.insert(doc.name.clone(), Arc::new(doc));
         }
         newer
     }

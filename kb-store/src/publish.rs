@@ -89,7 +89,7 @@ pub async fn answer(
                 let key = keys.skill(&doc.name).map_err(|e| e.to_string())?;
                 let key = KeyExpr::try_from(key).map_err(|e| e.to_string())?;
                 if query.key_expr().intersects(&key) {
-                    docs.push(doc.clone());
+                    docs.push((**doc).clone());
                 }
             }
             docs

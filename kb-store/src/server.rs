@@ -7,6 +7,7 @@
 //! one and the versions just stored, not read back from SQL, and only those versions are
 //! parsed: the store is read whole only at start, where it is the source of truth.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
@@ -160,7 +161,7 @@ fn next_set(
 ) -> Result<VersionedSet, ServeError> {
     let mut docs = current.documents.clone();
     for skill in stored {
-        docs.insert(skill.name.clone(), skill.to_msg());
+        docs.insert(skill.name.clone(), Arc::new(skill.to_msg()));
     }
     parsed
         .build(docs.into_values())
@@ -298,27 +299,18 @@ impl Inner {
         } else {
             push.origin.as_str()
         };
-        let mut hashes = current.documents.clone();
+        let mut hashes: BTreeMap<&str, &str> = current
+            .documents
+            .iter()
+            .map(|(n, d)| (n.as_str(), d.content_hash.as_str()))
+            .collect();
         let mut members: Vec<(String, u64)> = current.versions().into_iter().collect();
         for new in &accepted.new {
-            if let Some(d) = hashes.get_mut(&new.name) {
-                d.content_hash = new.content_hash.clone();
-            } else {
+            if hashes.insert(&new.name, &new.content_hash).is_none() {
                 members.push((new.name.clone(), 0));
-                hashes.insert(
-                    new.name.clone(),
-                    msg::SkillDocument {
-                        content_hash: new.content_hash.clone(),
-                        ..Default::default()
-                    },
-                );
             }
         }
-        let set_hash = crate::skillset::set_hash(
-            hashes
-                .iter()
-                .map(|(n, d)| (n.as_str(), d.content_hash.as_str())),
-        );
+        let set_hash = crate::skillset::set_hash(hashes);
         let stored = if accepted.new.is_empty() {
             Vec::new()
         } else {
@@ -348,7 +340,7 @@ impl Inner {
                 accepted
                     .unchanged
                     .iter()
-                    .filter_map(|n| now.documents.get(n).cloned()),
+                    .filter_map(|n| now.documents.get(n).map(|d| (**d).clone())),
             )
             .map(|d| msg::SkillDocument {
                 xml: String::new(),

@@ -39,8 +39,9 @@ pub fn label(name: &str, version: u64) -> String {
 /// One set of skill documents, each at one version, with its merged, validated `SkillSet`.
 #[derive(Debug, Clone)]
 pub struct VersionedSet {
-    /// The documents by name, as published (xml included).
-    pub documents: BTreeMap<String, msg::SkillDocument>,
+    /// The documents by name, as published (xml included); shared with the sets before and
+    /// after it, so a push copies only the document it changes.
+    pub documents: BTreeMap<String, Arc<msg::SkillDocument>>,
     /// The merged set, as BuildKit and the PDDL generator use it; shared, so that a cell's
     /// swap points its handle at it instead of copying it.
     pub set: Arc<SkillSet>,
@@ -50,8 +51,8 @@ pub struct VersionedSet {
 
 impl VersionedSet {
     /// Parse and validate documents (any order; the set is built in name order).
-    pub fn build(
-        documents: impl IntoIterator<Item = msg::SkillDocument>,
+    pub fn build<D: Into<Arc<msg::SkillDocument>>>(
+        documents: impl IntoIterator<Item = D>,
     ) -> Result<VersionedSet, Vec<SkillError>> {
         ParsedDocs::default().build(documents)
     }
@@ -88,12 +89,17 @@ pub struct ParsedDocs {
 impl ParsedDocs {
     /// [`VersionedSet::build`], parsing only documents not parsed by an earlier call; parsed
     /// documents of names no longer in the set are forgotten.
-    pub fn build(
+    pub fn build<D: Into<Arc<msg::SkillDocument>>>(
         &mut self,
-        documents: impl IntoIterator<Item = msg::SkillDocument>,
+        documents: impl IntoIterator<Item = D>,
     ) -> Result<VersionedSet, Vec<SkillError>> {
-        let documents: BTreeMap<String, msg::SkillDocument> =
-            documents.into_iter().map(|d| (d.name.clone(), d)).collect();
+        let documents: BTreeMap<String, Arc<msg::SkillDocument>> = documents
+            .into_iter()
+            .map(|d| {
+                let d = d.into();
+                (d.name.clone(), d)
+            })
+            .collect();
         self.by_name.retain(|name, _| documents.contains_key(name));
         let mut parsed = Vec::with_capacity(documents.len());
         let mut errors = Vec::new();

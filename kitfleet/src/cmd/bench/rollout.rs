@@ -412,7 +412,8 @@ fn apply_cost(set: &VersionedSet) -> anyhow::Result<ApplyCost> {
         version += 1;
         let docs = set.documents.values().cloned().map(|mut d| {
             if d.name == "inspect-part" {
-                d.version = version;
+                // A copy, as a cell decodes the pushed document; the others are shared.
+                std::sync::Arc::make_mut(&mut d).version = version;
             }
             d
         });
@@ -429,7 +430,7 @@ fn apply_cost(set: &VersionedSet) -> anyhow::Result<ApplyCost> {
     let parsed: Vec<skill::SkillDocument> = set
         .documents
         .values()
-        .map(parse)
+        .map(|d| parse(d))
         .collect::<Result<_, _>>()?;
     let validate = median(|| {
         SkillSet::from_documents(parsed.clone()).map_err(|e| bad(&e))?;
@@ -497,7 +498,7 @@ async fn measure(
         .documents
         .get("inspect-part")
         .context("inspect-part is not in the served set")?;
-    let size = msg::encode(doc).len();
+    let size = msg::encode(&**doc).len();
 
     eprintln!("{n} cells: raw fan-out ({size} B payload)");
     let (raw, raw_last) = raw_fanout(hub, &sessions, keys, size, raw_rounds, false).await?;
