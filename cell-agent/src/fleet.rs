@@ -14,6 +14,7 @@
 use std::sync::Arc;
 
 use kb_store::{SkillFeed, VersionedSet, feed};
+use ontology::skill::SkillSet;
 use tokio::sync::{mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
 use wire::msg::{self, BuildKitEvent, CellStatus};
@@ -153,16 +154,18 @@ impl FleetLink {
             while let Some(set) = skill_feed.changed().await {
                 // Swapped and visible through `applied()` before any ack goes out, so whoever
                 // sees an ack sees the set in force.
-                swap(&skills, &set);
+                let old_set = swap(&skills, &set);
                 let acks = feed::acks(&cell_name, &set, before.as_deref());
-                before = Some(Arc::clone(&set));
-                // Nobody watching the applied set is fine: the swap happened.
-                let _ = applied_tx.send(Some(Arc::clone(&set)));
+                let old_before = before.replace(Arc::clone(&set));
+                let old_applied = applied_tx.send_replace(Some(Arc::clone(&set)));
                 for ack in acks {
                     if let Err(e) = acks_pub.put(msg::encode(&ack)).await {
                         tracing::warn!("publishing the ack of {}: {e}", ack.skill);
                     }
                 }
+                // The set replaced is freed only now: tearing it down is a good part of an
+                // apply's cost, and the ack need not wait for it.
+                drop((old_set, old_before, old_applied));
                 tracing::info!(cell = %cell_name, hash = %set.hash, "skill set applied");
                 if let Err(e) = status_for_feed.refresh(&set).await {
                     tracing::warn!("publishing the status after a skill swap: {e}");
@@ -240,12 +243,12 @@ impl FleetLink {
     }
 }
 
-/// Point the agent's handle at `set`; the next action reads it.
-fn swap(skills: &SkillHandle, set: &VersionedSet) {
+/// Point the agent's handle at `set` (the next action reads it); the set it pointed at.
+fn swap(skills: &SkillHandle, set: &VersionedSet) -> Arc<SkillSet> {
     let new = Arc::clone(&set.set);
     match skills.write() {
-        Ok(mut s) => *s = new,
-        Err(e) => *e.into_inner() = new,
+        Ok(mut s) => std::mem::replace(&mut *s, new),
+        Err(e) => std::mem::replace(&mut *e.into_inner(), new),
     }
 }
 

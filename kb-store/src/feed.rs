@@ -3,11 +3,14 @@
 //! It subscribes to `kb/skills/**` and, whenever kb-store's liveliness token `alive/kb`
 //! appears (at start if kb-store is up, after kb-store restarts, after a partition heals),
 //! queries the whole current set; see [`crate::publish`] for why. Documents are merged by
-//! version (a higher version of a name replaces a lower one, never the reverse), and the
-//! merged documents are validated as a set by the ontology (each time whole; only the parsing
-//! of documents already seen is kept, see [`ParsedDocs`]). A set that does not validate yet
-//! — the first documents of a multi-document push, before the rest have arrived — is held
-//! back, never yielded: the consumer only ever sees sets kb-store accepted.
+//! version (a higher version of a name replaces a lower one, never the reverse); only the
+//! documents not seen before are parsed (see [`ParsedDocs`]). Each document kb-store sends
+//! names the set it validated it in (`set_hash`): merged documents that hash to such a set are
+//! that set, and are only merged, not checked again (the checks were most of a cell's cost of
+//! a push). Any other merged set — an older kb-store's, or a mix after a partition — is
+//! validated in full by the ontology, and one that does not validate (the first documents of
+//! a multi-document push, before the rest have arrived) is held back, never yielded: the
+//! consumer only ever sees sets kb-store accepted.
 //!
 //! The consumer swaps sets in when it chooses (BuildKit: between actions), with
 //! [`SkillFeed::latest`], and acknowledges with [`acks`]. While kb-store is down nothing new
@@ -34,6 +37,8 @@ const RESYNC_TIMEOUT: Duration = Duration::from_secs(10);
 #[derive(Default)]
 struct Merged {
     docs: BTreeMap<String, Arc<msg::SkillDocument>>,
+    /// Per name, the set kb-store said it validated with the version held (`set_hash`).
+    vouched: BTreeMap<String, String>,
     yielded: String,
     /// So that a change parses only the documents that changed, not the whole set: with many
     /// cells on one host, re-parsing every document on every push was most of a rollout.
@@ -42,11 +47,14 @@ struct Merged {
 
 impl Merged {
     /// Keep `doc` if it is newer than what is known of its name.
-    fn merge(&mut self, doc: msg::SkillDocument) -> bool {
-        let newer = self
-            .docs
-            .get(&doc.name)
-            .is_none_or(|known| doc.version > known.version);
+    fn merge(&mut self, mut doc: msg::SkillDocument) -> bool {
+        let known = self.docs.get(&doc.name).map(|d| d.version);
+        // Kept apart, so the documents are exactly those kb-store stored.
+        let vouch = std::mem::take(&mut doc.set_hash);
+        if known.is_none_or(|v| doc.version >= v) && !vouch.is_empty() {
+            self.vouched.insert(doc.name.clone(), vouch);
+        }
+        let newer = known.is_none_or(|v| doc.version > v);
         if newer {
             self.docs.insert(doc.name.clone(), Arc::new(doc));
         }
@@ -65,7 +73,11 @@ impl Merged {
         if hash == self.yielded {
             return None;
         }
-        match self.parsed.build(self.docs.values().cloned()) {
+        let vouched = |h: &str| self.vouched.values().any(|v| v == h);
+        match self
+            .parsed
+            .build_vouched(self.docs.values().cloned(), vouched)
+        {
             Ok(set) => {
                 self.yielded = set.hash.clone();
                 Some(set)

@@ -21,16 +21,22 @@ use zenoh::query::Query;
 use crate::skillset::VersionedSet;
 use crate::store::{Store, StoredSkill};
 
-/// Put each newly accepted version on its skill key.
+/// Put each newly accepted version on its skill key, vouched for as part of `set` (the set
+/// kb-store validated and made current with them).
 pub async fn put_versions(
     session: &Session,
     keys: &FleetKeys,
     stored: &[StoredSkill],
+    set: &VersionedSet,
 ) -> Result<(), WireError> {
     for skill in stored {
         let key = keys.skill(&skill.name)?;
+        let doc = msg::SkillDocument {
+            set_hash: set.hash.clone(),
+            ..skill.to_msg()
+        };
         session
-            .put(&key, msg::encode(&skill.to_msg()))
+            .put(&key, msg::encode(&doc))
             .await
             .map_err(|e| WireError::zenoh(format!("put on {key}"), e))?;
     }
@@ -89,7 +95,10 @@ pub async fn answer(
                 let key = keys.skill(&doc.name).map_err(|e| e.to_string())?;
                 let key = KeyExpr::try_from(key).map_err(|e| e.to_string())?;
                 if query.key_expr().intersects(&key) {
-                    docs.push((**doc).clone());
+                    docs.push(msg::SkillDocument {
+                        set_hash: current.hash.clone(),
+                        ..(**doc).clone()
+                    });
                 }
             }
             docs

@@ -324,11 +324,12 @@ impl Inner {
             }
         };
         if !stored.is_empty() {
-            match next_set(&current, &stored, &mut parsed) {
-                Ok(next) => *self.current.write().await = Arc::new(next),
+            let next = match next_set(&current, &stored, &mut parsed) {
+                Ok(next) => Arc::new(next),
                 Err(e) => return internal(e.to_string()),
-            }
-            if let Err(e) = publish::put_versions(&self.session, &self.keys, &stored).await {
+            };
+            *self.current.write().await = Arc::clone(&next);
+            if let Err(e) = publish::put_versions(&self.session, &self.keys, &stored, &next).await {
                 tracing::warn!("publishing accepted skills: {e}");
             }
         }

@@ -93,6 +93,17 @@ impl ParsedDocs {
         &mut self,
         documents: impl IntoIterator<Item = D>,
     ) -> Result<VersionedSet, Vec<SkillError>> {
+        self.build_vouched(documents, |_| false)
+    }
+
+    /// [`Self::build`], except that when `vouched` says kb-store validated the set these
+    /// documents hash to, they are only merged ([`SkillSet::from_validated`]): the hash names
+    /// the exact documents, so the cross-reference checks would find what kb-store found.
+    pub fn build_vouched<D: Into<Arc<msg::SkillDocument>>>(
+        &mut self,
+        documents: impl IntoIterator<Item = D>,
+        vouched: impl FnOnce(&str) -> bool,
+    ) -> Result<VersionedSet, Vec<SkillError>> {
         let documents: BTreeMap<String, Arc<msg::SkillDocument>> = documents
             .into_iter()
             .map(|d| {
@@ -112,12 +123,18 @@ impl ParsedDocs {
         if !errors.is_empty() {
             return Err(errors);
         }
-        let set = Arc::new(SkillSet::from_shared(parsed)?);
         let hash = set_hash(
             documents
                 .values()
                 .map(|d| (d.name.as_str(), d.content_hash.as_str())),
         );
+        let trusted = vouched(&hash);
+        tracing::debug!(set = %hash, trusted, "building a skill set");
+        let set = Arc::new(if trusted {
+            SkillSet::from_validated(parsed)?
+        } else {
+            SkillSet::from_shared(parsed)?
+        });
         Ok(VersionedSet {
             documents,
             set,
@@ -287,6 +304,37 @@ mod tests {
                 VersionedSet::build(docs.values().cloned()).unwrap_err()
             );
         }
+    }
+
+    #[test]
+    fn a_vouched_set_is_the_validated_set_and_a_vouch_for_another_set_checks_in_full() {
+        let mut docs = shipped_docs();
+        let fresh = VersionedSet::build(docs.values().cloned()).unwrap();
+        let mut cache = ParsedDocs::default();
+        let vouched = cache
+            .build_vouched(docs.values().cloned(), |h| h == fresh.hash)
+            .unwrap();
+        same(&vouched, &fresh);
+        assert_eq!(
+            vouched.set.pddl_domain().to_string(),
+            fresh.set.pddl_domain().to_string()
+        );
+
+        // A set that does not validate, vouched for under some other hash, is still checked.
+        let gutted = docs["constants"]
+            .xml
+            .lines()
+            .filter(|l| !l.contains("FOUND_SLOT"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        docs.insert("constants".into(), doc("constants", 2, gutted));
+        let errors = cache
+            .build_vouched(docs.values().cloned(), |h| h == fresh.hash)
+            .unwrap_err();
+        assert_eq!(
+            errors,
+            VersionedSet::build(docs.values().cloned()).unwrap_err()
+        );
     }
 
     #[test]

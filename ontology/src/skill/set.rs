@@ -9,6 +9,15 @@ use super::validate;
 use crate::xml::SourceLoc;
 use std::sync::Arc;
 
+/// Which checks building a set runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Checks {
+    /// Merge conflicts and every cross-reference.
+    All,
+    /// Merge conflicts only: the set was validated elsewhere.
+    MergeOnly,
+}
+
 /// Where an active definition lives: document index, item index.
 type At = (usize, usize);
 
@@ -86,14 +95,21 @@ fn merge<'a>(
 impl SkillSet {
     /// Merge and validate documents; every problem found is reported, not only the first.
     pub fn from_documents(docs: Vec<SkillDocument>) -> Result<SkillSet, Vec<SkillError>> {
-        Self::build(docs.into_iter().map(Arc::new).collect())
+        Self::build(docs.into_iter().map(Arc::new).collect(), Checks::All)
     }
 
     /// Merge and validate documents already shared with another set (a cache of parsed
     /// documents, or the running set), without copying them; the same checks and results as
     /// [`Self::from_documents`] on the same documents in the same order.
     pub fn from_shared(docs: Vec<Arc<SkillDocument>>) -> Result<SkillSet, Vec<SkillError>> {
-        Self::build(docs)
+        Self::build(docs, Checks::All)
+    }
+
+    /// Merge documents that a validator (kb-store) already checked as exactly this set: the
+    /// same set as [`Self::from_shared`], without the cross-reference checks, which are most
+    /// of its cost. Merge conflicts (a type or definition twice) are still errors.
+    pub fn from_validated(docs: Vec<Arc<SkillDocument>>) -> Result<SkillSet, Vec<SkillError>> {
+        Self::build(docs, Checks::MergeOnly)
     }
 
     /// A new set with `doc` added, or replacing the document of the same name; `self` is
@@ -104,10 +120,10 @@ impl SkillSet {
             Some(i) => docs[i] = Arc::new(doc),
             None => docs.push(Arc::new(doc)),
         }
-        Self::build(docs)
+        Self::build(docs, Checks::All)
     }
 
-    fn build(docs: Vec<Arc<SkillDocument>>) -> Result<SkillSet, Vec<SkillError>> {
+    fn build(docs: Vec<Arc<SkillDocument>>, checks: Checks) -> Result<SkillSet, Vec<SkillError>> {
         let mut errors = Vec::new();
         let mut set = SkillSet {
             types: Self::type_tree(&docs, &mut errors),
@@ -115,7 +131,9 @@ impl SkillSet {
             index: Index::default(),
         };
         set.index = set.merge_all(&mut errors);
-        errors.extend(validate::check(&set));
+        if checks == Checks::All {
+            errors.extend(validate::check(&set));
+        }
         if errors.is_empty() {
             Ok(set)
         } else {

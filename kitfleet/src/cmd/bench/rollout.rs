@@ -53,8 +53,9 @@ pub struct RolloutBenchArgs {
     /// Cell counts to measure, comma separated.
     #[arg(long, value_delimiter = ',', default_values_t = [10, 100])]
     cells: Vec<usize>,
-    /// Measured pushes per cell count, each a new version.
-    #[arg(long, default_value_t = 20)]
+    /// Measured pushes per cell count, each a new version (a push that the machine stalls
+    /// delays every cell at once, so fewer than 100 leave the p99 to one stall).
+    #[arg(long, default_value_t = 100)]
     pushes: usize,
     /// Measured raw puts per cell count and mode (cheap, so more than pushes: a steadier p99).
     #[arg(long, default_value_t = 100)]
