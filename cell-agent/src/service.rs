@@ -30,7 +30,9 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use ontology::skill::SkillSet;
 use ontology::workstation::{ObjectClass, Workstation};
 use tokio::sync::{mpsc, watch};
-use wire::msg::{self, BuildKitEvent, CellState, CellStatus, EventPhase, KitAssignment, KitPhase};
+use wire::msg::{
+    self, BuildKitEvent, CellState, CellStatus, EventPhase, KitAssignment, KitPhase, PlanSource,
+};
 use wire::{FleetKeys, KeyError, WireError};
 use zenoh::Session;
 use zenoh::pubsub::{Publisher, Subscriber};
@@ -110,6 +112,7 @@ struct Current {
     assignment: KitAssignment,
     action: String,
     started_ms: i64,
+    plan_source: PlanSource,
 }
 
 /// A cell agent joined to the fleet, serving kit assignments; see the module doc.
@@ -271,27 +274,29 @@ impl CellService {
     /// Build one assigned kit, following its actions and the orchestrator while it runs.
     /// A kit once started is finished (no action is interrupted), so `stop` is not watched.
     async fn build(&mut self, assignment: KitAssignment) {
-        let Some(goal) = self.goals.get(&assignment.kit_design).cloned() else {
-            let known: Vec<&str> = self.goals.keys().map(String::as_str).collect();
-            let reason = format!(
-                "cell {} has no goal workstation for kit design {} (it has: {})",
-                self.link.cell(),
-                assignment.kit_design,
-                known.join(", ")
-            );
-            self.finish(&assignment, KitPhase::Failed, reason, |_| {})
-                .await;
-            return;
-        };
         let mut current = Current {
             assignment,
             action: String::new(),
             started_ms: now_ms(),
+            plan_source: PlanSource::Unspecified,
+        };
+        let design = current.assignment.kit_design.clone();
+        let Some(goal) = self.goals.get(&design).cloned() else {
+            let known: Vec<&str> = self.goals.keys().map(String::as_str).collect();
+            let reason = format!(
+                "cell {} has no goal workstation for kit design {design} (it has: {})",
+                self.link.cell(),
+                known.join(", ")
+            );
+            self.finish(&current, KitPhase::Failed, reason, |_| {})
+                .await;
+            return;
         };
         self.put_kit(&self.kit_state(&current, KitPhase::Building))
             .await;
         self.status_building(&current).await;
-        let plan = self.pull_plan(&current.assignment.kit_design).await;
+        let (plan, source) = self.pull_plan(&design).await;
+        current.plan_source = source;
         self.summary.plans_pulled += u64::from(plan.is_some());
         let job = KitJob {
             order_id: current.assignment.order_id.clone(),
@@ -357,7 +362,6 @@ impl CellService {
 
     /// Report how a kit ended and get the cell ready for the next.
     async fn ended(&mut self, current: &Current, outcome: KitOutcome) {
-        let a = &current.assignment;
         match outcome {
             KitOutcome::Built {
                 steps,
@@ -376,7 +380,7 @@ impl CellService {
                     (KitPhase::Failed, "the finished kit has empty slots".into())
                 };
                 let actions = steps.len() as u32;
-                self.finish(a, phase, reason, |k| {
+                self.finish(current, phase, reason, |k| {
                     k.verified = verified;
                     k.actions_verified = actions;
                     k.recoveries = recoveries;
@@ -386,7 +390,7 @@ impl CellService {
             }
             KitOutcome::Blocked { missing, reason } => {
                 self.summary.kits_not_built += 1;
-                self.finish(a, KitPhase::Blocked, reason, |k| {
+                self.finish(current, KitPhase::Blocked, reason, |k| {
                     k.missing = missing
                         .iter()
                         .map(|(s, n)| (s.clone(), *n as u32))
@@ -404,7 +408,7 @@ impl CellService {
             } => {
                 self.summary.kits_not_built += 1;
                 let why = format!("{action}: {predicate}: {reason}");
-                self.finish(a, KitPhase::Failed, why, |_| {}).await;
+                self.finish(current, KitPhase::Failed, why, |_| {}).await;
                 self.restock().await;
             }
             KitOutcome::Faulted { state_description } => {
@@ -429,17 +433,13 @@ impl CellService {
     /// Put a kit's final state and keep it for a new orchestrator.
     async fn finish(
         &mut self,
-        a: &KitAssignment,
+        current: &Current,
         phase: KitPhase,
         reason: String,
         fill: impl FnOnce(&mut msg::KitState),
     ) {
-        let current = Current {
-            assignment: a.clone(),
-            action: String::new(),
-            started_ms: now_ms(),
-        };
-        let mut state = self.kit_state(&current, phase);
+        let mut state = self.kit_state(current, phase);
+        state.current_action.clear();
         state.reason = reason;
         fill(&mut state);
         self.put_kit(&state).await;
@@ -452,8 +452,10 @@ impl CellService {
     /// The plan kb-store has for `design` from this cell's workstation under the cell's skill
     /// set, or `None` (the agent plans itself) when kb-store is down, has no goal for the
     /// design, or answers for another skill set.
-    async fn pull_plan(&self, design: &str) -> Option<Vec<PlanStep>> {
-        let xml = self.config.workstation_xml.as_deref()?;
+    async fn pull_plan(&self, design: &str) -> (Option<Vec<PlanStep>>, PlanSource) {
+        let Some(xml) = self.config.workstation_xml.as_deref() else {
+            return (None, PlanSource::Cell);
+        };
         let hash = skill_hash(&self.agent.skills());
         let client = PlanClient::new(self.session.clone(), self.keys.clone())
             .with_timeout(self.config.plan_timeout);
@@ -468,16 +470,20 @@ impl CellService {
                     steps = reply.steps.len(),
                     "plan pulled from kb-store"
                 );
-                Some(
-                    reply
-                        .steps
-                        .into_iter()
-                        .map(|s| PlanStep {
-                            action: s.action,
-                            args: s.args,
-                        })
-                        .collect(),
-                )
+                let source = if reply.from_library {
+                    PlanSource::KbLibrary
+                } else {
+                    PlanSource::KbPlanned
+                };
+                let steps = reply
+                    .steps
+                    .into_iter()
+                    .map(|s| PlanStep {
+                        action: s.action,
+                        args: s.args,
+                    })
+                    .collect();
+                (Some(steps), source)
             }
             Ok(reply) => {
                 tracing::info!(
@@ -486,11 +492,11 @@ impl CellService {
                     ours = %hash,
                     "kb-store planned under another skill set; planning here"
                 );
-                None
+                (None, PlanSource::Cell)
             }
             Err(e) => {
                 tracing::info!(design, "no plan from kb-store ({e}); planning here");
-                None
+                (None, PlanSource::Cell)
             }
         }
     }
@@ -631,6 +637,7 @@ fn kit_state(cell: &str, current: &Current, phase: KitPhase) -> msg::KitState {
         current_action: current.action.clone(),
         kit_design: a.kit_design.clone(),
         updated_at_ms: now_ms().max(current.started_ms),
+        plan_source: current.plan_source as i32,
         ..msg::KitState::default()
     }
 }

@@ -1,6 +1,6 @@
-//! A fleet of real `kitfleet` processes on loopback: kb-store as the Zenoh router, the
-//! orchestrator, and sim-cells with their agents, every process a client of the router.
-//! Children are killed when the [`Fleet`] drops, however the test ends.
+//! A fleet of real `kitfleet` processes on loopback: kb-store (or the orchestrator) as the
+//! Zenoh router, the other of the two, and sim-cells with their agents, every process a client
+//! of the router. Children are killed when the [`Fleet`] drops, however the test ends.
 
 #![allow(dead_code)]
 
@@ -44,9 +44,24 @@ impl Drop for Fleet {
     }
 }
 
+/// Which process is the fleet's Zenoh router (the one process the fleet cannot lose).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Router {
+    /// kb-store routes; its store has no goals, so every cell plans for itself.
+    KbStore,
+    /// The orchestrator routes; kb-store is a client serving plans for NIST's Goal1 designs,
+    /// so it can be killed and restarted under the fleet.
+    Orchestrator,
+}
+
 impl Fleet {
     /// kb-store (the router), the orchestrator and `cells` sims with their agents.
     pub async fn start(cells: usize, time_scale: &str) -> Fleet {
+        Self::start_with(cells, time_scale, Router::KbStore).await
+    }
+
+    /// kb-store, the orchestrator and `cells` sims with their agents, `router` routing.
+    pub async fn start_with(cells: usize, time_scale: &str, router: Router) -> Fleet {
         let port = test_peers::free_port();
         let endpoint = wire::config::loopback_endpoint(port);
         let name = format!("procs{port}");
@@ -63,24 +78,32 @@ impl Fleet {
                 .await
                 .unwrap(),
         };
-        let kb_db = fleet.db("kb.sqlite");
-        fleet.spawn(
-            "kb",
-            &[
-                "kb",
-                "serve",
-                "--db",
-                &kb_db,
-                "--fleet",
-                &fleet.name.clone(),
-                "--mode",
-                "router",
-                "--listen",
-                &endpoint,
-            ],
-        );
+        let router_flags: Vec<String> = [
+            "--fleet",
+            &fleet.name,
+            "--mode",
+            "router",
+            "--listen",
+            &endpoint,
+        ]
+        .map(String::from)
+        .to_vec();
+        match router {
+            Router::KbStore => {
+                let mut args: Vec<String> = ["kb", "serve", "--db", &fleet.db("kb.sqlite")]
+                    .map(String::from)
+                    .to_vec();
+                args.extend(router_flags);
+                fleet.spawn_owned("kb", args);
+            }
+            Router::Orchestrator => {
+                let mut args = fleet.orchestrator_args();
+                args.extend(router_flags);
+                fleet.spawn_owned("orchestrator", args);
+            }
+        }
         // Clients that find no router at start give up, so the router goes first.
-        fleet.wait_for_port("kb-store's router", port).await;
+        fleet.wait_for_port("the router", port).await;
         fleet.session = zenoh::open(
             wire::ZenohArgs {
                 mode: Some(wire::Mode::Client),
@@ -92,7 +115,10 @@ impl Fleet {
         )
         .await
         .unwrap();
-        fleet.start_orchestrator("orchestrator");
+        match router {
+            Router::KbStore => fleet.start_orchestrator("orchestrator"),
+            Router::Orchestrator => fleet.start_kb("kb"),
+        }
         for i in 1..=cells {
             fleet.start_cell(i, time_scale);
         }
@@ -123,10 +149,17 @@ impl Fleet {
         .to_vec()
     }
 
-    /// Start (or restart) the orchestrator under the process name `name`.
+    /// Start (or restart) the orchestrator, a client of the router, as `name`.
     pub fn start_orchestrator(&mut self, name: &str) {
+        let mut args = self.orchestrator_args();
+        args.extend(self.flags());
+        self.spawn_owned(name, args);
+    }
+
+    /// `orchestrator serve` on the fleet's orders database, without Zenoh flags.
+    fn orchestrator_args(&self) -> Vec<String> {
         let goal = path(&nist_file("kittingInstancesGoal1.xml"));
-        let mut args = vec![
+        vec![
             "orchestrator".to_string(),
             "serve".into(),
             "--db".into(),
@@ -135,7 +168,23 @@ impl Fleet {
             goal,
             "--redispatch-ms".into(),
             "300".into(),
-        ];
+        ]
+    }
+
+    /// Start (or restart, on the same database) kb-store as a client of the router, as
+    /// `name`, with NIST's Goal1 workstation registered so that it serves plans.
+    pub fn start_kb(&mut self, name: &str) {
+        let goals = self.dir.path().join("goals");
+        std::fs::create_dir_all(&goals).unwrap();
+        std::fs::copy(
+            nist_file("kittingInstancesGoal1.xml"),
+            goals.join("kittingInstancesGoal1.xml"),
+        )
+        .unwrap();
+        let mut args: Vec<String> = ["kb", "serve", "--db", &self.db("kb.sqlite")]
+            .map(String::from)
+            .to_vec();
+        args.extend(["--ontology".to_string(), path(&goals)]);
         args.extend(self.flags());
         self.spawn_owned(name, args);
     }
