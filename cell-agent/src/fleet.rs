@@ -4,11 +4,12 @@
 //! `cells/<cell>/status`, forwards BuildKit's events to `cells/<cell>/events` (through
 //! [`FleetLink::event_sink`]) and runs a task that takes each new skill set from kb-store's
 //! [`SkillFeed`], swaps it into the agent's [`SkillHandle`] and acknowledges it with one
-//! `SkillApplied` per changed document on `cells/<cell>/acks`.
+//! `SkillApplied` per changed document on `cells/<cell>/acks`; the status with the new
+//! versions follows a moment later (`AFTER_ACK`).
 //!
 //! The swap only replaces what the handle points to: BuildKit reads the handle once per
 //! action, so a new set takes effect between actions, never in the middle of one. Only sets
-//! kb-store accepted arrive (the feed validates each merged set), so a rejected push never
+//! kb-store accepted arrive (see [`SkillFeed`]), so a rejected push never
 //! changes what the cell runs.
 
 use std::sync::Arc;
@@ -39,6 +40,10 @@ pub enum FleetError {
     #[error("starting the skill feed: {0}")]
     Feed(#[from] kb_store::ClientError),
 }
+
+/// How long after its acks a cell frees the replaced set and refreshes its status: about
+/// the time a 100-cell push takes to reach every cell on one host.
+const AFTER_ACK: std::time::Duration = std::time::Duration::from_millis(50);
 
 /// One cell's presence on the fleet; see the module doc. Dropping it stops its tasks.
 pub struct FleetLink {
@@ -148,7 +153,8 @@ impl FleetLink {
 
         let (applied_tx, applied) = watch::channel(None);
         let cell_name = cell.to_string();
-        let status_for_feed = Arc::clone(&status);
+        let (retired_tx, retired_rx) = mpsc::unbounded_channel();
+        let after_task = tokio::spawn(after_acks(retired_rx, applied.clone(), Arc::clone(&status)));
         let feed_task = tokio::spawn(async move {
             let mut before: Option<Arc<VersionedSet>> = None;
             while let Some(set) = skill_feed.changed().await {
@@ -163,13 +169,9 @@ impl FleetLink {
                         tracing::warn!("publishing the ack of {}: {e}", ack.skill);
                     }
                 }
-                // The set replaced is freed only now: tearing it down is a good part of an
-                // apply's cost, and the ack need not wait for it.
-                drop((old_set, old_before, old_applied));
                 tracing::info!(cell = %cell_name, hash = %set.hash, "skill set applied");
-                if let Err(e) = status_for_feed.refresh(&set).await {
-                    tracing::warn!("publishing the status after a skill swap: {e}");
-                }
+                // A closed channel means the link is closing: the old sets go now.
+                let _ = retired_tx.send(Retired(old_set, old_before, old_applied));
             }
         });
 
@@ -184,7 +186,7 @@ impl FleetLink {
             status,
             events: events_tx,
             applied,
-            tasks: vec![events_task, feed_task],
+            tasks: vec![events_task, feed_task, after_task],
             token: Some(token),
         })
     }
@@ -240,6 +242,38 @@ impl FleetLink {
                 .map_err(|e| WireError::zenoh(key, e))?;
         }
         Ok(())
+    }
+}
+
+/// What a swap replaced: the handle's set, and the link's own references to the old set.
+#[expect(dead_code, reason = "held only to be dropped later")]
+struct Retired(
+    Arc<SkillSet>,
+    Option<Arc<VersionedSet>>,
+    Option<Arc<VersionedSet>>,
+);
+
+/// After each swap's acks: wait [`AFTER_ACK`], free what the swaps since replaced and put the
+/// status with the newest applied set. Neither is urgent, and on a host shared by many cells
+/// both compete for CPU with the other cells' acks of the same push (tearing down a set is a
+/// good part of an apply's cost).
+async fn after_acks(
+    mut retired: mpsc::UnboundedReceiver<Retired>,
+    applied: watch::Receiver<Option<Arc<VersionedSet>>>,
+    status: Arc<StatusPublisher>,
+) {
+    while let Some(first) = retired.recv().await {
+        tokio::time::sleep(AFTER_ACK).await;
+        drop(first);
+        while let Ok(more) = retired.try_recv() {
+            drop(more);
+        }
+        let newest = applied.borrow().clone();
+        if let Some(set) = newest
+            && let Err(e) = status.refresh(&set).await
+        {
+            tracing::warn!("publishing the status after a skill swap: {e}");
+        }
     }
 }
 

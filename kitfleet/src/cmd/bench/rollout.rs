@@ -44,8 +44,9 @@ const TARGET_RATIO: f64 = 3.0;
 const TARGET_RSS_MIB: f64 = 30.0;
 /// Only a hang fails on it: a rollout or fan-out round that takes longer is an error.
 const ROUND_TIMEOUT: Duration = Duration::from_secs(60);
-/// Pause between rounds so that each starts from a quiet fleet.
-const SETTLE: Duration = Duration::from_millis(20);
+/// Pause between rounds so that each starts from a quiet fleet: longer than a cell waits after
+/// its acks to free the set it replaced and refresh its status.
+const SETTLE: Duration = Duration::from_millis(100);
 
 /// `kitfleet bench rollout`.
 #[derive(Args)]
