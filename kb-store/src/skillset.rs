@@ -208,6 +208,15 @@ mod tests {
             .collect()
     }
 
+    /// `d`'s text without the FOUND_SLOT constant, which the shipped actions need.
+    fn without_found_slot(d: &msg::SkillDocument) -> String {
+        d.xml
+            .lines()
+            .filter(|l| !l.contains("FOUND_SLOT"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
     fn tagged(d: &msg::SkillDocument, version: u64, tag: &str) -> msg::SkillDocument {
         let xml = d.xml.replacen(
             "<SkillDocument",
@@ -284,12 +293,7 @@ mod tests {
         let mut cache = ParsedDocs::default();
         cache.build(docs.values().cloned()).unwrap();
         // Without the FOUND_* constants the shipped actions that use them no longer validate.
-        let gutted = docs["constants"]
-            .xml
-            .lines()
-            .filter(|l| !l.contains("FOUND_SLOT"))
-            .collect::<Vec<_>>()
-            .join("\n");
+        let gutted = without_found_slot(&docs["constants"]);
         docs.insert("constants".into(), doc("constants", 2, gutted));
         let cached = cache.build(docs.values().cloned()).unwrap_err();
         let fresh = VersionedSet::build(docs.values().cloned()).unwrap_err();
@@ -321,12 +325,7 @@ mod tests {
         );
 
         // A set that does not validate, vouched for under some other hash, is still checked.
-        let gutted = docs["constants"]
-            .xml
-            .lines()
-            .filter(|l| !l.contains("FOUND_SLOT"))
-            .collect::<Vec<_>>()
-            .join("\n");
+        let gutted = without_found_slot(&docs["constants"]);
         docs.insert("constants".into(), doc("constants", 2, gutted));
         let errors = cache
             .build_vouched(docs.values().cloned(), |h| h == fresh.hash)

@@ -15,13 +15,23 @@ use std::time::Duration;
 use common::{Fleet, Router, phase};
 use wire::msg::{self, KitPhase, PlanSource};
 
-/// Each kit's final state as its cell put it, by (order, kit index).
-type Finals = Arc<Mutex<BTreeMap<(String, u32), msg::KitState>>>;
+/// Every kit state the cells put.
+type Puts = Arc<Mutex<Vec<msg::KitState>>>;
+
+/// The final (built) state of each kit as its cell put it, by (order, kit index).
+fn finals(puts: &Puts) -> BTreeMap<(String, u32), msg::KitState> {
+    puts.lock()
+        .unwrap()
+        .iter()
+        .filter(|k| phase(k) == KitPhase::Built)
+        .map(|k| ((k.order_id.clone(), k.kit_index), k.clone()))
+        .collect()
+}
 
 /// Submit `count` kits and wait until `total` kits have ended, every one built and verified;
-/// the plan sources of the kits of this batch (those not in `finals` before it).
-async fn batch(fleet: &Fleet, finals: &Finals, count: u32, total: usize) -> Vec<PlanSource> {
-    let before: Vec<(String, u32)> = finals.lock().unwrap().keys().cloned().collect();
+/// the plan sources of the kits of this batch (those not built before it).
+async fn batch(fleet: &Fleet, puts: &Puts, count: u32, total: usize) -> Vec<PlanSource> {
+    let before: Vec<(String, u32)> = finals(puts).into_keys().collect();
     fleet.submit_accepted(count).await;
     for k in fleet.all_ended(total, Duration::from_secs(240)).await {
         assert_eq!(phase(&k), KitPhase::Built, "{k:?}");
@@ -32,12 +42,10 @@ async fn batch(fleet: &Fleet, finals: &Finals, count: u32, total: usize) -> Vec<
         .wait_until(
             "the cells' final kit states",
             Duration::from_secs(30),
-            async || (finals.lock().unwrap().len() >= total).then_some(()),
+            async || (finals(puts).len() >= total).then_some(()),
         )
         .await;
-    finals
-        .lock()
-        .unwrap()
+    finals(puts)
         .iter()
         .filter(|(key, _)| !before.contains(key))
         .map(|(_, k)| PlanSource::try_from(k.plan_source).unwrap_or(PlanSource::Unspecified))
@@ -58,27 +66,12 @@ async fn kb_alive(fleet: &Fleet) {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn cells_plan_for_themselves_while_kb_store_is_down_and_pull_again_once_it_is_back() {
     let mut fleet = Fleet::start_with(2, "100", Router::Orchestrator).await;
-    let finals: Finals = Arc::default();
-    let sub = fleet
-        .session
-        .declare_subscriber(fleet.keys.cells_kits())
-        .await
-        .unwrap();
-    let sink = Arc::clone(&finals);
-    let _collect = tokio::spawn(async move {
-        while let Ok(s) = sub.recv_async().await {
-            if let Ok(k) = msg::decode::<msg::KitState>(&s.payload().to_bytes())
-                && phase(&k) == KitPhase::Built
-            {
-                sink.lock()
-                    .unwrap()
-                    .insert((k.order_id.clone(), k.kit_index), k);
-            }
-        }
-    });
+    let puts = fleet
+        .collect::<msg::KitState>(fleet.keys.cells_kits())
+        .await;
 
     kb_alive(&fleet).await;
-    let up = batch(&fleet, &finals, 2, 2).await;
+    let up = batch(&fleet, &puts, 2, 2).await;
     assert!(
         up.iter()
             .all(|s| matches!(s, PlanSource::KbPlanned | PlanSource::KbLibrary)),
@@ -86,7 +79,7 @@ async fn cells_plan_for_themselves_while_kb_store_is_down_and_pull_again_once_it
     );
 
     fleet.kill("kb");
-    let down = batch(&fleet, &finals, 2, 4).await;
+    let down = batch(&fleet, &puts, 2, 4).await;
     assert_eq!(
         down,
         [PlanSource::Cell, PlanSource::Cell],
@@ -95,7 +88,7 @@ async fn cells_plan_for_themselves_while_kb_store_is_down_and_pull_again_once_it
 
     fleet.start_kb("kb-2");
     kb_alive(&fleet).await;
-    let back = batch(&fleet, &finals, 2, 6).await;
+    let back = batch(&fleet, &puts, 2, 6).await;
     assert_eq!(
         back,
         [PlanSource::KbLibrary, PlanSource::KbLibrary],

@@ -7,7 +7,6 @@ mod common;
 
 use std::collections::BTreeMap;
 use std::process::Command;
-use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use common::{Fleet, KITFLEET, phase};
@@ -16,36 +15,12 @@ use wire::msg::{self, BuildKitEvent, EventPhase, KitPhase};
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn inspect_part_pushed_mid_run_reaches_every_cell_and_its_next_kits() {
     let fleet = Fleet::start(3, "100").await;
-    let events = Arc::new(Mutex::new(Vec::<BuildKitEvent>::new()));
-    let sub = fleet
-        .session
-        .declare_subscriber(fleet.keys.cells_events())
-        .await
-        .unwrap();
-    let sink = Arc::clone(&events);
-    let _collect = tokio::spawn(async move {
-        while let Ok(s) = sub.recv_async().await {
-            if let Ok(e) = msg::decode::<BuildKitEvent>(&s.payload().to_bytes()) {
-                sink.lock().unwrap().push(e);
-            }
-        }
-    });
-    let acks = Arc::new(Mutex::new(BTreeMap::<String, i64>::new()));
-    let ack_sub = fleet
-        .session
-        .declare_subscriber(fleet.keys.cells_acks())
-        .await
-        .unwrap();
-    let ack_sink = Arc::clone(&acks);
-    let _acks = tokio::spawn(async move {
-        while let Ok(s) = ack_sub.recv_async().await {
-            if let Ok(a) = msg::decode::<msg::SkillApplied>(&s.payload().to_bytes())
-                && a.skill == "inspect-part"
-            {
-                ack_sink.lock().unwrap().insert(a.cell, a.applied_at_ms);
-            }
-        }
-    });
+    let events = fleet
+        .collect::<BuildKitEvent>(fleet.keys.cells_events())
+        .await;
+    let acks = fleet
+        .collect::<msg::SkillApplied>(fleet.keys.cells_acks())
+        .await;
 
     // Half the kits before the push and half after it, so every cell has kits to start once it
     // applied the skill however the first half happened to be spread.
@@ -90,7 +65,14 @@ async fn inspect_part_pushed_mid_run_reaches_every_cell_and_its_next_kits() {
     // The last events can trail the final kit report.
     tokio::time::sleep(Duration::from_millis(500)).await;
     let events = events.lock().unwrap().clone();
-    let acks = acks.lock().unwrap().clone();
+    // When each cell applied inspect-part (its last ack of it).
+    let acks: BTreeMap<String, i64> = acks
+        .lock()
+        .unwrap()
+        .iter()
+        .filter(|a| a.skill == "inspect-part")
+        .map(|a| (a.cell.clone(), a.applied_at_ms))
+        .collect();
 
     // No action interrupted: every action that started ended, under one skill set.
     let mut actions: BTreeMap<(String, String, u32, u32), Vec<&BuildKitEvent>> = BTreeMap::new();

@@ -6,6 +6,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use wire::msg::{self, KitPhase};
@@ -327,6 +328,25 @@ impl Fleet {
             async || self.submit(count).then_some(()),
         )
         .await;
+    }
+
+    /// Every `M` put on `key` from now on, decoded, in the order they arrive (for as long as
+    /// the test runs).
+    pub async fn collect<M>(&self, key: String) -> Arc<Mutex<Vec<M>>>
+    where
+        M: prost::Message + prost::Name + Default + Send + 'static,
+    {
+        let sub = self.session.declare_subscriber(key).await.unwrap();
+        let seen = Arc::new(Mutex::new(Vec::new()));
+        let sink = Arc::clone(&seen);
+        tokio::spawn(async move {
+            while let Ok(s) = sub.recv_async().await {
+                if let Ok(m) = msg::decode::<M>(&s.payload().to_bytes()) {
+                    sink.lock().unwrap().push(m);
+                }
+            }
+        });
+        seen
     }
 
     /// Every kit's state, from the orchestrator.
