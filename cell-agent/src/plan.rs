@@ -83,8 +83,9 @@ pub fn solve(
     }
 }
 
-/// The skill set's spelling of an action the planner wrote (PDDL names are case-insensitive).
-fn canonical_action(skills: &SkillSet, name: &str) -> String {
+/// The skill set's spelling of an action a planner wrote (PDDL names are case-insensitive,
+/// and PDDL planners, ours and kb-store's included, write them in lower case).
+pub fn canonical_action(skills: &SkillSet, name: &str) -> String {
     let robot = skills.robot_actions().map(|a| &a.action.name);
     let vision = skills.vision_actions().map(|a| &a.action.name);
     robot

@@ -456,7 +456,9 @@ impl CellService {
         let Some(xml) = self.config.workstation_xml.as_deref() else {
             return (None, PlanSource::Cell);
         };
-        let hash = skill_hash(&self.agent.skills());
+        // The set the plan is asked for, and whose spelling of action names it gets.
+        let skills = self.agent.skills();
+        let hash = skill_hash(&skills);
         let client = PlanClient::new(self.session.clone(), self.keys.clone())
             .with_timeout(self.config.plan_timeout);
         match client
@@ -479,7 +481,7 @@ impl CellService {
                     .steps
                     .into_iter()
                     .map(|s| PlanStep {
-                        action: s.action,
+                        action: crate::plan::canonical_action(&skills, &s.action),
                         args: s.args,
                     })
                     .collect();

@@ -45,10 +45,18 @@ async fn batch(fleet: &Fleet, puts: &Puts, count: u32, total: usize) -> Vec<Plan
             async || (finals(puts).len() >= total).then_some(()),
         )
         .await;
-    finals(puts)
-        .iter()
+    let batch: Vec<msg::KitState> = finals(puts)
+        .into_iter()
         .filter(|(key, _)| !before.contains(key))
-        .map(|(_, k)| PlanSource::try_from(k.plan_source).unwrap_or(PlanSource::Unspecified))
+        .map(|(_, k)| k)
+        .collect();
+    for k in &batch {
+        // A plan that fits the cell runs as planned, wherever it was made.
+        assert_eq!(k.recoveries, 0, "{k:?}");
+    }
+    batch
+        .iter()
+        .map(|k| PlanSource::try_from(k.plan_source).unwrap_or(PlanSource::Unspecified))
         .collect()
 }
 
