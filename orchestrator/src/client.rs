@@ -41,6 +41,9 @@ pub enum ClientError {
 /// The first successful reply's payload bytes on `key`, once `alive/orchestrator` is seen (it is
 /// declared after the queryables, so a session that sees it reaches them: a query sent right
 /// after opening a session, or right after the orchestrator started, is not lost).
+/// Pause before a submit is sent again.
+const RETRY_PAUSE: Duration = Duration::from_millis(200);
+
 async fn ask(
     session: &Session,
     keys: &FleetKeys,
@@ -99,12 +102,46 @@ pub async fn submit(
     order: msg::KitOrder,
     timeout: Duration,
 ) -> Result<String, ClientError> {
+    submit_with_id(session, keys, order, &new_request_id(session), timeout).await
+}
+
+/// A request id no other submit uses: this session's id, the time and a counter.
+pub fn new_request_id(session: &Session) -> String {
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    format!("{}-{nanos:x}-{n}", session.zid())
+}
+
+/// [`submit`] under `request_id`, waiting up to `timeout` for an orchestrator and retrying
+/// while none answers: however often it is sent, the orchestrator makes one order of it, and
+/// a caller may send it again (even from another process) after any failure.
+pub async fn submit_with_id(
+    session: &Session,
+    keys: &FleetKeys,
+    order: msg::KitOrder,
+    request_id: &str,
+    timeout: Duration,
+) -> Result<String, ClientError> {
     let key = keys.orchestrator_orders();
     let request = msg::OrderSubmit {
         order: Some(order),
         submitter: session.zid().to_string(),
+        request_id: request_id.to_string(),
     };
-    let bytes = ask(session, keys, &key, msg::encode(&request), timeout).await?;
+    let deadline = tokio::time::Instant::now() + timeout;
+    let bytes = loop {
+        let left = deadline.saturating_duration_since(tokio::time::Instant::now());
+        match ask(session, keys, &key, msg::encode(&request), left).await {
+            // The reply may be what was lost: asking again cannot add a second order.
+            Err(ClientError::NoOrchestrator { .. }) if left > RETRY_PAUSE => {
+                tokio::time::sleep(RETRY_PAUSE).await;
+            }
+            other => break other?,
+        }
+    };
     let reply: msg::OrderSubmitReply = msg::decode(&bytes)?;
     match reply.outcome {
         Some(msg::order_submit_reply::Outcome::OrderId(id)) => Ok(id),

@@ -885,8 +885,14 @@ impl Inner {
             tracing::info!(design = %order.kit_design, submitter = %submit.submitter, "order refused: {reason}");
             return submit_error(reason);
         }
+        let request_id = if submit.request_id.is_empty() {
+            format!("{}-{}", self.run, self.seq.fetch_add(1, Ordering::Relaxed))
+        } else {
+            // Apart from the orchestrator's own ids, which are `<run>-<n>`.
+            format!("client:{}", submit.request_id)
+        };
         let request = OrderRequest {
-            request_id: format!("{}-{}", self.run, self.seq.fetch_add(1, Ordering::Relaxed)),
+            request_id,
             design: order.kit_design.clone(),
             quantity: order.quantity,
             priority,
@@ -894,11 +900,21 @@ impl Inner {
         };
         let submitted = match self.store.submit(&request).await {
             Ok(s) => s,
+            Err(e @ crate::store::StoreError::RequestConflict { .. }) => {
+                return submit_error(e.to_string());
+            }
             Err(e) => {
                 return submit_error(format!("the orchestrator could not store the order: {e}"));
             }
         };
         let id = submitted.order.id;
+        if !submitted.fresh {
+            // A retry of an order already stored, and scheduled since.
+            tracing::info!(order = %id, request = %request.request_id, "order submitted again; nothing added");
+            return msg::OrderSubmitReply {
+                outcome: Some(msg::order_submit_reply::Outcome::OrderId(id.to_string())),
+            };
+        }
         let mut changes = match st.schedule.submit(submitted.kits) {
             Ok(c) => c,
             Err(refusal) => return submit_error(refusal.to_string()),

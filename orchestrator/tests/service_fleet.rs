@@ -1109,3 +1109,53 @@ async fn the_client_works_on_the_orchestrators_own_session() {
         "{gone:?}"
     );
 }
+
+/// A submit sent again under its request id (a retry after a lost reply) is one order.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_submit_repeated_under_its_request_id_is_one_order() {
+    let fleet = Fleet::sqlite("svc-request-id").await;
+    let orch = fleet.start(vec![a2b1c1()]).await;
+    let cell = fleet.cell("c1", &full_stock()).await;
+    eventually("c1 known", || fleet.settled()).await;
+    let session = &fleet.session;
+    let request_id = orchestrator::client::new_request_id(session);
+    let submit = |quantity| {
+        orchestrator::client::submit_with_id(
+            session,
+            &fleet.keys,
+            order("kit_design_a2b1c1", quantity, msg::Priority::Normal),
+            &request_id,
+            ASK,
+        )
+    };
+    let first = submit(2).await.unwrap();
+    let again = submit(2).await.unwrap();
+    assert_eq!(first, again, "the retry names the first order");
+    let listing = orchestrator::client::list(session, &fleet.keys, None, ASK)
+        .await
+        .unwrap();
+    assert_eq!(listing.orders.len(), 1, "{listing:?}");
+    assert_eq!(listing.orders[0].kits.len(), 2, "{listing:?}");
+    assert_eq!(orch.snapshot().await.len(), 2);
+
+    // The same id for another order is refused, naming the order it was used for.
+    let other = submit(3).await;
+    assert!(
+        matches!(&other, Err(orchestrator::client::ClientError::Refused { reason })
+            if reason.contains("already used for order") && reason.contains(&first)),
+        "{other:?}"
+    );
+    // Without the id, the same order again is a second order.
+    let second = orchestrator::client::submit(
+        session,
+        &fleet.keys,
+        order("kit_design_a2b1c1", 2, msg::Priority::Normal),
+        ASK,
+    )
+    .await
+    .unwrap();
+    assert_ne!(second, first);
+    assert_eq!(orch.snapshot().await.len(), 4);
+    drop(cell);
+    orch.stop().await;
+}
