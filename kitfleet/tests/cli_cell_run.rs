@@ -3,9 +3,7 @@
 
 mod common;
 
-use std::process::Command;
-
-use common::{DESIGN, Fleet, KITFLEET, nist_file, path};
+use common::{DESIGN, Fleet, nist_file, path};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn one_kit_is_built_with_progress_and_a_verification_report() {
@@ -13,53 +11,26 @@ async fn one_kit_is_built_with_progress_and_a_verification_report() {
     let init = path(&nist_file("kittingInstancesInit1.xml"));
     let goal = path(&nist_file("kittingInstancesGoal1.xml"));
     let port = test_peers::free_port();
-    let mut sim: Vec<String> = [
-        "sim",
-        "serve",
-        "--workstation",
-        &init,
-        "--port",
-        &port.to_string(),
-        "--time-scale",
-        "instant",
-        "--cell",
-        "solo",
-    ]
-    .map(String::from)
-    .to_vec();
-    sim.extend(fleet.flags());
-    let refs: Vec<&str> = sim.iter().map(String::as_str).collect();
-    fleet.spawn("sim", &refs);
+    fleet.spawn_sim("sim", "solo", &init, port, "instant");
     fleet.wait_for_port("the sim's CRCL port", port).await;
     let world = fleet.db("solo.sqlite");
-    let out = Command::new(KITFLEET)
-        .args([
-            "cell",
-            "run",
-            "--workstation",
-            &init,
-            "--goal",
-            &goal,
-            "--kit",
-            DESIGN,
-        ])
-        .args([
-            "--crcl",
-            &format!("127.0.0.1:{port}"),
-            "--cell",
-            "solo",
-            "--db",
-            &world,
-        ])
-        .args(fleet.flags())
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let crcl = format!("127.0.0.1:{port}");
+    let stdout = fleet.run_ok(&[
+        "cell",
+        "run",
+        "--workstation",
+        &init,
+        "--goal",
+        &goal,
+        "--kit",
+        DESIGN,
+        "--crcl",
+        &crcl,
+        "--cell",
+        "solo",
+        "--db",
+        &world,
+    ]);
     let verified = stdout
         .lines()
         .filter(|l| l.trim_start().starts_with("ok "))

@@ -7,49 +7,21 @@
 //! another process connecting to that endpoint with `--connect`. Peers with gossip off do not
 //! route for each other, so the cells live on the session the CLI talks to directly.
 
+mod common;
+
 use std::path::Path;
-use std::process::Output;
 use std::sync::{Arc, RwLock};
-use std::time::Duration;
 
 use cell_agent::buildkit::SkillHandle;
 use cell_agent::fleet::FleetLink;
+use common::{kitfleet, text, within};
 use kb_store::{KbServer, ServeOptions, Store, VersionedSet};
 use ontology::skill::SkillSet;
 use wire::FleetKeys;
 use zenoh::Session;
 
-/// Generous: only a hang fails on it.
-const WAIT: Duration = Duration::from_secs(60);
-
-async fn within<T>(what: &str, fut: impl std::future::Future<Output = T>) -> T {
-    tokio::time::timeout(WAIT, fut)
-        .await
-        .unwrap_or_else(|_| panic!("timed out waiting for {what}"))
-}
-
 fn shipped(rel: &str) -> String {
     std::fs::read_to_string(ontology::skill::shipped_dir().join(rel)).unwrap()
-}
-
-/// Run the real binary off the async runtime's threads (it blocks until the CLI exits).
-async fn kitfleet(args: Vec<String>) -> Output {
-    tokio::task::spawn_blocking(move || {
-        std::process::Command::new(env!("CARGO_BIN_EXE_kitfleet"))
-            .args(&args)
-            .output()
-            .expect("the kitfleet binary runs")
-    })
-    .await
-    .unwrap()
-}
-
-fn text(out: &Output) -> String {
-    format!(
-        "--- stdout\n{}--- stderr\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
 }
 
 fn push_args(fleet: &str, endpoint: &str, file: &Path) -> Vec<String> {

@@ -6,10 +6,9 @@
 mod common;
 
 use std::collections::BTreeMap;
-use std::process::Command;
 use std::time::Duration;
 
-use common::{Fleet, KITFLEET, phase};
+use common::{Fleet, path, phase};
 use wire::msg::{self, BuildKitEvent, EventPhase, KitPhase};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -34,19 +33,7 @@ async fn inspect_part_pushed_mid_run_reaches_every_cell_and_its_next_kits() {
         })
         .await;
     let doc = ontology::skill::shipped_dir().join("extra/inspect-part.xml");
-    let out = Command::new(KITFLEET)
-        .args(["skill", "push"])
-        .arg(&doc)
-        .args(["--wait", "30"])
-        .args(fleet.flags())
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = fleet.run_ok(&["skill", "push", &path(&doc), "--wait", "30"]);
     for cell in ["cell-1", "cell-2", "cell-3"] {
         assert!(
             stdout.contains(&format!("{cell}: applied inspect-part v1")),

@@ -5,7 +5,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -196,23 +196,8 @@ impl Fleet {
             path(&nist_file("kittingInstancesGoal1.xml")),
         );
         let cell = format!("cell-{i}");
-        let crcl_port = test_peers::free_port().to_string();
-        let mut sim: Vec<String> = [
-            "sim",
-            "serve",
-            "--workstation",
-            &init,
-            "--port",
-            &crcl_port,
-            "--time-scale",
-            time_scale,
-            "--cell",
-            &cell,
-        ]
-        .map(String::from)
-        .to_vec();
-        sim.extend(self.flags());
-        self.spawn_owned(&format!("sim-{i}"), sim);
+        let crcl_port = test_peers::free_port();
+        self.spawn_sim(&format!("sim-{i}"), &cell, &init, crcl_port, time_scale);
         let crcl = format!("127.0.0.1:{crcl_port}");
         let world = self.db(&format!("{cell}.sqlite"));
         let mut agent: Vec<String> = [
@@ -233,6 +218,46 @@ impl Fleet {
         .to_vec();
         agent.extend(self.flags());
         self.spawn_owned(&cell, agent);
+    }
+
+    /// Start `kitfleet sim serve` of `workstation` as process `name`, for `cell`, with its
+    /// CRCL server on loopback `port`.
+    pub fn spawn_sim(
+        &mut self,
+        name: &str,
+        cell: &str,
+        workstation: &str,
+        port: u16,
+        time_scale: &str,
+    ) {
+        let mut sim: Vec<String> = [
+            "sim",
+            "serve",
+            "--workstation",
+            workstation,
+            "--port",
+            &port.to_string(),
+            "--time-scale",
+            time_scale,
+            "--cell",
+            cell,
+        ]
+        .map(String::from)
+        .to_vec();
+        sim.extend(self.flags());
+        self.spawn_owned(name, sim);
+    }
+
+    /// Run `kitfleet ARGS... <fleet flags>` to its end; its stdout, once it exited 0 (the
+    /// panic shows both streams otherwise).
+    pub fn run_ok(&self, args: &[&str]) -> String {
+        let out = Command::new(KITFLEET)
+            .args(args)
+            .args(self.flags())
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", text(&out));
+        String::from_utf8_lossy(&out.stdout).into_owned()
     }
 
     fn spawn_owned(&mut self, name: &str, args: Vec<String>) {
@@ -366,6 +391,37 @@ impl Fleet {
         })
         .await
     }
+}
+
+/// Generous: only a hang fails on it.
+pub const WAIT: Duration = Duration::from_secs(60);
+
+/// `fut`, or a panic naming `what` after [`WAIT`].
+pub async fn within<T>(what: &str, fut: impl std::future::Future<Output = T>) -> T {
+    tokio::time::timeout(WAIT, fut)
+        .await
+        .unwrap_or_else(|_| panic!("timed out waiting for {what}"))
+}
+
+/// Run the real binary off the async runtime's threads (it blocks until the CLI exits).
+pub async fn kitfleet(args: Vec<String>) -> Output {
+    tokio::task::spawn_blocking(move || {
+        Command::new(KITFLEET)
+            .args(&args)
+            .output()
+            .expect("the kitfleet binary runs")
+    })
+    .await
+    .unwrap()
+}
+
+/// Both streams of a finished command, for a failing assertion.
+pub fn text(out: &Output) -> String {
+    format!(
+        "--- stdout\n{}--- stderr\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
 }
 
 /// A kit's phase.
