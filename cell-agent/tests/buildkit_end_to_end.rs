@@ -16,15 +16,11 @@ async fn build(init: &str, goal: &str, faults: FaultPlan) {
 async fn build_at(init: &std::path::Path, goal: &str, faults: FaultPlan) {
     let mut rig = rig_at(init, faults, skills(&[]), BuildKitConfig::default()).await;
     let outcome = rig.agent.build_kit(&job(goal)).await;
-    expect_built(&outcome, &rig.events);
-    let KitOutcome::Built {
+    let Built {
         steps,
         report,
         recoveries,
-    } = outcome
-    else {
-        unreachable!()
-    };
+    } = built(outcome, &rig.events);
     // Without faults nothing needs recovering: a FOUND_* buffer bound again for another
     // object is bound once more by its vision action, late, not replanned around.
     assert_eq!(recoveries, 0, "a fault-free kit needs no recovery");

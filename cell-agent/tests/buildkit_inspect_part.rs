@@ -6,7 +6,7 @@ mod common;
 
 use std::sync::Arc;
 
-use cell_agent::buildkit::{BuildKitConfig, KitOutcome};
+use cell_agent::buildkit::BuildKitConfig;
 use common::*;
 use sim_cell::FaultPlan;
 use wire::msg::EventPhase;
@@ -32,10 +32,7 @@ async fn a_pushed_inspect_part_document_is_planned_executed_and_verified() {
     rig.agent.set_skills(Arc::new(pushed));
 
     let outcome = rig.agent.build_kit(&job("kittingInstancesGoal1.xml")).await;
-    expect_built(&outcome, &rig.events);
-    let KitOutcome::Built { steps, report, .. } = outcome else {
-        unreachable!()
-    };
+    let Built { steps, report, .. } = built(outcome, &rig.events);
     assert!(report.complete(), "{report:#?}");
     assert!(
         steps.iter().any(|s| s.action == "inspect-part"),
@@ -76,10 +73,7 @@ async fn a_skill_set_swapped_between_kits_plans_the_next_kit_with_inspect_part()
     )
     .await;
     let first = rig.agent.build_kit(&job("kittingInstancesGoal1.xml")).await;
-    expect_built(&first, &rig.events);
-    let KitOutcome::Built { steps, report, .. } = first else {
-        unreachable!()
-    };
+    let Built { steps, report, .. } = built(first, &rig.events);
     assert!(report.complete(), "{report:#?}");
     assert!(
         !steps.iter().any(|s| s.action == "inspect-part"),
@@ -104,10 +98,7 @@ async fn a_skill_set_swapped_between_kits_plans_the_next_kit_with_inspect_part()
     let mut second_job = job("kittingInstancesGoal1.xml");
     second_job.kit_index = 1;
     let second = rig.agent.build_kit(&second_job).await;
-    expect_built(&second, &rig.events);
-    let KitOutcome::Built { steps, report, .. } = second else {
-        unreachable!()
-    };
+    let Built { steps, report, .. } = built(second, &rig.events);
     assert!(report.complete(), "{report:#?}");
     let inspections = steps.iter().filter(|s| s.action == "inspect-part").count();
     let placements = steps.iter().filter(|s| s.action == "place-part").count();

@@ -46,13 +46,9 @@ async fn a_dropped_part_is_resensed_and_the_kit_replanned() {
     let init = init1_with_spare_a(dir.path());
     let mut rig = rig_at(&init, faults, skills(&[]), config()).await;
     let outcome = rig.agent.build_kit(&job(GOAL)).await;
-    expect_built(&outcome, &rig.events);
-    let KitOutcome::Built {
+    let Built {
         report, recoveries, ..
-    } = outcome
-    else {
-        unreachable!()
-    };
+    } = built(outcome, &rig.events);
     assert!(recoveries >= 1, "the drop was noticed and recovered from");
     assert!(report.complete(), "{report:#?}");
     // The sim dropped a part on the way to the kit; the kit is full without it.
@@ -105,10 +101,7 @@ async fn moved_trays_and_parts_are_found_by_late_binding() {
     };
     let mut rig = rig(INIT, faults, skills(&[]), config()).await;
     let outcome = rig.agent.build_kit(&job(GOAL)).await;
-    expect_built(&outcome, &rig.events);
-    let KitOutcome::Built { report, .. } = outcome else {
-        unreachable!()
-    };
+    let Built { report, .. } = built(outcome, &rig.events);
     assert!(report.complete(), "{report:#?}");
     let sensed = rig
         .agent
@@ -182,15 +175,11 @@ async fn rejected_and_replaced(faults: FaultPlan, bad: &str) {
     let init = init1_with_spare_a(dir.path());
     let mut rig = rig_at(&init, faults, skills(&[&inspect_part()]), config()).await;
     let outcome = rig.agent.build_kit(&job(GOAL)).await;
-    expect_built(&outcome, &rig.events);
-    let KitOutcome::Built {
+    let Built {
         steps,
         report,
         recoveries,
-    } = outcome
-    else {
-        unreachable!()
-    };
+    } = built(outcome, &rig.events);
     assert!(report.complete(), "{report:#?}");
     assert!(recoveries >= 1, "the failed inspection was recovered from");
     assert!(

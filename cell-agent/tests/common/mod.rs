@@ -8,8 +8,9 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
-use cell_agent::buildkit::{BuildKitConfig, CellAgent, KitJob, KitOutcome};
+use cell_agent::buildkit::{BuildKitConfig, CellAgent, KitJob, KitOutcome, KitReport};
 use cell_agent::events::RecordingSink;
+use cell_agent::plan::PlanStep;
 use cell_agent::robot::Robot;
 use cell_agent::vision::{VisionSource, ZenohVision};
 use cell_agent::world_model::WorldModel;
@@ -276,6 +277,32 @@ pub fn expect_built(outcome: &KitOutcome, events: &RecordingSink) {
     if !matches!(outcome, KitOutcome::Built { .. }) {
         dump_failures(events);
         panic!("kit not built: {outcome:#?}");
+    }
+}
+
+/// What a built kit's outcome holds.
+pub struct Built {
+    pub steps: Vec<PlanStep>,
+    pub report: KitReport,
+    pub recoveries: u32,
+}
+
+/// The kit `outcome` built; the failures dumped and a panic when it is anything else.
+pub fn built(outcome: KitOutcome, events: &RecordingSink) -> Built {
+    match outcome {
+        KitOutcome::Built {
+            steps,
+            report,
+            recoveries,
+        } => Built {
+            steps,
+            report,
+            recoveries,
+        },
+        other => {
+            dump_failures(events);
+            panic!("kit not built: {other:#?}");
+        }
     }
 }
 
