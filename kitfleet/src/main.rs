@@ -4,6 +4,13 @@ mod cmd;
 
 use clap::{Parser, Subcommand};
 
+/// jemalloc, not glibc's malloc: a skill apply is thousands of small allocations and frees,
+/// and with a hundred cells' threads glibc spent about a third of the rollout bench's CPU in
+/// malloc, free and `malloc_consolidate`; jemalloc halves an apply and keeps an agent's
+/// resident memory under 20 MiB (mimalloc, tried first, took 32).
+#[global_allocator]
+static GLOBAL: tikv_jemallocator::Jemalloc = tikv_jemallocator::Jemalloc;
+
 /// kitfleet: robotic kitting cells whose skills live in a knowledge base, not in code.
 #[derive(Parser)]
 #[command(name = "kitfleet", version, about)]
