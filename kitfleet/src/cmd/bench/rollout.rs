@@ -8,11 +8,13 @@
 //! ack arriving back at kb-store's session. The floor, on the same N sessions: one raw put of
 //! a payload the size of the pushed document from kb-store's session to a plain subscriber on
 //! each, one way, and the same with each subscriber putting a small echo back (the shape of
-//! push-then-ack without kb-store or cells in the path).
+//! push-then-ack without kb-store or cells in the path). The raw rounds are interleaved with
+//! the pushes, so both are measured through the same moments of a shared machine.
 //!
 //! Everything runs on this machine's cores at once, so the N cells' work on each push (each
-//! re-validates the whole set before it swaps) is serialised here, where a real fleet does it
-//! on N machines; the bench prints that per-cell cost so the figures can be read with it.
+//! parses the pushed document and merges the set before it swaps) is serialised here, where
+//! a real fleet does it on N machines; the bench prints that per-cell cost so the figures can
+//! be read with it.
 //!
 //! Resident memory of one agent is measured on a real child process (`--agent-child`, see
 //! [`child`]) after it has applied the set and one push.
@@ -47,6 +49,8 @@ const ROUND_TIMEOUT: Duration = Duration::from_secs(60);
 /// Pause between rounds so that each starts from a quiet fleet: longer than a cell waits after
 /// its acks to free the set it replaced and refresh its status.
 const SETTLE: Duration = Duration::from_millis(100);
+/// Pause after a raw round: it leaves no work behind, only its own callbacks to finish.
+const RAW_SETTLE: Duration = Duration::from_millis(20);
 
 /// `kitfleet bench rollout`.
 #[derive(Args)]
@@ -120,6 +124,7 @@ impl Series {
 }
 
 /// Everything measured at one cell count.
+#[derive(Default)]
 struct Row {
     cells: usize,
     rollout: Series,
@@ -130,6 +135,7 @@ struct Row {
     raw: Series,
     raw_last: Series,
     echo: Series,
+    echo_last: Series,
 }
 
 /// A free loopback port (bound then released, as the tests' `free_port` does).
@@ -224,60 +230,69 @@ async fn open_cells(n: usize, endpoint: &str) -> anyhow::Result<Vec<Session>> {
     Ok(sessions.into_iter().map(|(_, s)| s).collect())
 }
 
-/// The raw floor on `sessions`: `rounds` puts of `size` bytes from `hub`, one way (and, with
-/// `echo`, until each subscriber's echo is back). Returns per-subscriber and last-subscriber
-/// latencies.
-async fn raw_fanout(
-    hub: &Session,
-    sessions: &[Session],
-    keys: &FleetKeys,
-    size: usize,
-    rounds: usize,
-    echo: bool,
-) -> anyhow::Result<(Series, Series)> {
-    let raw_key = format!("{}/bench/raw", keys.prefix());
-    let echo_key = format!("{}/bench/echo", keys.prefix());
-    let (tx, mut rx) = mpsc::unbounded_channel::<(usize, u32, Instant)>();
-    let mut subscribers = Vec::new();
-    for (i, session) in sessions.iter().enumerate() {
-        let tx = tx.clone();
-        let echo_pub = if echo {
-            Some(
-                session
-                    .declare_publisher(format!("{echo_key}/{i}"))
-                    .await
-                    .map_err(|e| anyhow::anyhow!("echo publisher: {e}"))?,
-            )
-        } else {
-            None
-        };
-        let sub = session
-            .declare_subscriber(&raw_key)
-            .callback(move |sample| {
-                let bytes = sample.payload().to_bytes();
-                let Some(seq) = bytes.get(..4).and_then(|b| <[u8; 4]>::try_from(b).ok()) else {
-                    return;
-                };
-                match &echo_pub {
-                    // z_pong's way: a put from the callback, answered on the hub's side.
-                    Some(p) => {
-                        if let Err(e) = p.put(seq.to_vec()).wait() {
-                            tracing::warn!("echo put: {e}");
+/// The raw floor on the cells' sessions: a publisher on kb-store's session and a plain
+/// subscriber on each cell's, one way (each subscriber notes when the put arrived) or with
+/// echo (each puts the sequence number back from its callback, z_pong's way, and the hub
+/// notes when each echo arrived).
+struct Fanout {
+    publisher: zenoh::pubsub::Publisher<'static>,
+    arrivals: mpsc::UnboundedReceiver<(usize, u32, Instant)>,
+    payload: Vec<u8>,
+    subscribers: usize,
+    _declared: Vec<zenoh::pubsub::Subscriber<()>>,
+}
+
+impl Fanout {
+    /// Declare it on `sessions` (keys under `bench/<mode>`) and wait until every subscriber
+    /// (and echo) is known to the hub.
+    async fn start(
+        hub: &Session,
+        sessions: &[Session],
+        keys: &FleetKeys,
+        size: usize,
+        echo: bool,
+    ) -> anyhow::Result<Self> {
+        let mode = if echo { "echo" } else { "oneway" };
+        let put_key = format!("{}/bench/{mode}/put", keys.prefix());
+        let back_key = format!("{}/bench/{mode}/back", keys.prefix());
+        let (tx, arrivals) = mpsc::unbounded_channel::<(usize, u32, Instant)>();
+        let mut declared = Vec::new();
+        for (i, session) in sessions.iter().enumerate() {
+            let back = if echo {
+                Some(
+                    session
+                        .declare_publisher(format!("{back_key}/{i}"))
+                        .await
+                        .map_err(|e| anyhow::anyhow!("echo publisher: {e}"))?,
+                )
+            } else {
+                None
+            };
+            let tx = tx.clone();
+            let sub = session
+                .declare_subscriber(&put_key)
+                .callback(move |sample| {
+                    let at = Instant::now();
+                    let Some(seq) = seq_of(&sample) else { return };
+                    match &back {
+                        Some(p) => {
+                            if let Err(e) = p.put(seq.to_le_bytes().to_vec()).wait() {
+                                tracing::warn!("echo put: {e}");
+                            }
+                        }
+                        None => {
+                            let _ = tx.send((i, seq, at));
                         }
                     }
-                    None => {
-                        let _ = tx.send((i, u32::from_le_bytes(seq), Instant::now()));
-                    }
-                }
-            })
-            .await
-            .map_err(|e| anyhow::anyhow!("raw subscriber: {e}"))?;
-        subscribers.push(sub);
-    }
-    let echo_sub = if echo {
-        let tx = tx.clone();
-        Some(
-            hub.declare_subscriber(format!("{echo_key}/*"))
+                })
+                .await
+                .map_err(|e| anyhow::anyhow!("raw subscriber: {e}"))?;
+            declared.push(sub);
+        }
+        if echo {
+            let tx = tx.clone();
+            let sub = hub
+                .declare_subscriber(format!("{back_key}/*"))
                 .callback(move |sample| {
                     let at = Instant::now();
                     let i = sample
@@ -286,39 +301,41 @@ async fn raw_fanout(
                         .rsplit('/')
                         .next()
                         .and_then(|s| s.parse::<usize>().ok());
-                    let bytes = sample.payload().to_bytes();
-                    let seq = bytes.get(..4).and_then(|b| <[u8; 4]>::try_from(b).ok());
-                    if let (Some(i), Some(seq)) = (i, seq) {
-                        let _ = tx.send((i, u32::from_le_bytes(seq), at));
+                    if let (Some(i), Some(seq)) = (i, seq_of(&sample)) {
+                        let _ = tx.send((i, seq, at));
                     }
                 })
                 .await
-                .map_err(|e| anyhow::anyhow!("echo subscriber: {e}"))?,
-        )
-    } else {
-        None
-    };
-    drop(tx);
-    let publisher = hub
-        .declare_publisher(&raw_key)
-        .await
-        .map_err(|e| anyhow::anyhow!("raw publisher: {e}"))?;
-    let mut payload = vec![0u8; size.max(4)];
-    let n = sessions.len();
+                .map_err(|e| anyhow::anyhow!("echo subscriber: {e}"))?;
+            declared.push(sub);
+        }
+        let publisher = hub
+            .declare_publisher(put_key)
+            .await
+            .map_err(|e| anyhow::anyhow!("raw publisher: {e}"))?;
+        let mut fanout = Fanout {
+            publisher,
+            arrivals,
+            payload: vec![0u8; size.max(4)],
+            subscribers: sessions.len(),
+            _declared: declared,
+        };
+        tokio::time::timeout(ROUND_TIMEOUT, fanout.warm_up())
+            .await
+            .context("waiting for the raw subscribers")??;
+        Ok(fanout)
+    }
 
-    // Warm up until every subscriber (and echo) is known to the hub: round 0 until all answer.
-    let warm = async {
+    /// Put round 0 until every subscriber has answered it once.
+    async fn warm_up(&mut self) -> anyhow::Result<()> {
         let mut answered = BTreeSet::new();
-        while answered.len() < n {
-            publisher
-                .put(payload.clone())
-                .await
-                .map_err(|e| anyhow::anyhow!("raw put: {e}"))?;
+        while answered.len() < self.subscribers {
+            self.put(0).await?;
             let until = tokio::time::sleep(Duration::from_millis(50));
             tokio::pin!(until);
             loop {
                 tokio::select! {
-                    got = rx.recv() => match got {
+                    got = self.arrivals.recv() => match got {
                         Some((i, 0, _)) => { answered.insert(i); }
                         Some(_) => {}
                         None => anyhow::bail!("the raw subscribers stopped"),
@@ -327,28 +344,34 @@ async fn raw_fanout(
                 }
             }
         }
-        anyhow::Ok(())
-    };
-    tokio::time::timeout(ROUND_TIMEOUT, warm)
-        .await
-        .context("waiting for the raw subscribers")??;
-    tokio::time::sleep(SETTLE).await;
-    while rx.try_recv().is_ok() {}
+        tokio::time::sleep(SETTLE).await;
+        while self.arrivals.try_recv().is_ok() {}
+        Ok(())
+    }
 
-    let (mut each, mut last) = (Series::default(), Series::default());
-    for round in 1..=rounds {
-        let seq = u32::try_from(round).context("too many rounds")?;
-        payload[..4].copy_from_slice(&seq.to_le_bytes());
-        let start = Instant::now();
-        publisher
-            .put(payload.clone())
+    async fn put(&mut self, seq: u32) -> anyhow::Result<()> {
+        self.payload[..4].copy_from_slice(&seq.to_le_bytes());
+        self.publisher
+            .put(self.payload.clone())
             .await
-            .map_err(|e| anyhow::anyhow!("raw put: {e}"))?;
+            .map_err(|e| anyhow::anyhow!("raw put: {e}"))
+    }
+
+    /// One measured round `seq` (from 1): each subscriber's latency into `each`, the last
+    /// one's into `last`.
+    async fn round(
+        &mut self,
+        seq: u32,
+        each: &mut Series,
+        last: &mut Series,
+    ) -> anyhow::Result<()> {
+        let start = Instant::now();
+        self.put(seq).await?;
         let mut got = BTreeSet::new();
         let mut latest = start;
         let collect = async {
-            while got.len() < n {
-                match rx.recv().await {
+            while got.len() < self.subscribers {
+                match self.arrivals.recv().await {
                     Some((i, s, at)) if s == seq && got.insert(i) => {
                         each.0.push(at.duration_since(start));
                         latest = latest.max(at);
@@ -361,14 +384,17 @@ async fn raw_fanout(
         };
         tokio::time::timeout(ROUND_TIMEOUT, collect)
             .await
-            .with_context(|| format!("raw round {round}"))??;
+            .with_context(|| format!("raw round {seq}"))??;
         last.0.push(latest.duration_since(start));
-        tokio::time::sleep(SETTLE).await;
+        Ok(())
     }
-    drop(publisher);
-    drop(echo_sub);
-    drop(subscribers);
-    Ok((each, last))
+}
+
+/// The sequence number a raw round's payload starts with.
+fn seq_of(sample: &zenoh::sample::Sample) -> Option<u32> {
+    let bytes = sample.payload().to_bytes();
+    let seq = bytes.get(..4).and_then(|b| <[u8; 4]>::try_from(b).ok())?;
+    Some(u32::from_le_bytes(seq))
 }
 
 /// What one cell's apply costs in CPU, median of 21 runs each.
@@ -477,7 +503,16 @@ async fn start_links(
     Ok(links)
 }
 
-/// Measure one cell count.
+/// What a push round reads: kb-store's session's view of the acks and of its own puts.
+struct Seen<'a> {
+    acks: &'a mut mpsc::UnboundedReceiver<SeenAck>,
+    published: &'a mut mpsc::UnboundedReceiver<(u64, Instant)>,
+}
+
+/// Measure one cell count. The raw rounds are interleaved with the pushes (a one-way put, an
+/// echoed put, a push, and again), so that the floor and the rollout are measured through
+/// the same moments of the machine: run one after the other, a stall that hit only one of
+/// them moved the ratio by several times.
 #[allow(clippy::too_many_arguments)]
 async fn measure(
     n: usize,
@@ -488,8 +523,7 @@ async fn measure(
     keys: &FleetKeys,
     kb: &KbServer,
     client: &KbClient,
-    acks: &mut mpsc::UnboundedReceiver<SeenAck>,
-    published: &mut mpsc::UnboundedReceiver<(u64, Instant)>,
+    mut seen: Seen<'_>,
     base: &str,
     push_count: &mut usize,
 ) -> anyhow::Result<Row> {
@@ -502,54 +536,41 @@ async fn measure(
         .context("inspect-part is not in the served set")?;
     let size = msg::encode(&**doc).len();
 
-    eprintln!("{n} cells: raw fan-out ({size} B payload)");
-    let (raw, raw_last) = raw_fanout(hub, &sessions, keys, size, raw_rounds, false).await?;
-    let (echo, _) = raw_fanout(hub, &sessions, keys, size, raw_rounds, true).await?;
-
-    eprintln!("{n} cells: joining the fleet");
-    let hash = kb.current().await.hash.clone();
-    let links = start_links(&sessions, keys, &hash).await?;
+    eprintln!("{n} cells: raw subscribers ({size} B payload), joining the fleet");
+    let mut oneway = Fanout::start(hub, &sessions, keys, size, false).await?;
+    let mut echo = Fanout::start(hub, &sessions, keys, size, true).await?;
+    let links = start_links(&sessions, keys, &current.hash).await?;
     let names: BTreeSet<String> = links.iter().map(|l| l.cell().to_string()).collect();
     // One unmeasured push, so the ack subscription has reached every cell and the first
     // measured push is like the others.
     *push_count += 1;
     let version = push(client, inspect_part(base, &format!("warm-up {push_count}"))).await?;
-    acks_of(acks, &names, version).await?;
+    acks_of(seen.acks, &names, version).await?;
     tokio::time::sleep(SETTLE).await;
-    while acks.try_recv().is_ok() {}
+    while seen.acks.try_recv().is_ok() {}
+    while seen.published.try_recv().is_ok() {}
 
-    eprintln!("{n} cells: {rounds} pushes");
-    let (mut rollout, mut rollout_last, mut push_reply) =
-        (Series::default(), Series::default(), Series::default());
-    let (mut to_publish, mut after_publish) = (Series::default(), Series::default());
-    while published.try_recv().is_ok() {}
-    for _ in 0..rounds {
-        *push_count += 1;
-        let xml = inspect_part(base, &push_count.to_string());
-        let start = Instant::now();
-        let version = push(client, xml).await?;
-        push_reply.0.push(start.elapsed());
-        let seen = acks_of(acks, &names, version).await?;
-        for at in seen.values() {
-            rollout.0.push(at.duration_since(start));
+    eprintln!("{n} cells: {rounds} pushes, interleaved with {raw_rounds} raw rounds of each kind");
+    let mut row = Row {
+        cells: n,
+        ..Row::default()
+    };
+    for round in 1..=rounds.max(raw_rounds) {
+        if round <= raw_rounds {
+            let seq = u32::try_from(round).context("too many raw rounds")?;
+            oneway.round(seq, &mut row.raw, &mut row.raw_last).await?;
+            tokio::time::sleep(RAW_SETTLE).await;
+            echo.round(seq, &mut row.echo, &mut row.echo_last).await?;
+            tokio::time::sleep(RAW_SETTLE).await;
         }
-        if let Some(latest) = seen.values().max() {
-            rollout_last.0.push(latest.duration_since(start));
+        if round <= rounds {
+            *push_count += 1;
+            let xml = inspect_part(base, &push_count.to_string());
+            push_round(client, &mut seen, &names, xml, &mut row).await?;
+            tokio::time::sleep(SETTLE).await;
         }
-        // kb-store's own put, seen by a local subscriber on its session as it is made.
-        let mut put_at = None;
-        while let Ok((v, at)) = published.try_recv() {
-            if v == version {
-                put_at = Some(at);
-            }
-        }
-        let put_at = put_at.with_context(|| format!("no put of inspect-part v{version} seen"))?;
-        to_publish.0.push(put_at.duration_since(start));
-        for at in seen.values() {
-            after_publish.0.push(at.saturating_duration_since(put_at));
-        }
-        tokio::time::sleep(SETTLE).await;
     }
+    drop((oneway, echo));
     for link in links {
         link.close().await?;
     }
@@ -559,17 +580,42 @@ async fn measure(
             .await
             .map_err(|e| anyhow::anyhow!("closing a cell session: {e}"))?;
     }
-    Ok(Row {
-        cells: n,
-        rollout,
-        rollout_last,
-        push_reply,
-        published: to_publish,
-        applied_after_publish: after_publish,
-        raw,
-        raw_last,
-        echo,
-    })
+    Ok(row)
+}
+
+/// One measured push: until every cell in `names` acked it, with each stage's time.
+async fn push_round(
+    client: &KbClient,
+    seen: &mut Seen<'_>,
+    names: &BTreeSet<String>,
+    xml: String,
+    row: &mut Row,
+) -> anyhow::Result<()> {
+    let start = Instant::now();
+    let version = push(client, xml).await?;
+    row.push_reply.0.push(start.elapsed());
+    let acked = acks_of(seen.acks, names, version).await?;
+    for at in acked.values() {
+        row.rollout.0.push(at.duration_since(start));
+    }
+    if let Some(latest) = acked.values().max() {
+        row.rollout_last.0.push(latest.duration_since(start));
+    }
+    // kb-store's own put, seen by a local subscriber on its session as it is made.
+    let mut put_at = None;
+    while let Ok((v, at)) = seen.published.try_recv() {
+        if v == version {
+            put_at = Some(at);
+        }
+    }
+    let put_at = put_at.with_context(|| format!("no put of inspect-part v{version} seen"))?;
+    row.published.0.push(put_at.duration_since(start));
+    for at in acked.values() {
+        row.applied_after_publish
+            .0
+            .push(at.saturating_duration_since(put_at));
+    }
+    Ok(())
 }
 
 /// A `/proc/<pid>/status` field in KiB.
@@ -707,8 +753,10 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
                 &keys,
                 &kb,
                 &client,
-                &mut acks,
-                &mut puts,
+                Seen {
+                    acks: &mut acks,
+                    published: &mut puts,
+                },
                 &base,
                 &mut push_count,
             )
@@ -758,7 +806,7 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         "    each cell: FleetLink + SkillHandle on its own Zenoh peer session, tcp/127.0.0.1 to kb-store's session, where the acks are seen"
     );
     println!(
-        "  raw: {} puts of the same size from kb-store's session to one plain subscriber on each of the same sessions (one way; echo: until each subscriber's put comes back)",
+        "  raw: {} puts of the same size from kb-store's session to one plain subscriber on each of the same sessions (one way; echo: until each subscriber's put comes back), interleaved with the pushes",
         args.raw_puts
     );
     println!(
@@ -806,6 +854,7 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         line(r.cells, "raw fan-out, per subscriber", &r.raw);
         line(r.cells, "raw fan-out, last subscriber", &r.raw_last);
         line(r.cells, "raw fan-out + echo, per sub", &r.echo);
+        line(r.cells, "raw fan-out + echo, last sub", &r.echo_last);
         let ratio = r.rollout.p99() / r.raw.p99();
         let ratio_echo = r.rollout.p99() / r.echo.p99();
         println!(
