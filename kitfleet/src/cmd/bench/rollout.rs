@@ -399,8 +399,11 @@ fn seq_of(sample: &zenoh::sample::Sample) -> Option<u32> {
 
 /// What one cell's apply costs in CPU, median of 21 runs each.
 struct ApplyCost {
-    /// A warm `ParsedDocs::build` after one document changed: what a cell's feed does on a push.
+    /// A warm `ParsedDocs::build_vouched` after one document changed: what a cell's feed does
+    /// on a push of a set kb-store vouched for.
     build: Duration,
+    /// The same, validating the set in full (a set nobody vouched for).
+    build_full: Duration,
     /// `VersionedSet::build` of the whole set from nothing (a cell joining).
     cold: Duration,
     /// Of which: parsing every document.
@@ -436,16 +439,25 @@ fn apply_cost(set: &VersionedSet) -> anyhow::Result<ApplyCost> {
     feed.build(set.documents.values().cloned())
         .map_err(|e| bad(&e))?;
     let mut version = set.documents.get("inspect-part").map_or(1, |d| d.version);
-    let build = median(|| {
+    // Each run is the next version of inspect-part, so the feed parses it again.
+    let mut next_docs = || {
         version += 1;
-        let docs = set.documents.values().cloned().map(|mut d| {
+        set.documents.values().cloned().map(move |mut d| {
             if d.name == "inspect-part" {
                 // A copy, as a cell decodes the pushed document; the others are shared.
                 std::sync::Arc::make_mut(&mut d).version = version;
             }
             d
-        });
-        feed.build(docs).map_err(|e| bad(&e))?;
+        })
+    };
+    let build = median(|| {
+        // kb-store vouches for the set these documents hash to, as on every live put.
+        feed.build_vouched(next_docs(), |_| true)
+            .map_err(|e| bad(&e))?;
+        Ok(())
+    })?;
+    let build_full = median(|| {
+        feed.build(next_docs()).map_err(|e| bad(&e))?;
         Ok(())
     })?;
     let parse = |d: &msg::SkillDocument| skill::parse_str(&d.name, &d.xml).map_err(|e| bad(&e));
@@ -471,6 +483,7 @@ fn apply_cost(set: &VersionedSet) -> anyhow::Result<ApplyCost> {
     let parse_pushed = median(|| parse(pushed).map(|_| ()))?;
     Ok(ApplyCost {
         build,
+        build_full,
         cold,
         parse_all,
         validate,
@@ -810,19 +823,20 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         args.raw_puts
     );
     println!(
-        "  one cell's apply of a push (parsing the changed document, validating the set): median {:.2} ms; from nothing (a joining cell) {:.2} ms = parsing {} documents {:.2} ms + validating the set {:.2} ms;",
+        "  one cell's apply of a push (parsing the changed document, merging the set kb-store vouched for): median {:.3} ms ({:.3} ms validating it in full); from nothing (a joining cell) {:.3} ms = parsing {} documents {:.3} ms + validating the set {:.3} ms;",
         ms(cost.build),
+        ms(cost.build_full),
         ms(cost.cold),
         cost.documents,
         ms(cost.parse_all),
         ms(cost.validate)
     );
     println!(
-        "    of which parsing the pushed document {:.2} ms (the swap itself only moves a pointer)",
+        "    of which parsing the pushed document {:.3} ms (the swap itself only moves a pointer)",
         ms(cost.parse_pushed)
     );
     println!(
-        "    here N cells' applies share {cores} cores (N x {:.2} ms of CPU per push); in a fleet each cell has its own",
+        "    here N cells' applies share {cores} cores (N x {:.3} ms of CPU per push); in a fleet each cell has its own",
         ms(cost.build)
     );
     println!();
