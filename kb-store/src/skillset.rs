@@ -123,11 +123,9 @@ impl ParsedDocs {
         if !errors.is_empty() {
             return Err(errors);
         }
-        let hash = set_hash(
-            documents
-                .values()
-                .map(|d| (d.name.as_str(), d.content_hash.as_str())),
-        );
+        // Over the hashes of the texts parsed, not the `content_hash` fields beside them: a
+        // vouch then covers exactly what was parsed, even if a field disagrees with its text.
+        let hash = set_hash(parsed.iter().map(|p| (p.name.as_str(), p.hash.as_str())));
         let trusted = vouched(&hash);
         tracing::debug!(set = %hash, trusted, "building a skill set");
         let set = Arc::new(if trusted {
@@ -334,6 +332,16 @@ mod tests {
             errors,
             VersionedSet::build(docs.values().cloned()).unwrap_err()
         );
+
+        // The same text under the validated set's content hash: the vouch names texts, so it
+        // does not cover this one, and the set is checked in full.
+        let mut lying = docs["constants"].clone();
+        lying.content_hash = fresh.documents["constants"].content_hash.clone();
+        docs.insert("constants".into(), lying);
+        let errors = cache
+            .build_vouched(docs.values().cloned(), |h| h == fresh.hash)
+            .unwrap_err();
+        assert!(!errors.is_empty());
     }
 
     #[test]
