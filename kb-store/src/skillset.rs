@@ -84,6 +84,8 @@ struct Parsed {
 #[derive(Debug, Clone, Default)]
 pub struct ParsedDocs {
     by_name: HashMap<String, Parsed>,
+    /// The set last built, whose merged names a vouched set of the same names reuses.
+    last: Option<Arc<SkillSet>>,
 }
 
 impl ParsedDocs {
@@ -128,11 +130,12 @@ impl ParsedDocs {
         let hash = set_hash(parsed.iter().map(|p| (p.name.as_str(), p.hash.as_str())));
         let trusted = vouched(&hash);
         tracing::debug!(set = %hash, trusted, "building a skill set");
-        let set = Arc::new(if trusted {
-            SkillSet::from_validated(parsed)?
-        } else {
-            SkillSet::from_shared(parsed)?
+        let set = Arc::new(match (trusted, &self.last) {
+            (true, Some(last)) => SkillSet::from_validated_like(last, parsed)?,
+            (true, None) => SkillSet::from_validated(parsed)?,
+            (false, _) => SkillSet::from_shared(parsed)?,
         });
+        self.last = Some(Arc::clone(&set));
         Ok(VersionedSet {
             documents,
             set,
@@ -342,6 +345,43 @@ mod tests {
             .build_vouched(docs.values().cloned(), |h| h == fresh.hash)
             .unwrap_err();
         assert!(!errors.is_empty());
+    }
+
+    #[test]
+    fn successive_vouched_sets_equal_fresh_builds_whether_or_not_names_move() {
+        let mut docs = shipped_docs();
+        let mut cache = ParsedDocs::default();
+        cache
+            .build_vouched(docs.values().cloned(), |_| true)
+            .unwrap();
+        let renamed = docs["inspect-part"].xml.replace(
+            r#"<VisionAction name="inspect-part""#,
+            r#"<VisionAction name="inspect-part-again""#,
+        );
+        let edits = [
+            tagged(&docs["inspect-part"], 2, "names kept"),
+            doc("inspect-part", 3, renamed),
+            tagged(&docs["inspect-part"], 4, "names back"),
+        ];
+        for pushed in edits {
+            docs.insert(pushed.name.clone(), pushed);
+            let vouched = cache
+                .build_vouched(docs.values().cloned(), |_| true)
+                .unwrap();
+            let fresh = VersionedSet::build(docs.values().cloned()).unwrap();
+            same(&vouched, &fresh);
+            assert_eq!(
+                vouched.set.pddl_domain().to_string(),
+                fresh.set.pddl_domain().to_string()
+            );
+            for name in ["inspect-part", "inspect-part-again"] {
+                assert_eq!(
+                    vouched.set.vision_action(name).is_some(),
+                    fresh.set.vision_action(name).is_some(),
+                    "{name}"
+                );
+            }
+        }
     }
 
     #[test]

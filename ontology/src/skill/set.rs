@@ -49,8 +49,10 @@ struct Index {
 #[derive(Debug, Clone, Default)]
 pub struct SkillSet {
     docs: Vec<Arc<SkillDocument>>,
-    types: TypeTree,
-    index: Index,
+    /// Shared with the next set when a push leaves every declared name where it was.
+    types: Arc<TypeTree>,
+    /// Shared likewise; it holds positions into `docs`, which such a push does not move.
+    index: Arc<Index>,
 }
 
 /// What merging needs to know of a definition.
@@ -58,6 +60,35 @@ struct Entry<'a> {
     name: &'a str,
     overrides: bool,
     loc: &'a SourceLoc,
+}
+
+/// Whether two documents declare the same names in the same order, each with the same
+/// parent or override flag: everything merging reads of a document.
+fn declares_same(a: &SkillDocument, b: &SkillDocument) -> bool {
+    fn same<T>(a: &[T], b: &[T], key: impl Fn(&T) -> (&str, bool)) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| key(x) == key(y))
+    }
+    fn action(a: &ActionSignature) -> (&str, bool) {
+        (a.name.as_str(), a.overrides)
+    }
+    a.name == b.name
+        && a.types.len() == b.types.len()
+        && a.types
+            .iter()
+            .zip(&b.types)
+            .all(|(x, y)| x.name == y.name && x.parent == y.parent)
+        && same(&a.constants, &b.constants, |c| (c.name.as_str(), false))
+        && same(&a.functions, &b.functions, |f| {
+            (f.name.as_str(), f.overrides)
+        })
+        && same(&a.relations, &b.relations, |r| {
+            (r.name.as_str(), r.overrides)
+        })
+        && same(&a.predicates, &b.predicates, |p| {
+            (p.name.as_str(), p.overrides)
+        })
+        && same(&a.robot_actions, &b.robot_actions, |r| action(&r.action))
+        && same(&a.vision_actions, &b.vision_actions, |v| action(&v.action))
 }
 
 /// Add a document's definitions of one kind; an `override="true"` definition supersedes a
@@ -112,6 +143,30 @@ impl SkillSet {
         Self::build(docs, Checks::MergeOnly)
     }
 
+    /// [`Self::from_validated`], reusing `base`'s type tree and name index when each document
+    /// declares the same names, in the same order, as `base`'s document in its place (a push
+    /// that edits conditions or commands, not names): merging would rebuild them unchanged,
+    /// and on a host of many cells that rebuild and its teardown were a third of a push.
+    pub fn from_validated_like(
+        base: &SkillSet,
+        docs: Vec<Arc<SkillDocument>>,
+    ) -> Result<SkillSet, Vec<SkillError>> {
+        let same = base.docs.len() == docs.len()
+            && base
+                .docs
+                .iter()
+                .zip(&docs)
+                .all(|(a, b)| Arc::ptr_eq(a, b) || declares_same(a, b));
+        if !same {
+            return Self::from_validated(docs);
+        }
+        Ok(SkillSet {
+            docs,
+            types: Arc::clone(&base.types),
+            index: Arc::clone(&base.index),
+        })
+    }
+
     /// A new set with `doc` added, or replacing the document of the same name; `self` is
     /// left as it was, so that a rejected push keeps the running set.
     pub fn with(&self, doc: SkillDocument) -> Result<SkillSet, Vec<SkillError>> {
@@ -126,11 +181,11 @@ impl SkillSet {
     fn build(docs: Vec<Arc<SkillDocument>>, checks: Checks) -> Result<SkillSet, Vec<SkillError>> {
         let mut errors = Vec::new();
         let mut set = SkillSet {
-            types: Self::type_tree(&docs, &mut errors),
+            types: Arc::new(Self::type_tree(&docs, &mut errors)),
             docs,
-            index: Index::default(),
+            index: Arc::default(),
         };
-        set.index = set.merge_all(&mut errors);
+        set.index = Arc::new(set.merge_all(&mut errors));
         if checks == Checks::All {
             errors.extend(validate::check(&set));
         }
@@ -392,5 +447,65 @@ impl SkillSet {
         self.robot_action(name)
             .map(|a| &a.action)
             .or_else(|| self.vision_action(name).map(|a| &a.action))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skill::{parse_dir, parse_str, shipped_dir};
+
+    /// The shipped documents plus inspect-part as `text`, shared.
+    fn with_inspect_part(text: &str) -> Vec<Arc<SkillDocument>> {
+        let mut docs = parse_dir(&shipped_dir()).unwrap();
+        docs.push(parse_str("inspect-part.xml", text).unwrap());
+        docs.into_iter().map(Arc::new).collect()
+    }
+
+    fn inspect_part() -> String {
+        std::fs::read_to_string(shipped_dir().join("extra/inspect-part.xml")).unwrap()
+    }
+
+    #[test]
+    fn a_push_that_keeps_every_name_shares_the_index_and_one_that_renames_rebuilds_it() {
+        let text = inspect_part();
+        let base = SkillSet::from_shared(with_inspect_part(&text)).unwrap();
+
+        let edited = text.replace("the held part", "the part in the gripper");
+        assert_ne!(edited, text);
+        let docs = with_inspect_part(&edited);
+        let like = SkillSet::from_validated_like(&base, docs.clone()).unwrap();
+        assert!(Arc::ptr_eq(&like.index, &base.index) && Arc::ptr_eq(&like.types, &base.types));
+        let fresh = SkillSet::from_shared(docs).unwrap();
+        assert_eq!(
+            like.pddl_domain().to_string(),
+            fresh.pddl_domain().to_string()
+        );
+        let described = |s: &SkillSet| {
+            s.vision_action("inspect-part")
+                .unwrap()
+                .action
+                .description
+                .clone()
+        };
+        assert_eq!(described(&like), described(&fresh));
+        assert!(described(&like).unwrap().contains("in the gripper"));
+
+        let renamed = text.replace(
+            r#"<VisionAction name="inspect-part""#,
+            r#"<VisionAction name="inspect-part-again""#,
+        );
+        let docs = with_inspect_part(&renamed);
+        let like = SkillSet::from_validated_like(&base, docs.clone()).unwrap();
+        assert!(!Arc::ptr_eq(&like.index, &base.index));
+        assert!(like.vision_action("inspect-part").is_none());
+        assert!(like.vision_action("inspect-part-again").is_some());
+        assert_eq!(
+            like.pddl_domain().to_string(),
+            SkillSet::from_shared(docs)
+                .unwrap()
+                .pddl_domain()
+                .to_string()
+        );
     }
 }
