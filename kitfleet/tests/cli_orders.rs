@@ -292,6 +292,44 @@ async fn serve_submit_list_status_and_refusals() {
         text(&out)
     );
 
+    // A submission retried under its request id, from another process, is one order; the
+    // same id for another order is refused, naming the first.
+    let retried = |count: &'static str| {
+        order(&[
+            "submit",
+            "--design",
+            "kit_design_a2b1c1",
+            "--count",
+            count,
+            "--due-at",
+            "1900000000000",
+            "--request-id",
+            "line-4-shift-2",
+        ])
+    };
+    let out = kitfleet(retried("1")).await;
+    assert!(out.status.success(), "{}", text(&out));
+    let again_id = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    assert_ne!(again_id, id);
+    let out = kitfleet(retried("1")).await;
+    assert!(out.status.success(), "{}", text(&out));
+    assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), again_id);
+    let out = kitfleet(order(&["list"])).await;
+    let rows = String::from_utf8_lossy(&out.stdout).lines().count();
+    assert_eq!(rows, 3, "a header and two orders: {}", text(&out));
+    let out = kitfleet(retried("3")).await;
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains(&format!("already used for order {again_id}")),
+        "{}",
+        text(&out)
+    );
+    let mut args = retried("1");
+    args.extend(strings(&["--due-in", "60"]));
+    let out = kitfleet(args).await;
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+
     // SIGTERM stops it cleanly; then nobody answers.
     let pid = served.0.id().to_string();
     let killed = Command::new("kill").args(["-TERM", &pid]).status().unwrap();

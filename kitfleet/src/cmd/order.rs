@@ -46,6 +46,20 @@ pub struct SubmitArgs {
     /// When the kits are due, in seconds from now.
     #[arg(long, value_name = "SECS")]
     pub due_in: Option<u64>,
+    /// When the kits are due, as Unix time in milliseconds: the same on every retry.
+    #[arg(long, value_name = "MS", conflicts_with = "due_in")]
+    pub due_at: Option<i64>,
+    /// Names this submission so that it can be retried from any process: the same id again
+    /// returns the first order's id and makes no new order, and the same id for another
+    /// order is refused. Default: a new id per run. A retry must name the same due time, so
+    /// it goes with `--due-at`, not `--due-in`.
+    #[arg(
+        long,
+        value_name = "ID",
+        conflicts_with = "due_in",
+        value_parser = clap::builder::NonEmptyStringValueParser::new()
+    )]
+    pub request_id: Option<String>,
     /// Seconds to wait for the orchestrator's answer.
     #[arg(long, value_name = "SECS", default_value_t = 5)]
     pub timeout: u64,
@@ -123,11 +137,17 @@ async fn submit(args: SubmitArgs) -> anyhow::Result<ExitCode> {
         kit_design: args.design.clone(),
         quantity: args.count,
         priority: priority as i32,
-        due_at_ms: due_in_ms.map_or(0, |ms| now_ms().saturating_add(ms)),
+        due_at_ms: args
+            .due_at
+            .or(due_in_ms.map(|ms| now_ms().saturating_add(ms)))
+            .unwrap_or(0),
         ..Default::default()
     };
     let timeout = Duration::from_secs(args.timeout);
-    let code = match client::submit(&session, &keys, order, timeout).await {
+    let request_id = args
+        .request_id
+        .unwrap_or_else(|| client::new_request_id(&session));
+    let code = match client::submit_with_id(&session, &keys, order, &request_id, timeout).await {
         Ok(id) => {
             println!("{id}");
             ExitCode::SUCCESS
