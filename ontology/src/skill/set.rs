@@ -146,7 +146,7 @@ impl SkillSet {
     /// [`Self::from_validated`], reusing `base`'s type tree and name index when each document
     /// declares the same names, in the same order, as `base`'s document in its place (a push
     /// that edits conditions or commands, not names): merging would rebuild them unchanged,
-    /// and on a host of many cells that rebuild and its teardown were a third of a push.
+    /// and that rebuild and its later teardown were about a third of a cell's apply of a push.
     pub fn from_validated_like(
         base: &SkillSet,
         docs: Vec<Arc<SkillDocument>>,
