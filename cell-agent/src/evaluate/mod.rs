@@ -549,7 +549,7 @@ fn relation_values(r: &Relation, a: &str, b: &str) -> Vec<RelationValue> {
     r.per_plane
         .iter()
         .map(|(plane, rel)| RelationValue {
-            relation: rel.name().to_string(),
+            relation: rel.as_str().to_string(),
             plane: plane.name().to_string(),
             objects: vec![a.to_string(), b.to_string()],
             holds: true,
@@ -562,7 +562,7 @@ fn describe(r: &Relation) -> String {
     let planes: Vec<String> = r
         .per_plane
         .iter()
-        .map(|(p, rel)| format!("{}-{}", p.name(), rel.name()))
+        .map(|(p, rel)| format!("{}-{}", p.name(), rel.as_str()))
         .collect();
     let dirs: Vec<&str> = r.cardinal.iter().map(|d| d.name()).collect();
     format!("{} [{}]", planes.join(" "), dirs.join(" "))

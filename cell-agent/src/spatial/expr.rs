@@ -8,21 +8,6 @@ use ontology::skill::basis;
 use super::rcc8::{Axis, CardinalDirection, Plane, Rcc8};
 use super::relation::Relation;
 
-impl From<basis::Rcc8> for Rcc8 {
-    fn from(r: basis::Rcc8) -> Rcc8 {
-        match r {
-            basis::Rcc8::Dc => Rcc8::Dc,
-            basis::Rcc8::Ec => Rcc8::Ec,
-            basis::Rcc8::Po => Rcc8::Po,
-            basis::Rcc8::Eq => Rcc8::Eq,
-            basis::Rcc8::Tpp => Rcc8::Tpp,
-            basis::Rcc8::Ntpp => Rcc8::Ntpp,
-            basis::Rcc8::Tppi => Rcc8::Tppi,
-            basis::Rcc8::Ntppi => Rcc8::Ntppi,
-        }
-    }
-}
-
 impl From<basis::Plane> for Plane {
     fn from(p: basis::Plane) -> Plane {
         match p {
@@ -56,7 +41,7 @@ pub fn holds(expr: &SpatialExpr, r: &Relation) -> bool {
     match expr {
         SpatialExpr::Rcc8 {
             relation, plane, ..
-        } => r.plane((*plane).into()) == Rcc8::from(*relation),
+        } => r.plane((*plane).into()) == *relation,
         SpatialExpr::Direction { axis, sign, .. } => {
             r.is(CardinalDirection::from_skill(*axis, *sign))
         }
@@ -123,7 +108,7 @@ fn reach_signed(expr: &SpatialExpr, positive: bool, e: &[[f64; 2]; 3], tol: f64)
         } => {
             // The relation holds (positive) or one of the other seven does (negated); only
             // when DC is excluded are the shadows bound to meet.
-            let excludes_dc = (Rcc8::from(*relation) == Rcc8::Dc) != positive;
+            let excludes_dc = (*relation == Rcc8::Dc) != positive;
             if !excludes_dc {
                 return Reach::EVERYWHERE;
             }

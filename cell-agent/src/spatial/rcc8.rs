@@ -2,69 +2,8 @@
 
 use std::fmt;
 
-/// One of the eight RCC-8 relations of region `a` to region `b`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Rcc8 {
-    /// Disconnected: the regions are further apart than the tolerance.
-    Dc,
-    /// Externally connected: the boundaries touch (gap or overlap within the tolerance).
-    Ec,
-    /// Partially overlapping.
-    Po,
-    /// Equal (within the tolerance).
-    Eq,
-    /// `a` is a tangential proper part of `b`: inside, touching `b`'s boundary.
-    Tpp,
-    /// `a` is a non-tangential proper part of `b`: inside, clear of `b`'s boundary.
-    Ntpp,
-    /// `b` is a tangential proper part of `a`.
-    Tppi,
-    /// `b` is a non-tangential proper part of `a`.
-    Ntppi,
-}
-
-impl Rcc8 {
-    /// The relation of `b` to `a`, given this relation of `a` to `b`.
-    pub fn inverse(self) -> Rcc8 {
-        match self {
-            Rcc8::Tpp => Rcc8::Tppi,
-            Rcc8::Ntpp => Rcc8::Ntppi,
-            Rcc8::Tppi => Rcc8::Tpp,
-            Rcc8::Ntppi => Rcc8::Ntpp,
-            other => other,
-        }
-    }
-
-    /// Whether `a` lies within `b` (TPP, NTPP or EQ).
-    pub fn is_part_of(self) -> bool {
-        matches!(self, Rcc8::Tpp | Rcc8::Ntpp | Rcc8::Eq)
-    }
-
-    /// Whether the interiors overlap (every relation but DC and EC).
-    pub fn overlaps(self) -> bool {
-        !matches!(self, Rcc8::Dc | Rcc8::Ec)
-    }
-
-    /// The name used in SOAP/RCC-8 literature, e.g. `NTPPi`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Rcc8::Dc => "DC",
-            Rcc8::Ec => "EC",
-            Rcc8::Po => "PO",
-            Rcc8::Eq => "EQ",
-            Rcc8::Tpp => "TPP",
-            Rcc8::Ntpp => "NTPP",
-            Rcc8::Tppi => "TPPi",
-            Rcc8::Ntppi => "NTPPi",
-        }
-    }
-}
-
-impl fmt::Display for Rcc8 {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
+/// The RCC-8 relations are the ontology's own, so that what a skill names is what is measured.
+pub use ontology::skill::basis::Rcc8;
 
 /// A world coordinate plane onto which both regions are projected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

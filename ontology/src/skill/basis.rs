@@ -59,24 +59,48 @@ vocabulary! {
 }
 
 vocabulary! {
-    /// The eight RCC-8 region relations.
+    /// The eight RCC-8 relations of region `a` to region `b`: the one enum that SOAP's state
+    /// relations, skill documents and the cells' measurements all use.
     Rcc8 {
-        /// Disconnected.
+        /// Disconnected: the regions are further apart than the tolerance.
         Dc => "DC",
-        /// Externally connected.
+        /// Externally connected: the boundaries touch (gap or overlap within the tolerance).
         Ec => "EC",
         /// Partially overlapping.
         Po => "PO",
-        /// Equal.
+        /// Equal (within the tolerance).
         Eq => "EQ",
-        /// Tangential proper part.
+        /// `a` is a tangential proper part of `b`: inside, touching `b`'s boundary.
         Tpp => "TPP",
-        /// Non-tangential proper part.
+        /// `a` is a non-tangential proper part of `b`: inside, clear of `b`'s boundary.
         Ntpp => "NTPP",
-        /// Tangential proper part, inverse.
+        /// `b` is a tangential proper part of `a`.
         Tppi => "TPPi",
-        /// Non-tangential proper part, inverse.
+        /// `b` is a non-tangential proper part of `a`.
         Ntppi => "NTPPi",
+    }
+}
+
+impl Rcc8 {
+    /// The relation of `b` to `a`, given this relation of `a` to `b`.
+    pub fn inverse(self) -> Rcc8 {
+        match self {
+            Rcc8::Tpp => Rcc8::Tppi,
+            Rcc8::Ntpp => Rcc8::Ntppi,
+            Rcc8::Tppi => Rcc8::Tpp,
+            Rcc8::Ntppi => Rcc8::Ntpp,
+            other => other,
+        }
+    }
+
+    /// Whether `a` lies within `b` (TPP, NTPP or EQ).
+    pub fn is_part_of(self) -> bool {
+        matches!(self, Rcc8::Tpp | Rcc8::Ntpp | Rcc8::Eq)
+    }
+
+    /// Whether the interiors overlap (every relation but DC and EC).
+    pub fn overlaps(self) -> bool {
+        !matches!(self, Rcc8::Dc | Rcc8::Ec)
     }
 }
 

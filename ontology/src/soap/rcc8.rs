@@ -3,57 +3,7 @@
 
 use std::fmt;
 
-/// The eight RCC-8 base relations.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Rcc8 {
-    /// Disconnected.
-    Dc,
-    /// Externally connected.
-    Ec,
-    /// Partially overlapping.
-    Po,
-    /// Equal.
-    Eq,
-    /// Tangential proper part.
-    Tpp,
-    /// Non-tangential proper part.
-    Ntpp,
-    /// Inverse of TPP.
-    Tppi,
-    /// Inverse of NTPP.
-    Ntppi,
-}
-
-impl Rcc8 {
-    /// The relation with this name (`EC`, `NTPPi`, ...).
-    pub fn parse(s: &str) -> Option<Rcc8> {
-        Some(match s {
-            "DC" => Rcc8::Dc,
-            "EC" => Rcc8::Ec,
-            "PO" => Rcc8::Po,
-            "EQ" => Rcc8::Eq,
-            "TPP" => Rcc8::Tpp,
-            "NTPP" => Rcc8::Ntpp,
-            "TPPi" => Rcc8::Tppi,
-            "NTPPi" => Rcc8::Ntppi,
-            _ => return None,
-        })
-    }
-
-    /// The relation's name as the papers write it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Rcc8::Dc => "DC",
-            Rcc8::Ec => "EC",
-            Rcc8::Po => "PO",
-            Rcc8::Eq => "EQ",
-            Rcc8::Tpp => "TPP",
-            Rcc8::Ntpp => "NTPP",
-            Rcc8::Tppi => "TPPi",
-            Rcc8::Ntppi => "NTPPi",
-        }
-    }
-}
+pub use crate::skill::basis::Rcc8;
 
 /// A coordinate axis of the projection an RCC-8 relation is evaluated on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -177,7 +127,7 @@ fn term(t: &str) -> Result<Rcc8Term, String> {
         (Some(ax), None) => match b {
             "Plus" => Some(Rcc8Term::Direction(ax, true)),
             "Minus" => Some(Rcc8Term::Direction(ax, false)),
-            r => Rcc8::parse(r).map(|r| Rcc8Term::Relation(ax, r)),
+            r => Rcc8::from_name(r).map(|r| Rcc8Term::Relation(ax, r)),
         },
         (None, Some(ax)) => match a {
             "Greater" => Some(Rcc8Term::Compare(ax, true)),
