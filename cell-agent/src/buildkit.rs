@@ -212,18 +212,34 @@ fn now_ms() -> i64 {
         .map_or(0, |d| d.as_millis() as i64)
 }
 
+/// The cell an agent runs: its robot, its vision, and the execution world model the caller
+/// loaded from the workstation `init`.
+pub struct Workcell {
+    /// The robot, over CRCL.
+    pub robot: Robot,
+    /// Where vision primitives are answered.
+    pub vision: Box<dyn VisionSource>,
+    /// The execution world model, holding `init`.
+    pub model: WorldModel,
+    /// The workstation the world model was loaded from.
+    pub init: Workstation,
+}
+
 impl CellAgent {
-    /// An agent for a cell whose world model holds `init` (loaded by the caller).
+    /// An agent named `cell` running `workcell` with `skills`; events go to `sink`.
     pub fn new(
         cell: impl Into<String>,
         skills: Arc<SkillSet>,
-        robot: Robot,
-        vision: Box<dyn VisionSource>,
-        model: WorldModel,
-        init: Workstation,
+        workcell: Workcell,
         sink: Arc<dyn EventSink>,
         config: BuildKitConfig,
     ) -> CellAgent {
+        let Workcell {
+            robot,
+            vision,
+            model,
+            init,
+        } = workcell;
         CellAgent {
             cell: cell.into(),
             skills: Arc::new(RwLock::new(skills)),

@@ -10,7 +10,7 @@ use ontology::workstation::Workstation;
 use wire::{FleetKeys, KeyError};
 use zenoh::Session;
 
-use crate::buildkit::{BuildKitConfig, CellAgent};
+use crate::buildkit::{BuildKitConfig, CellAgent, Workcell};
 use crate::events::{Both, EventSink};
 use crate::fleet::{FleetError, FleetLink};
 use crate::robot::Robot;
@@ -83,13 +83,16 @@ pub async fn join_fleet(
             addr: spec.crcl.to_string(),
             source,
         })?;
+    let workcell = Workcell {
+        robot,
+        vision: Box::new(vision),
+        model,
+        init: spec.init,
+    };
     let mut agent = CellAgent::new(
         spec.cell,
         Arc::new(spec.skills),
-        robot,
-        Box::new(vision),
-        model,
-        spec.init,
+        workcell,
         Arc::clone(&spec.local_events),
         spec.config,
     );

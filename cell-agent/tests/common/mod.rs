@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
-use cell_agent::buildkit::{BuildKitConfig, CellAgent, KitJob, KitOutcome, KitReport};
+use cell_agent::buildkit::{BuildKitConfig, CellAgent, KitJob, KitOutcome, KitReport, Workcell};
 use cell_agent::events::RecordingSink;
 use cell_agent::plan::PlanStep;
 use cell_agent::robot::Robot;
@@ -230,16 +230,13 @@ pub async fn rig_at(
         .await
         .expect("CRCL connects");
     let events = Arc::new(RecordingSink::default());
-    let agent = CellAgent::new(
-        "cell-1",
-        Arc::new(skills),
+    let workcell = Workcell {
         robot,
-        Box::new(vision),
+        vision: Box::new(vision),
         model,
-        ws,
-        events.clone(),
-        config,
-    );
+        init: ws,
+    };
+    let agent = CellAgent::new("cell-1", Arc::new(skills), workcell, events.clone(), config);
     Rig {
         sim,
         agent,
