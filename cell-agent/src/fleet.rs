@@ -297,6 +297,10 @@ async fn declare_publisher(
 }
 
 /// What the event-publishing task takes, in order.
+#[expect(
+    clippy::large_enum_variant,
+    reason = "nearly every message is an event; boxing each would add an allocation per event"
+)]
 enum Outgoing {
     /// An event to put.
     Event(BuildKitEvent),

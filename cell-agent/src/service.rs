@@ -679,6 +679,10 @@ fn decode_assignment(sample: &zenoh::sample::Sample) -> Option<KitAssignment> {
 }
 
 /// What an assignment heard comes to.
+#[expect(
+    clippy::large_enum_variant,
+    reason = "a return value matched at once, never stored"
+)]
 enum Heard {
     /// Queued to be built.
     Queued,

@@ -218,10 +218,11 @@ impl FrameDecoder {
         }
         let end = find(&self.buf, lt + 2, b"?>");
         // An XML declaration, unlike other PIs, never contains '<': one there means a cut.
-        if is_decl && let Some(at) = find(&self.buf, lt + 2, b"<") {
-            if end.is_none_or(|e| at < e) {
-                return self.cut_tag(lt, at);
-            }
+        if is_decl
+            && let Some(at) = find(&self.buf, lt + 2, b"<")
+            && end.is_none_or(|e| at < e)
+        {
+            return self.cut_tag(lt, at);
         }
         match end {
             Some(end) => {

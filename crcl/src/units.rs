@@ -270,10 +270,11 @@ fn convert_status(s: &Scale, status: &mut CrclStatus) {
                     &mut f.finger1_force,
                     &mut f.finger2_force,
                     &mut f.finger3_force,
-                ] {
-                    if let Some(v) = v {
-                        s.apply(v, s.force);
-                    }
+                ]
+                .into_iter()
+                .flatten()
+                {
+                    s.apply(v, s.force);
                 }
             }
         }

@@ -192,7 +192,7 @@ fn every_command() -> Vec<CrclCommand> {
             axis_point: Some(Point::new(1.0, 2.0, 3.0)),
             axial_distance_free: Some(0.01),
             axial_distance_screw: 0.02,
-            turn: 6.283185307179586,
+            turn: std::f64::consts::TAU,
         }),
         MoveThroughTo {
             move_straight: true,
@@ -365,8 +365,8 @@ fn full_status(gripper: GripperKind) -> CrclStatus {
             joint_limits: vec![JointLimit {
                 name: None,
                 joint_number: 1,
-                joint_min_position: Some(-3.14),
-                joint_max_position: Some(3.14),
+                joint_min_position: Some(-3.1),
+                joint_max_position: Some(3.1),
                 joint_max_torque_or_force: None,
                 joint_max_velocity: Some(2.0),
             }],

@@ -143,10 +143,11 @@ impl SkillFeed {
                         Err(_) => break,
                     },
                 };
-                if changed && let Some(set) = merged.next_set() {
-                    if tx.send(Some(Arc::new(set))).is_err() {
-                        break;
-                    }
+                if changed
+                    && let Some(set) = merged.next_set()
+                    && tx.send(Some(Arc::new(set))).is_err()
+                {
+                    break;
                 }
             }
         });
@@ -182,9 +183,14 @@ impl SkillFeed {
 /// Query the whole current set and merge it; true when anything newer arrived.
 async fn resync(session: &Session, key: &str, merged: &mut Merged) -> bool {
     match query_all::<msg::SkillDocument>(session, key, None, RESYNC_TIMEOUT).await {
-        Ok(docs) => docs
-            .into_iter()
-            .fold(false, |any, doc| merged.merge(doc) || any),
+        Ok(docs) => {
+            // Every document is merged, so no short-circuiting `any`.
+            let mut newer = false;
+            for doc in docs {
+                newer |= merged.merge(doc);
+            }
+            newer
+        }
         Err(e) => {
             tracing::warn!("querying the skill set: {e}");
             false

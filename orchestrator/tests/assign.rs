@@ -110,15 +110,15 @@ fn a_cell_without_a_sku_never_receives_a_kit_needing_it() {
     changes.extend(s.cell_lost(&CellId("a".into())));
     let mut no_ring_kits = 0;
     for change in &changes {
-        if let Change::Assigned { kit, cell, .. } = change {
-            if cell.0 == "no-ring" {
-                no_ring_kits += 1;
-                assert_eq!(
-                    s.kit(*kit).unwrap().design,
-                    "kit-m2l1",
-                    "{kit} sent to no-ring"
-                );
-            }
+        if let Change::Assigned { kit, cell, .. } = change
+            && cell.0 == "no-ring"
+        {
+            no_ring_kits += 1;
+            assert_eq!(
+                s.kit(*kit).unwrap().design,
+                "kit-m2l1",
+                "{kit} sent to no-ring"
+            );
         }
     }
     assert!(

@@ -13,6 +13,10 @@ use crate::state::State;
 use crate::task::{CondEffect, Conj, GAction, GExpr, NumCond, NumEff, Task};
 
 const UNBOUND: u32 = u32::MAX;
+/// A reachable ground action: schema index, variant index and the objects bound to the
+/// schema's parameters.
+type Reached = (u32, u32, Box<[u32]>);
+
 /// Upper bound on disjuncts of one normalised condition.
 const DNF_LIMIT: usize = 4096;
 /// Upper bound on ground actions.
@@ -513,8 +517,8 @@ impl<'a> Grounder<'a> {
     // ---- reachability ------------------------------------------------------------------
 
     /// Relaxed reachability fixpoint; returns the reached bindings of each schema variant.
-    fn reach(&mut self, schemas: &[Schema]) -> Result<Vec<(u32, u32, Box<[u32]>)>, PlanError> {
-        let mut seen: HashSet<(u32, u32, Box<[u32]>)> = HashSet::new();
+    fn reach(&mut self, schemas: &[Schema]) -> Result<Vec<Reached>, PlanError> {
+        let mut seen: HashSet<Reached> = HashSet::new();
         let mut found = Vec::new();
         let mut first = true;
         loop {
@@ -783,7 +787,7 @@ impl<'a> Grounder<'a> {
         &self,
         problem: &Problem,
         schemas: &[Schema],
-        found: &[(u32, u32, Box<[u32]>)],
+        found: &[Reached],
     ) -> Result<Task, PlanError> {
         let mut b = Builder {
             g: self,

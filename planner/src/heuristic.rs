@@ -492,7 +492,7 @@ fn moved_conds(
             };
         }
         if touches && step != Some(0.0) {
-            out.push((c as u32, step));
+            out.push((c, step));
         }
     }
     out

@@ -176,7 +176,7 @@ struct Clock {
 impl Clock {
     fn expired(&mut self) -> bool {
         self.ticks = self.ticks.wrapping_add(1);
-        self.ticks % 128 == 0 && self.timeout.is_some_and(|t| self.start.elapsed() >= t)
+        self.ticks.is_multiple_of(128) && self.timeout.is_some_and(|t| self.start.elapsed() >= t)
     }
 }
 

@@ -20,6 +20,10 @@ use crate::types::{CommandInstance, CrclStatus, Program};
 
 /// Any of the three CRCL document types, as read off the wire.
 #[derive(Debug, Clone, PartialEq)]
+#[expect(
+    clippy::large_enum_variant,
+    reason = "one value per decoded document, matched at once; boxing would only add an allocation"
+)]
 pub enum Document {
     /// A `CRCLCommandInstance`.
     Command(CommandInstance),

@@ -352,8 +352,7 @@ async fn drive(
             let victim = view
                 .building()
                 .into_iter()
-                .filter(|(c, _)| c != &cells[0].name)
-                .last();
+                .rfind(|(c, _)| c != &cells[0].name);
             if let Some((name, (order, kit))) = victim
                 && let Some(cell) = cells.iter_mut().find(|c| c.name == name)
             {
@@ -442,8 +441,8 @@ fn print_summary(
 ) {
     println!();
     println!(
-        "{:<8} {:>6} {:>10} {:>17} {:>11}  {}",
-        "cell", "built", "not built", "actions verified", "recoveries", "state"
+        "{:<8} {:>6} {:>10} {:>17} {:>11}  state",
+        "cell", "built", "not built", "actions verified", "recoveries"
     );
     for name in names {
         let t = seen.cells.get(name).cloned().unwrap_or_default();
