@@ -168,7 +168,7 @@ async fn an_empty_plan_for_a_kit_that_does_not_exist_yet_is_a_failure() {
     )
     .await;
     let first = rig.agent.build_kit(&job("kittingInstancesGoal1.xml")).await;
-    expect_built(&first, &rig.events);
+    built(first, &rig.events);
     let second = rig.agent.build_kit(&job("kittingInstancesGoal1.xml")).await;
     let KitOutcome::Failed {
         action,

@@ -71,7 +71,7 @@ async fn the_agent_builds_a_kit_with_the_set_kb_store_served() {
     );
 
     let outcome = rig.agent.build_kit(&job("kittingInstancesGoal1.xml")).await;
-    expect_built(&outcome, &rig.events);
+    built(outcome, &rig.events);
     link.close().await.unwrap();
     kb.stop().await;
 }

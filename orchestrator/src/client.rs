@@ -38,12 +38,12 @@ pub enum ClientError {
     },
 }
 
-/// The first successful reply's payload bytes on `key`, once `alive/orchestrator` is seen (it is
-/// declared after the queryables, so a session that sees it reaches them: a query sent right
-/// after opening a session, or right after the orchestrator started, is not lost).
 /// Pause before a submit is sent again.
 const RETRY_PAUSE: Duration = Duration::from_millis(200);
 
+/// The first successful reply's payload bytes on `key`, once `alive/orchestrator` is seen (it is
+/// declared after the queryables, so a session that sees it reaches them: a query sent right
+/// after opening a session, or right after the orchestrator started, is not lost).
 async fn ask(
     session: &Session,
     keys: &FleetKeys,

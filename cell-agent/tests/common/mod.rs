@@ -269,14 +269,6 @@ pub fn dump_failures(events: &RecordingSink) {
     }
 }
 
-/// Assert the kit was built, printing the failures if not.
-pub fn expect_built(outcome: &KitOutcome, events: &RecordingSink) {
-    if !matches!(outcome, KitOutcome::Built { .. }) {
-        dump_failures(events);
-        panic!("kit not built: {outcome:#?}");
-    }
-}
-
 /// What a built kit's outcome holds.
 pub struct Built {
     pub steps: Vec<PlanStep>,

@@ -181,6 +181,36 @@ async fn push(client: &KbClient, xml: String) -> anyhow::Result<u64> {
     }
 }
 
+/// The bench's pushes, each a new version of inspect-part: a comment names the push.
+struct Pusher<'a> {
+    client: &'a KbClient,
+    base: &'a str,
+    count: usize,
+}
+
+impl Pusher<'_> {
+    /// The next pushed document, labelled `what` and the push's number.
+    fn next_xml(&mut self, what: &str) -> String {
+        self.count += 1;
+        inspect_part(self.base, &format!("{what} {}", self.count))
+    }
+
+    /// Push the next document, labelled `what`; its version.
+    async fn push_next(&mut self, what: &str) -> anyhow::Result<u64> {
+        let xml = self.next_xml(what);
+        push(self.client, xml).await
+    }
+}
+
+/// kb-store's side of the bench: its session (where the acks are seen), the endpoint cells
+/// connect to, the fleet's keys and the server.
+struct Hub<'a> {
+    session: &'a Session,
+    endpoint: &'a str,
+    keys: &'a FleetKeys,
+    kb: &'a KbServer,
+}
+
 /// One ack as seen on kb-store's session, with when it arrived.
 struct SeenAck {
     at: Instant,
@@ -526,23 +556,18 @@ struct Seen<'a> {
 /// echoed put, a push, and again), so that the floor and the rollout are measured through
 /// the same moments of the machine: run one after the other, a stall that hit only one of
 /// them moved the ratio by several times.
-#[allow(clippy::too_many_arguments)]
 async fn measure(
     n: usize,
     rounds: usize,
     raw_rounds: usize,
-    hub: &Session,
-    endpoint: &str,
-    keys: &FleetKeys,
-    kb: &KbServer,
-    client: &KbClient,
+    hub: &Hub<'_>,
     mut seen: Seen<'_>,
-    base: &str,
-    push_count: &mut usize,
+    pusher: &mut Pusher<'_>,
 ) -> anyhow::Result<Row> {
+    let keys = hub.keys;
     eprintln!("{n} cells: opening sessions");
-    let sessions = open_cells(n, endpoint).await?;
-    let current = kb.current().await;
+    let sessions = open_cells(n, hub.endpoint).await?;
+    let current = hub.kb.current().await;
     let doc = current
         .documents
         .get("inspect-part")
@@ -550,14 +575,13 @@ async fn measure(
     let size = msg::encode(&**doc).len();
 
     eprintln!("{n} cells: raw subscribers ({size} B payload), joining the fleet");
-    let mut oneway = Fanout::start(hub, &sessions, keys, size, false).await?;
-    let mut echo = Fanout::start(hub, &sessions, keys, size, true).await?;
+    let mut oneway = Fanout::start(hub.session, &sessions, keys, size, false).await?;
+    let mut echo = Fanout::start(hub.session, &sessions, keys, size, true).await?;
     let links = start_links(&sessions, keys, &current.hash).await?;
     let names: BTreeSet<String> = links.iter().map(|l| l.cell().to_string()).collect();
     // One unmeasured push, so the ack subscription has reached every cell and the first
     // measured push is like the others.
-    *push_count += 1;
-    let version = push(client, inspect_part(base, &format!("warm-up {push_count}"))).await?;
+    let version = pusher.push_next("warm-up").await?;
     acks_of(seen.acks, &names, version).await?;
     tokio::time::sleep(SETTLE).await;
     while seen.acks.try_recv().is_ok() {}
@@ -577,9 +601,8 @@ async fn measure(
             tokio::time::sleep(RAW_SETTLE).await;
         }
         if round <= rounds {
-            *push_count += 1;
-            let xml = inspect_part(base, &push_count.to_string());
-            push_round(client, &mut seen, &names, xml, &mut row).await?;
+            let xml = pusher.next_xml("measured");
+            push_round(pusher.client, &mut seen, &names, xml, &mut row).await?;
             tokio::time::sleep(SETTLE).await;
         }
     }
@@ -649,17 +672,14 @@ struct Memory {
 }
 
 async fn agent_memory(
-    endpoint: &str,
-    keys: &FleetKeys,
-    client: &KbClient,
+    hub: &Hub<'_>,
     acks: &mut mpsc::UnboundedReceiver<SeenAck>,
-    base: &str,
-    push_count: &mut usize,
+    pusher: &mut Pusher<'_>,
 ) -> anyhow::Result<Memory> {
     let exe = std::env::current_exe().context("finding the kitfleet binary")?;
     let mut child = tokio::process::Command::new(exe)
-        .args(["bench", "rollout", "--agent-child", endpoint, "--fleet"])
-        .arg(keys.fleet())
+        .args(["bench", "rollout", "--agent-child", hub.endpoint, "--fleet"])
+        .arg(hub.keys.fleet())
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .kill_on_drop(true)
@@ -674,8 +694,7 @@ async fn agent_memory(
     if !first.is_some_and(|l| l.starts_with("applied ")) {
         anyhow::bail!("the agent child stopped before applying the set");
     }
-    *push_count += 1;
-    let version = push(client, inspect_part(base, &format!("rss {push_count}"))).await?;
+    let version = pusher.push_next("rss").await?;
     let only: BTreeSet<String> = [child::CELL.to_string()].into();
     acks_of(acks, &only, version).await?;
     // Let the swap's garbage (the old set, decode buffers) be freed before reading.
@@ -749,38 +768,33 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
     let base_path = ontology::skill::shipped_dir().join("extra/inspect-part.xml");
     let base = std::fs::read_to_string(&base_path)
         .with_context(|| format!("reading {}", base_path.display()))?;
-    let mut push_count = 0;
-    push_count += 1;
-    push(&client, inspect_part(&base, "0")).await?;
+    let mut pusher = Pusher {
+        client: &client,
+        base: &base,
+        count: 0,
+    };
+    pusher.push_next("first").await?;
     let cost = apply_cost(&*kb.current().await)?;
 
+    let kb_side = Hub {
+        session: &hub,
+        endpoint: &endpoint,
+        keys: &keys,
+        kb: &kb,
+    };
     let mut rows = Vec::new();
     for &n in &args.cells {
-        rows.push(
-            measure(
-                n,
-                args.pushes,
-                args.raw_puts,
-                &hub,
-                &endpoint,
-                &keys,
-                &kb,
-                &client,
-                Seen {
-                    acks: &mut acks,
-                    published: &mut puts,
-                },
-                &base,
-                &mut push_count,
-            )
-            .await?,
-        );
+        let seen = Seen {
+            acks: &mut acks,
+            published: &mut puts,
+        };
+        rows.push(measure(n, args.pushes, args.raw_puts, &kb_side, seen, &mut pusher).await?);
     }
     let memory = if args.no_memory {
         None
     } else {
         eprintln!("one agent process: resident memory");
-        Some(agent_memory(&endpoint, &keys, &client, &mut acks, &base, &mut push_count).await?)
+        Some(agent_memory(&kb_side, &mut acks, &mut pusher).await?)
     };
     let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
     // Others' load on the machine moves the p99s most; say what it was.
