@@ -1,6 +1,8 @@
 //! `kitfleet`: every service and every operator command as a subcommand.
 
 mod cmd;
+mod data_home;
+mod nist;
 
 use clap::{Parser, Subcommand};
 
@@ -39,7 +41,9 @@ enum Command {
     /// Run a cell agent: BuildKit against a CRCL cell, verifying every step.
     #[command(subcommand)]
     Cell(cmd::cell::CellCommand),
-    /// Run the knowledge-base store.
+    /// Run a bare Zenoh router: the host's meeting point when it runs no kb-store.
+    Router(cmd::router::RouterArgs),
+    /// Run the knowledge-base store (by default also the host's Zenoh router).
     #[command(subcommand)]
     Kb(cmd::kb::KbCommand),
     /// Push, list and show skill documents in the fleet's knowledge base.
@@ -78,6 +82,7 @@ fn main() -> std::process::ExitCode {
         Command::Sim(c) => cmd::sim::run(c),
         Command::Cell(c) => cmd::cell::run(c),
         Command::Kb(c) => cmd::kb::run(c),
+        Command::Router(a) => cmd::router::run(a),
         Command::Skill(c) => cmd::skill::run(c),
         Command::Watch(a) => cmd::watch::run(a),
         Command::Bench(c) => cmd::bench::run(c),

@@ -6,7 +6,6 @@ use std::process::{Command, Output};
 fn kitfleet(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_kitfleet"))
         .args(args)
-        .env("KITFLEET_SHARED", test_peers::shared_dir())
         .output()
         .expect("the kitfleet binary runs")
 }
@@ -31,11 +30,9 @@ fn xml_files(dir: &Path) -> Vec<PathBuf> {
 
 /// Every NIST file the ontology loads, and every shipped skill document.
 fn loadable_files() -> Vec<PathBuf> {
-    let kitting = test_peers::shared_dir().join("kitting");
     let mut files = xml_files(&test_peers::nist("xml/kittingWorkstation/xmlInstanceFiles"));
-    let aprs = kitting.join("aprs-framework/example_owl/Feb_2017_demo/xml");
-    files.push(aprs.join("FanucWorkstationInstance.xml"));
-    files.push(aprs.join("MotomanWorkstationInstance.xml"));
+    files.push(test_peers::aprs("FanucWorkstationInstance.xml"));
+    files.push(test_peers::aprs("MotomanWorkstationInstance.xml"));
     files.push(test_peers::nist(
         "xml/soap/xmlInstanceFiles/soapInstances.xml",
     ));

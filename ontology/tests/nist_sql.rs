@@ -11,10 +11,8 @@ fn every_workstation_file() -> Vec<PathBuf> {
         .unwrap()
         .map(|e| e.unwrap().path())
         .collect();
-    let aprs =
-        test_peers::shared_dir().join("kitting/aprs-framework/example_owl/Feb_2017_demo/xml");
-    files.push(aprs.join("FanucWorkstationInstance.xml"));
-    files.push(aprs.join("MotomanWorkstationInstance.xml"));
+    files.push(test_peers::aprs("FanucWorkstationInstance.xml"));
+    files.push(test_peers::aprs("MotomanWorkstationInstance.xml"));
     files.sort();
     files
 }

@@ -9,9 +9,7 @@ fn instance_dir() -> PathBuf {
 }
 
 fn aprs(name: &str) -> PathBuf {
-    test_peers::shared_dir()
-        .join("kitting/aprs-framework/example_owl/Feb_2017_demo/xml")
-        .join(name)
+    test_peers::aprs(name)
 }
 
 fn init1() -> workstation::Workstation {

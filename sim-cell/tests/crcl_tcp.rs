@@ -177,7 +177,7 @@ async fn move_all_red_pegs_streams_without_a_protocol_error() {
     let port = serve(&cell).await;
     let mut c = client(port).await;
     let text = std::fs::read_to_string(test_peers::crcl_dir().join("MOVE_ALL_RED_PEGS.xml"))
-        .expect("the program is in ../shared/crcl");
+        .expect("the program is in data/nist/crcl");
     let program = match crcl::decode_document(&text).expect("decodes") {
         Document::Program(p) => p,
         other => panic!("expected a program, got {}", other.kind()),

@@ -1,8 +1,9 @@
 //! Building a `zenoh::Config` from a file and flags, and the loopback config tests use.
 //!
-//! One host: peers on loopback (`loopback`). Several hosts: each process connects to a router
-//! (a kitfleet process opened with `Mode::Router`, or `zenohd`) with explicit endpoints; see
-//! the crate README for the topology.
+//! One host, no flags: as ROS 2's Zenoh middleware (rmw_zenoh) does, one router per host on
+//! [`HOST_ROUTER`] (`kitfleet kb serve` or `kitfleet router`), and every other process its
+//! client ([`HostRole`], [`ZenohArgs::to_config_as`]). Several hosts: each process connects to
+//! a router with explicit endpoints; see the crate README for the topology.
 
 use std::fmt;
 use std::path::PathBuf;
@@ -57,6 +58,31 @@ impl FromStr for Mode {
     }
 }
 
+/// Where the host's router listens and every other process connects when no flag says
+/// otherwise: rmw_zenoh's convention, so that processes started by hand on one host meet.
+pub const HOST_ROUTER: &str = "tcp/localhost:7447";
+
+/// The environment variable that moves the host's router (e.g. `tcp/127.0.0.1:17447`), for a
+/// second fleet on one host or a test that must not take 7447.
+pub const HOST_ROUTER_ENV: &str = "KITFLEET_ROUTER";
+
+/// The host router's endpoint: `$KITFLEET_ROUTER`, else [`HOST_ROUTER`].
+pub fn host_router() -> String {
+    std::env::var(HOST_ROUTER_ENV)
+        .ok()
+        .filter(|e| !e.trim().is_empty())
+        .unwrap_or_else(|| HOST_ROUTER.to_string())
+}
+
+/// What a process is on its host when no endpoint flag, mode or config file is given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HostRole {
+    /// The host's router, listening on [`host_router`] (kb-store, `kitfleet router`).
+    Router,
+    /// A client of the host's router (every other command).
+    Client,
+}
+
 /// The Zenoh settings a kitfleet command takes; the binary maps its global flags onto this.
 ///
 /// Flags override the file: a `mode` or a non-empty endpoint list replaces the file's value.
@@ -78,6 +104,51 @@ pub struct ZenohArgs {
 }
 
 impl ZenohArgs {
+    /// True when no flag or file says how to reach the fleet, so the host default applies.
+    pub fn is_unset(&self) -> bool {
+        self.mode.is_none()
+            && self.listen.is_empty()
+            && self.connect.is_empty()
+            && self.config_file.is_none()
+            && !self.multicast
+    }
+
+    /// The settings of `role` on this host: the router on [`host_router`], or its client.
+    pub fn host_default(role: HostRole) -> ZenohArgs {
+        let endpoint = vec![host_router()];
+        match role {
+            HostRole::Router => ZenohArgs {
+                mode: Some(Mode::Router),
+                listen: endpoint,
+                ..ZenohArgs::default()
+            },
+            HostRole::Client => ZenohArgs {
+                mode: Some(Mode::Client),
+                connect: endpoint,
+                ..ZenohArgs::default()
+            },
+        }
+    }
+
+    /// The config these settings describe, or, when they are unset, the host default of
+    /// `role`.
+    pub fn to_config_as(&self, role: HostRole) -> Result<zenoh::Config, WireError> {
+        if self.is_unset() {
+            Self::host_default(role).to_config()
+        } else {
+            self.to_config()
+        }
+    }
+
+    /// The endpoints a client of these settings would connect to, for messages.
+    pub fn connect_endpoints(&self, role: HostRole) -> Vec<String> {
+        if self.is_unset() {
+            Self::host_default(role).connect
+        } else {
+            self.connect.clone()
+        }
+    }
+
     /// The Zenoh config these settings describe.
     pub fn to_config(&self) -> Result<zenoh::Config, WireError> {
         let mut config = match &self.config_file {
@@ -241,6 +312,34 @@ mod tests {
         };
         let err = missing.to_config().unwrap_err().to_string();
         assert!(err.contains("/nonexistent/zenoh.json5"), "{err}");
+    }
+
+    #[test]
+    fn unset_flags_take_the_host_default() {
+        let unset = ZenohArgs::default();
+        assert!(unset.is_unset());
+        let client = unset.to_config_as(HostRole::Client).unwrap();
+        assert_eq!(get(&client, "mode"), "\"client\"");
+        assert_eq!(
+            get(&client, "connect/endpoints"),
+            format!("[{:?}]", host_router())
+        );
+        assert_eq!(get(&client, "scouting/multicast/enabled"), "false");
+        let router = unset.to_config_as(HostRole::Router).unwrap();
+        assert_eq!(get(&router, "mode"), "\"router\"");
+        assert_eq!(
+            get(&router, "listen/endpoints"),
+            format!("[{:?}]", host_router())
+        );
+        // Any flag means the caller chose: the host default steps aside.
+        let peer = ZenohArgs {
+            mode: Some(Mode::Peer),
+            ..Default::default()
+        };
+        assert!(!peer.is_unset());
+        let config = peer.to_config_as(HostRole::Client).unwrap();
+        assert_eq!(get(&config, "mode"), "\"peer\"");
+        assert_eq!(get(&config, "listen/endpoints"), "[]");
     }
 
     #[test]

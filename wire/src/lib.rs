@@ -11,6 +11,6 @@ pub mod keys;
 pub mod msg;
 pub mod session;
 
-pub use config::{Mode, ZenohArgs};
+pub use config::{HostRole, Mode, ZenohArgs};
 pub use error::WireError;
 pub use keys::{FleetKey, FleetKeys, KeyError};

@@ -1,13 +1,15 @@
 //! The flags every command that talks to the fleet takes, mapped onto `wire::ZenohArgs`.
 //!
 //! Flatten [`FleetArgs`] into a command's arguments (`#[command(flatten)]`), then
-//! [`FleetArgs::open`] gives the fleet's keys and an open session.
+//! [`FleetArgs::open`] gives the fleet's keys and an open session. With no endpoint flag, a
+//! command is a client of the host's router on `tcp/localhost:7447` (`$KITFLEET_ROUTER`
+//! moves it), and `kb serve` and `router` are that router ([`FleetArgs::open_as`]).
 
 use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use wire::{FleetKeys, Mode, ZenohArgs};
+use wire::{FleetKeys, HostRole, Mode, ZenohArgs};
 
 /// Which fleet, and how to reach it over Zenoh.
 #[derive(Args, Debug, Clone)]
@@ -15,7 +17,8 @@ pub struct FleetArgs {
     /// The fleet's name: every key is under `kitfleet/<fleet>/`.
     #[arg(long, default_value = "default")]
     pub fleet: String,
-    /// Listen on this Zenoh endpoint (repeatable), e.g. `tcp/127.0.0.1:7447`.
+    /// Listen on this Zenoh endpoint (repeatable), e.g. `tcp/0.0.0.0:7447`. With no endpoint
+    /// flag every command connects to the host's router, tcp/localhost:7447 ($KITFLEET_ROUTER).
     #[arg(long, value_name = "ENDPOINT")]
     pub listen: Vec<String>,
     /// Connect to this Zenoh endpoint (repeatable), e.g. `tcp/10.0.0.1:7447`.
@@ -24,7 +27,8 @@ pub struct FleetArgs {
     /// A Zenoh config file (JSON5); the flags above override it.
     #[arg(long, value_name = "FILE")]
     pub zenoh_config: Option<PathBuf>,
-    /// Zenoh mode: peer (default), client or router.
+    /// Zenoh mode: peer, client or router (default: client of the host's router; router for
+    /// `kb serve` and `router`).
     #[arg(long, value_name = "MODE")]
     pub mode: Option<Mode>,
 }
@@ -46,11 +50,37 @@ impl FleetArgs {
         FleetKeys::new(&self.fleet).context("--fleet")
     }
 
-    /// The fleet's keys and an open Zenoh session.
+    /// The fleet's keys and a Zenoh session, as a client of the host's router by default.
     pub async fn open(&self) -> anyhow::Result<(FleetKeys, zenoh::Session)> {
+        self.open_as(HostRole::Client).await
+    }
+
+    /// The fleet's keys and a Zenoh session, taking `role` on this host when no flag is given.
+    /// A client that reaches no router says so in one line, with the fix.
+    pub async fn open_as(&self, role: HostRole) -> anyhow::Result<(FleetKeys, zenoh::Session)> {
         let keys = self.keys()?;
-        let config = self.zenoh_args().to_config()?;
-        let session = wire::session::open(config).await?;
+        let args = self.zenoh_args();
+        let config = args.to_config_as(role)?;
+        let session = wire::session::open(config).await.map_err(|e| {
+            let connect = args.connect_endpoints(role);
+            match (role, args.is_unset()) {
+                (HostRole::Client, true) => anyhow::anyhow!(
+                    "no Zenoh router at {}: start `kitfleet kb serve` (or `kitfleet router`), \
+                     or pass --connect ENDPOINT",
+                    connect.join(", ")
+                ),
+                (HostRole::Router, true) => anyhow::anyhow!(
+                    "cannot be the host's Zenoh router on {} ({e}): is another kitfleet router \
+                     running? Join it with --connect {0}, or pass --listen ENDPOINT",
+                    wire::config::host_router()
+                ),
+                _ if !connect.is_empty() => anyhow::anyhow!(
+                    "opening the Zenoh session (connecting to {}): {e}",
+                    connect.join(", ")
+                ),
+                _ => anyhow::Error::new(e).context("opening the Zenoh session"),
+            }
+        })?;
         Ok((keys, session))
     }
 }

@@ -50,7 +50,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
             names.join(", ")
         );
     }
-    let (keys, session) = args.fleet.open().await?;
+    let (keys, session) = args.fleet.open_as(wire::HostRole::Router).await?;
     let options = ServeOptions {
         plan_timeout: Duration::from_secs(args.plan_timeout),
     };

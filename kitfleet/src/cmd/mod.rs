@@ -10,6 +10,7 @@ pub mod orchestrator;
 pub mod order;
 pub mod pddl;
 pub mod plan;
+pub mod router;
 pub mod sim;
 pub mod skill;
 pub mod watch;

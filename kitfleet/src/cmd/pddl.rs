@@ -19,7 +19,7 @@ pub enum PddlCommand {
 /// Arguments of `pddl domain`.
 #[derive(Args)]
 pub struct DomainArgs {
-    /// The SOAP ontology [default: NIST's soapInstances.xml under ../shared or $KITFLEET_SHARED].
+    /// The SOAP ontology [default: NIST's soapInstances.xml, shipped with kitfleet].
     #[arg(long)]
     soap: Option<PathBuf>,
     /// Write here instead of standard output.
@@ -53,8 +53,8 @@ pub fn run(cmd: PddlCommand) -> anyhow::Result<ExitCode> {
         }
         PddlCommand::Problem(a) => {
             let domain = load_domain(a.soap)?;
-            let init = workstation_file(a.init, "kittingInstancesInit1.xml")?;
-            let goal = workstation_file(a.goal, "kittingInstancesGoal1.xml")?;
+            let init = workstation_file(a.init, crate::nist::INIT1)?;
+            let goal = workstation_file(a.goal, crate::nist::GOAL1)?;
             let problem = pddl::problem_from_workstations(&init, &goal, &domain)?;
             write(a.output.as_deref(), &problem.to_string())?;
         }
@@ -62,25 +62,15 @@ pub fn run(cmd: PddlCommand) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `$KITFLEET_SHARED`, else `../shared` from the current directory.
-fn shared_dir() -> PathBuf {
-    std::env::var_os("KITFLEET_SHARED").map_or_else(|| PathBuf::from("../shared"), PathBuf::from)
-}
-
+/// NIST's file `rel` under el-robotics-core, from the copy shipped with kitfleet.
 fn nist(rel: &str) -> anyhow::Result<PathBuf> {
-    let path = shared_dir().join("kitting/el-robotics-core").join(rel);
-    anyhow::ensure!(
-        path.is_file(),
-        "{} not found: give the file, or set KITFLEET_SHARED to the shared data directory",
-        path.display()
-    );
-    Ok(path)
+    Ok(crate::nist::default_dir()?.join(rel))
 }
 
 fn load_domain(soap_path: Option<PathBuf>) -> anyhow::Result<pddl::ast::Domain> {
     let path = match soap_path {
         Some(p) => p,
-        None => nist("xml/soap/xmlInstanceFiles/soapInstances.xml")?,
+        None => nist(crate::nist::SOAP)?,
     };
     Ok(pddl::domain_from_soap(&soap::load_file(&path)?))
 }
@@ -91,9 +81,7 @@ fn workstation_file(
 ) -> anyhow::Result<workstation::Workstation> {
     let path = match path {
         Some(p) => p,
-        None => nist(&format!(
-            "xml/kittingWorkstation/xmlInstanceFiles/{default}"
-        ))?,
+        None => nist(default)?,
     };
     Ok(workstation::load_file(&path)?)
 }

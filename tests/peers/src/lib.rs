@@ -18,28 +18,26 @@ pub fn repo_root() -> PathBuf {
         .to_path_buf()
 }
 
-/// `../shared` beside the clone, or `$KITFLEET_SHARED`.
-pub fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("KITFLEET_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let dir = repo_root().join("../shared");
-    assert!(
-        dir.is_dir(),
-        "NIST data not found at {}; set KITFLEET_SHARED",
-        dir.display()
-    );
-    dir
+/// `data/nist/` in the repository: NIST's files the tests read, with their provenance.
+pub fn nist_dir() -> PathBuf {
+    repo_root().join("data/nist")
 }
 
-/// A path under `../shared/kitting/el-robotics-core/`.
+/// A path under `data/nist/el-robotics-core/`.
 pub fn nist(rel: &str) -> PathBuf {
-    shared_dir().join("kitting/el-robotics-core").join(rel)
+    nist_dir().join("el-robotics-core").join(rel)
 }
 
-/// A path under `../shared/crcl/`.
+/// A path under `data/nist/aprs-framework/example_owl/Feb_2017_demo/xml/` (2017 APRS files).
+pub fn aprs(name: &str) -> PathBuf {
+    nist_dir()
+        .join("aprs-framework/example_owl/Feb_2017_demo/xml")
+        .join(name)
+}
+
+/// `data/nist/crcl/`: NIST's CRCL schemas and samples.
 pub fn crcl_dir() -> PathBuf {
-    shared_dir().join("crcl")
+    nist_dir().join("crcl")
 }
 
 /// Python's site-packages directory, where the pip-installed planners live.

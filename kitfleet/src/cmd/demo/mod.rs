@@ -48,8 +48,8 @@ pub struct DemoArgs {
     /// Where the SQLite files go (default: a new directory under the system temp dir).
     #[arg(long, value_name = "DIR")]
     data: Option<PathBuf>,
-    /// NIST's el-robotics-core directory (default: $KITFLEET_SHARED/kitting/el-robotics-core,
-    /// else ../shared/kitting/el-robotics-core).
+    /// An el-robotics-core folder of NIST's files to use instead of the copy shipped with
+    /// kitfleet (its Init1 and Goal1 workstations).
     #[arg(long, value_name = "DIR")]
     nist: Option<PathBuf>,
     /// Do not kill a cell partway.
@@ -69,19 +69,53 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     runtime()?.block_on(demo(args))
 }
 
-fn nist_dir(args: &DemoArgs) -> anyhow::Result<PathBuf> {
-    let dir = match (&args.nist, std::env::var_os("KITFLEET_SHARED")) {
-        (Some(d), _) => d.clone(),
-        (None, Some(shared)) => PathBuf::from(shared).join("kitting/el-robotics-core"),
-        (None, None) => PathBuf::from("../shared/kitting/el-robotics-core"),
+/// `--nist DIR`, or the shipped NIST files written out in the demo's data directory.
+fn nist_dir(args: &DemoArgs, data: &std::path::Path) -> anyhow::Result<PathBuf> {
+    let Some(dir) = &args.nist else {
+        return crate::nist::write_to(&data.join("nist/el-robotics-core"));
     };
     if !dir.join("xml").is_dir() {
         bail!(
-            "NIST's kitting data is not at {} (give --nist DIR or set KITFLEET_SHARED)",
+            "--nist {}: not an el-robotics-core folder (it has no xml/)",
             dir.display()
         );
     }
-    Ok(dir)
+    Ok(dir.clone())
+}
+
+/// The demo's router: on `--listen` if given, else on the host's router endpoint
+/// (tcp/localhost:7447) so that `kitfleet watch` finds it with no flag, else, when another
+/// router has that port, on a free loopback port. Returns where it listens.
+async fn open_hub(fleet: &FleetArgs) -> anyhow::Result<(zenoh::Session, Vec<String>)> {
+    let hub_args = |listen: Vec<String>| ZenohArgs {
+        mode: Some(Mode::Router),
+        listen,
+        connect: fleet.connect.clone(),
+        config_file: fleet.zenoh_config.clone(),
+        multicast: false,
+    };
+    if !fleet.listen.is_empty() {
+        let config = hub_args(fleet.listen.clone()).to_config()?;
+        return Ok((wire::session::open(config).await?, fleet.listen.clone()));
+    }
+    let host = vec![wire::config::host_router()];
+    match wire::session::open(hub_args(host.clone()).to_config()?).await {
+        Ok(hub) => Ok((hub, host)),
+        Err(e) => {
+            tracing::info!(
+                "{} is taken ({e}); the demo's router takes a free port",
+                host[0]
+            );
+            let free = vec![wire::config::loopback_endpoint(free_loopback_port()?)];
+            let config = hub_args(free.clone()).to_config()?;
+            Ok((wire::session::open(config).await?, free))
+        }
+    }
+}
+
+/// Where a process on this host connects to reach a router listening on `endpoint`.
+fn connect_to(endpoint: &str) -> String {
+    endpoint.replace("0.0.0.0", "127.0.0.1")
 }
 
 fn free_loopback_port() -> anyhow::Result<u16> {
@@ -146,7 +180,12 @@ fn order_batch(design: &str, kits: u32) -> Vec<msg::KitOrder> {
 
 async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
-    let nist = nist_dir(&args)?;
+    let data = match &args.data {
+        Some(d) => d.clone(),
+        None => std::env::temp_dir().join(format!("kitfleet-demo-{}", std::process::id())),
+    };
+    std::fs::create_dir_all(&data).with_context(|| format!("creating {}", data.display()))?;
+    let nist = nist_dir(&args, &data)?;
     let xml = nist.join("xml/kittingWorkstation/xmlInstanceFiles");
     let init_file = xml.join("kittingInstancesInit1.xml");
     let goal_file = xml.join("kittingInstancesGoal1.xml");
@@ -165,31 +204,11 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
         Some(path) => FaultPlan::load(path)?,
         None => FaultPlan::default(),
     };
-    let data = match &args.data {
-        Some(d) => d.clone(),
-        None => std::env::temp_dir().join(format!("kitfleet-demo-{}", std::process::id())),
-    };
-    std::fs::create_dir_all(&data).with_context(|| format!("creating {}", data.display()))?;
 
     // The router every other session of the demo (and any outside watcher) connects to.
-    let listen = if args.fleet.listen.is_empty() {
-        vec![wire::config::loopback_endpoint(free_loopback_port()?)]
-    } else {
-        args.fleet.listen.clone()
-    };
-    let hub_args = ZenohArgs {
-        mode: Some(Mode::Router),
-        listen: listen.clone(),
-        connect: args.fleet.connect.clone(),
-        config_file: args.fleet.zenoh_config.clone(),
-        multicast: false,
-    };
     let keys = args.fleet.keys()?;
-    let hub = wire::session::open(hub_args.to_config()?).await?;
-    let connect: Vec<String> = listen
-        .iter()
-        .map(|e| e.replace("0.0.0.0", "127.0.0.1"))
-        .collect();
+    let (hub, listen) = open_hub(&args.fleet).await?;
+    let connect: Vec<String> = listen.iter().map(|e| connect_to(e)).collect();
     // Clients of the router: Zenoh peers that reach each other only through a router
     // without listening themselves are not routed to each other.
     let peer = move || -> anyhow::Result<zenoh::Config> {
@@ -200,12 +219,14 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
         }
         .to_config()?)
     };
+    let mut watch = format!("kitfleet watch --fleet {}", keys.fleet());
+    if listen[0] != wire::config::host_router() {
+        watch.push_str(&format!(" --connect {}", connect_to(&listen[0])));
+    }
     println!(
-        "kitfleet demo: fleet `{}` on {} (watch it: kitfleet watch --fleet {} --connect {}); data in {}",
+        "kitfleet demo: fleet `{}` on {} (watch it: {watch}); data in {}",
         keys.fleet(),
         listen.join(", "),
-        keys.fleet(),
-        listen[0],
         data.display()
     );
 
