@@ -385,7 +385,7 @@ impl CellAgent {
                             .step(&skills, &mut state, job, at, &again)
                             .await
                             .is_ok();
-                        let mut ev = self.event(job, index, &step, EventPhase::Failed, &skills);
+                        let mut ev = self.event(job, index, &step, EventPhase::Rebind, &skills);
                         ev.recovery = Some(RecoveryInfo {
                             attempted: true,
                             strategy: "rebind".into(),

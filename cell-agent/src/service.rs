@@ -529,7 +529,11 @@ impl CellService {
             }
         };
         let Ok(reply) = replies.recv_async().await else {
-            tracing::warn!("no material flow answers on {}", self.supply_key);
+            tracing::warn!(
+                "no material flow answers on {}; {}",
+                self.supply_key,
+                crate::vision::no_sim_hint(&self.supply_key)
+            );
             return None;
         };
         let bytes = match reply.result() {

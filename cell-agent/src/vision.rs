@@ -12,7 +12,7 @@ use wire::msg::{self, VisionQuery, VisionReply};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum VisionError {
     /// No reply arrived (no queryable, or it did not answer in time).
-    #[error("vision on {key}: no reply within {timeout:?}")]
+    #[error("vision on {key}: no reply within {timeout:?}; {}", no_sim_hint(key))]
     NoReply {
         /// The key asked.
         key: String,
@@ -33,6 +33,18 @@ pub enum VisionError {
     /// The vision system answered with an error.
     #[error("vision error: {0}")]
     Answered(String),
+}
+
+/// Why a cell's own key (`.../cells/<cell>/vision` or `/supply`) most likely got no answer:
+/// no simulated (or real) cell of the same id on the same Zenoh network.
+pub fn no_sim_hint(key: &str) -> String {
+    let mut chunks = key.rsplit('/');
+    let what = chunks.next().unwrap_or("vision");
+    let cell = chunks.next().unwrap_or("?");
+    format!(
+        "nothing answers {what} for cell `{cell}`: is `kitfleet sim serve --cell {cell}` \
+         running on the same Zenoh network (the same router and --fleet)?"
+    )
 }
 
 /// Something that answers vision queries.
@@ -145,4 +157,22 @@ pub fn crcl_pose(p: &Isometry3<f64>) -> crcl::Pose {
         crcl::Vector::new(x.x, x.y, x.z),
         crcl::Vector::new(z.x, z.y, z.z),
     )
+}
+
+#[cfg(test)]
+mod hint_tests {
+    use super::*;
+
+    #[test]
+    fn no_reply_names_the_key_the_cell_and_the_sim_to_start() {
+        let e = VisionError::NoReply {
+            key: "kitfleet/default/cells/cell-7/vision".into(),
+            timeout: Duration::from_secs(5),
+        };
+        let text = e.to_string();
+        assert!(text.contains("kitfleet/default/cells/cell-7/vision"), "{text}");
+        assert!(text.contains("`kitfleet sim serve --cell cell-7`"), "{text}");
+        let supply = no_sim_hint("kitfleet/default/cells/cell-7/supply");
+        assert!(supply.starts_with("nothing answers supply for cell `cell-7`"), "{supply}");
+    }
 }

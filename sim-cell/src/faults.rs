@@ -166,6 +166,17 @@ pub enum FaultError {
         /// The name.
         name: String,
     },
+    /// The plan names a part that its own `remove_parts` took away.
+    #[error(
+        "fault plan: {what} names {name}, which the plan's own remove_parts took away (it \
+         removes parts of a SKU chosen under the seed): name another part, or remove fewer"
+    )]
+    RemovedObject {
+        /// Which fault.
+        what: &'static str,
+        /// The name.
+        name: String,
+    },
     /// The plan removes more parts than the cell has.
     #[error("fault plan: remove {count} parts of {sku}, but the cell has {have}")]
     TooFew {
@@ -202,14 +213,11 @@ impl FaultPlan {
     /// Apply the start-of-run faults to a fresh world; returns the generator for later choices.
     pub fn apply_at_start(&self, world: &mut World) -> Result<StdRng, FaultError> {
         let mut rng = StdRng::seed_from_u64(self.seed);
-        self.remove(world, &mut rng)?;
+        let removed = self.remove(world, &mut rng)?;
         for o in &self.offsets {
             let pose = world
                 .pose(&o.object)
-                .ok_or_else(|| FaultError::UnknownObject {
-                    what: "offsets",
-                    name: o.object.clone(),
-                })?;
+                .ok_or_else(|| missing("offsets", &o.object, &removed))?;
             let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), o.yaw);
             let moved = Translation3::from(Vector3::from(o.translation))
                 * pose
@@ -217,21 +225,26 @@ impl FaultPlan {
             let mount = world.objects[&o.object].mount.clone();
             world.place(&o.object, mount, moved);
         }
-        for name in self.faulty_parts.choose(world, &mut rng, "faulty_parts")? {
+        for name in self
+            .faulty_parts
+            .choose(world, &mut rng, "faulty_parts", &removed)?
+        {
             if let Some(o) = world.objects.get_mut(&name) {
                 o.faulty = true;
             }
         }
         for name in self
             .flipped_parts
-            .choose(world, &mut rng, "flipped_parts")?
+            .choose(world, &mut rng, "flipped_parts", &removed)?
         {
             flip_part(world, &name);
         }
         Ok(rng)
     }
 
-    fn remove(&self, world: &mut World, rng: &mut StdRng) -> Result<(), FaultError> {
+    /// Take `remove_parts` away; returns the names removed.
+    fn remove(&self, world: &mut World, rng: &mut StdRng) -> Result<Vec<String>, FaultError> {
+        let mut removed = Vec::new();
         for r in &self.remove_parts {
             let mut of_sku: Vec<String> = parts(world)
                 .into_iter()
@@ -245,11 +258,12 @@ impl FaultPlan {
                 });
             }
             of_sku.shuffle(rng);
-            for p in of_sku.iter().take(r.count) {
-                world.remove(p);
+            for p in of_sku.into_iter().take(r.count) {
+                world.remove(&p);
+                removed.push(p);
             }
         }
-        Ok(())
+        Ok(removed)
     }
 
     /// Whether the `n`-th carrying move (1-based) drops its part.
@@ -266,13 +280,11 @@ impl PartChoice {
         world: &World,
         rng: &mut StdRng,
         what: &'static str,
+        removed: &[String],
     ) -> Result<Vec<String>, FaultError> {
         for n in &self.names {
             if !world.objects.contains_key(n) {
-                return Err(FaultError::UnknownObject {
-                    what,
-                    name: n.clone(),
-                });
+                return Err(missing(what, n, removed));
             }
         }
         let mut out = self.names.clone();
@@ -284,6 +296,16 @@ impl PartChoice {
             }
         }
         Ok(out)
+    }
+}
+
+/// The error for a name the world lacks: taken away by the plan itself, or never there.
+fn missing(what: &'static str, name: &str, removed: &[String]) -> FaultError {
+    let name = name.to_string();
+    if removed.contains(&name) {
+        FaultError::RemovedObject { what, name }
+    } else {
+        FaultError::UnknownObject { what, name }
     }
 }
 
@@ -403,6 +425,37 @@ mod tests {
         assert!(matches!(
             plan.apply_at_start(&mut little_world()),
             Err(FaultError::TooFew { .. })
+        ));
+    }
+
+    #[test]
+    fn a_part_the_plan_itself_removed_is_named_as_removed_not_unknown() {
+        // sku_b has one part, part_b_1: removing one leaves none to flip.
+        let plan = FaultPlan {
+            remove_parts: vec![Removal {
+                sku: "sku_b".into(),
+                count: 1,
+            }],
+            flipped_parts: PartChoice {
+                names: vec!["part_b_1".into()],
+                probability: 0.0,
+            },
+            ..FaultPlan::default()
+        };
+        let err = plan.apply_at_start(&mut little_world()).unwrap_err();
+        assert!(matches!(err, FaultError::RemovedObject { .. }), "{err}");
+        let text = err.to_string();
+        assert!(text.contains("part_b_1") && text.contains("remove_parts took away"), "{text}");
+        let unknown = FaultPlan {
+            flipped_parts: PartChoice {
+                names: vec!["part_z_9".into()],
+                probability: 0.0,
+            },
+            ..FaultPlan::default()
+        };
+        assert!(matches!(
+            unknown.apply_at_start(&mut little_world()),
+            Err(FaultError::UnknownObject { .. })
         ));
     }
 }

@@ -54,9 +54,14 @@ pub struct RunArgs {
     /// The speed factor the cell reports to the orchestrator (2.0: twice nominal).
     #[arg(long, default_value_t = 1.0)]
     speed: f64,
-    /// The world model database (default: a SQLite file beside the workstation file).
+    /// The world model database (default: `cells/<cell>.sqlite` in the data directory; never
+    /// beside an input file, whose folder may be read-only or shared).
     #[arg(long, value_name = "URL")]
     db: Option<String>,
+    /// The data directory for files no flag names (default: $KITFLEET_DATA, else
+    /// $XDG_DATA_HOME/kitfleet, else ~/.local/share/kitfleet).
+    #[arg(long, value_name = "DIR")]
+    data: Option<PathBuf>,
     /// Skill documents (default: the shipped set); every `*.xml` directly in DIR.
     #[arg(long, value_name = "DIR")]
     skills: Option<PathBuf>,
@@ -116,6 +121,19 @@ fn load_goals(files: &[PathBuf]) -> anyhow::Result<BTreeMap<String, Workstation>
     Ok(goals)
 }
 
+/// `sqlite://<data>/cells/<cell>.sqlite`, said on stderr so the user knows where it is.
+fn default_world_model(args: &RunArgs) -> anyhow::Result<String> {
+    let data = match &args.data {
+        Some(dir) => dir.clone(),
+        None => crate::data_home::dir()?,
+    };
+    let dir = data.join("cells");
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let file = dir.join(format!("{}.sqlite", args.cell));
+    eprintln!("cell {}: world model in {}", args.cell, file.display());
+    Ok(format!("sqlite://{}", file.display()))
+}
+
 /// The agent on its cell, joined to the fleet, with its events printed.
 struct Joined {
     agent: CellAgent,
@@ -129,12 +147,10 @@ async fn join(args: &RunArgs) -> anyhow::Result<Joined> {
     let init = ontology::workstation::load_file(&args.workstation)
         .with_context(|| format!("loading {}", args.workstation.display()))?;
     let skills = load_skills(args.skills.as_ref())?;
-    let url = args.db.clone().unwrap_or_else(|| {
-        format!(
-            "sqlite://{}",
-            args.workstation.with_extension("sqlite").display()
-        )
-    });
+    let url = match &args.db {
+        Some(url) => url.clone(),
+        None => default_world_model(args)?,
+    };
     let (keys, session) = args.fleet.open().await?;
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
     let spec = CellSpec {
@@ -321,6 +337,15 @@ fn print_event(e: &BuildKitEvent) {
             let ms = e.timings.as_ref().map_or(0, |t| t.total_us / 1000);
             println!(
                 "  ok    {:>3} ({} {})  [{ms} ms]",
+                e.step_index,
+                e.action,
+                e.args.join(" ")
+            );
+        }
+        EventPhase::Rebind => {
+            let detail = e.recovery.as_ref().map_or("", |r| r.detail.as_str());
+            println!(
+                "  rebind {:>3} ({} {}): {detail}",
                 e.step_index,
                 e.action,
                 e.args.join(" ")

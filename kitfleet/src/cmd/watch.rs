@@ -49,10 +49,13 @@ fn state_name(s: msg::CellState) -> &'static str {
 
 fn verification(row: &Row) -> String {
     // A failed event is newer news than the status's summary, which lags by one publication.
-    if let Some(e) = &row.last_event
-        && e.phase() == msg::EventPhase::Failed
-    {
-        return format!("FAIL {}: {}", e.action, e.failure_reason);
+    if let Some(e) = &row.last_event {
+        match e.phase() {
+            msg::EventPhase::Failed => return format!("FAIL {}: {}", e.action, e.failure_reason),
+            // Late binding at work, not a failure: the action is verified next.
+            msg::EventPhase::Rebind => return format!("rebind {}", e.action),
+            _ => {}
+        }
     }
     match row
         .status

@@ -34,6 +34,9 @@ pub struct Fleet {
     pub keys: wire::FleetKeys,
     /// A client session of the test's own.
     pub session: zenoh::Session,
+    /// Processes get no endpoint flag and find the router through the host default
+    /// (`$KITFLEET_ROUTER`, set to [`Fleet::endpoint`], the path that picks tcp/localhost:7447).
+    pub flagless: bool,
 }
 
 impl Drop for Fleet {
@@ -63,6 +66,16 @@ impl Fleet {
 
     /// kb-store, the orchestrator and `cells` sims with their agents, `router` routing.
     pub async fn start_with(cells: usize, time_scale: &str, router: Router) -> Fleet {
+        Self::start_on(cells, time_scale, router, false).await
+    }
+
+    /// As a user on one host starts it: kb-store the router, every process without endpoint
+    /// flags, each cell's world model in the default data directory.
+    pub async fn start_flagless(cells: usize, time_scale: &str) -> Fleet {
+        Self::start_on(cells, time_scale, Router::KbStore, true).await
+    }
+
+    async fn start_on(cells: usize, time_scale: &str, router: Router, flagless: bool) -> Fleet {
         let port = test_peers::free_port();
         let endpoint = wire::config::loopback_endpoint(port);
         let name = format!("procs{port}");
@@ -78,17 +91,15 @@ impl Fleet {
             session: zenoh::open(wire::config::loopback(None, &[]).unwrap())
                 .await
                 .unwrap(),
+            flagless,
         };
-        let router_flags: Vec<String> = [
-            "--fleet",
-            &fleet.name,
-            "--mode",
-            "router",
-            "--listen",
-            &endpoint,
-        ]
-        .map(String::from)
-        .to_vec();
+        let router_flags: Vec<String> = if flagless {
+            vec!["--fleet".into(), fleet.name.clone()]
+        } else {
+            ["--fleet", &fleet.name, "--mode", "router", "--listen", &endpoint]
+                .map(String::from)
+                .to_vec()
+        };
         match router {
             Router::KbStore => {
                 let mut args: Vec<String> = ["kb", "serve", "--db", &fleet.db("kb.sqlite")]
@@ -136,8 +147,11 @@ impl Fleet {
         self.dir.path().join("orders.sqlite")
     }
 
-    /// `--fleet F --mode client --connect E`.
+    /// `--fleet F --mode client --connect E` (only `--fleet F` when [`Fleet::flagless`]).
     pub fn flags(&self) -> Vec<String> {
+        if self.flagless {
+            return vec!["--fleet".into(), self.name.clone()];
+        }
         [
             "--fleet",
             &self.name,
@@ -199,7 +213,6 @@ impl Fleet {
         let crcl_port = test_peers::free_port();
         self.spawn_sim(&format!("sim-{i}"), &cell, &init, crcl_port, time_scale);
         let crcl = format!("127.0.0.1:{crcl_port}");
-        let world = self.db(&format!("{cell}.sqlite"));
         let mut agent: Vec<String> = [
             "cell",
             "run",
@@ -211,11 +224,12 @@ impl Fleet {
             &crcl,
             "--cell",
             &cell,
-            "--db",
-            &world,
         ]
         .map(String::from)
         .to_vec();
+        if !self.flagless {
+            agent.extend(["--db".into(), self.db(&format!("{cell}.sqlite"))]);
+        }
         agent.extend(self.flags());
         self.spawn_owned(&cell, agent);
     }
@@ -251,7 +265,8 @@ impl Fleet {
     /// Run `kitfleet ARGS... <fleet flags>` to its end; its stdout, once it exited 0 (the
     /// panic shows both streams otherwise).
     pub fn run_ok(&self, args: &[&str]) -> String {
-        let out = Command::new(KITFLEET)
+        let out = self
+            .command()
             .args(args)
             .args(self.flags())
             .output()
@@ -265,10 +280,26 @@ impl Fleet {
         self.spawn(name, &refs);
     }
 
+    /// The data directory the fleet's processes default to (`$KITFLEET_DATA`).
+    pub fn data_dir(&self) -> PathBuf {
+        self.dir.path().join("data")
+    }
+
+    /// `kitfleet` in the fleet's directory, with its host router and data directory.
+    pub fn command(&self) -> Command {
+        let mut command = Command::new(KITFLEET);
+        command
+            .current_dir(self.dir.path())
+            .env(wire::config::HOST_ROUTER_ENV, &self.endpoint)
+            .env("KITFLEET_DATA", self.data_dir());
+        command
+    }
+
     /// Start `kitfleet ARGS...` as `name`, its output to `name.log`.
     pub fn spawn(&mut self, name: &str, args: &[&str]) {
         let log = std::fs::File::create(self.dir.path().join(format!("{name}.log"))).unwrap();
-        let child = Command::new(KITFLEET)
+        let child = self
+            .command()
             .args(args)
             .stdout(log.try_clone().unwrap())
             .stderr(log)
@@ -329,7 +360,8 @@ impl Fleet {
 
     /// `kitfleet order submit` of `count` kits; true when accepted.
     pub fn submit(&self, count: u32) -> bool {
-        let out = Command::new(KITFLEET)
+        let out = self
+            .command()
             .args([
                 "order",
                 "submit",
