@@ -179,13 +179,22 @@ enum StepFailure {
         predicate: String,
         reason: String,
         held: Option<String>,
-        /// A precondition defined as Bound that failed, ground: the SystemConstant it reads
-        /// was bound again since (for another object) or consumed, which a re-run of the
-        /// vision action that bound it may repair.
-        unbound: Option<Ground>,
+        /// A precondition defined as Bound that failed: the SystemConstant it reads was
+        /// bound again since (for another object) or consumed, which a re-run of the vision
+        /// action that bound it may repair.
+        unbound: Option<Unbound>,
     },
     /// The controller reported an error.
     Fault(String),
+}
+
+/// A Bound precondition that failed, and its failure event, held back: a rebind is late
+/// binding at work, not a failure, so the event is emitted only if no rebind repairs it.
+struct Unbound {
+    /// The ground predicate.
+    fact: Ground,
+    /// The FAILED event for it, not yet emitted.
+    event: Box<BuildKitEvent>,
 }
 
 /// The skill set a running agent uses, swapped between actions (never during one).
@@ -376,7 +385,11 @@ impl CellAgent {
                     // planner treats found-ness per object, the cell has one FOUND_* buffer
                     // per kind). Binding it again just before the action that needs it is
                     // no failure of the world, so it costs no recovery; once per step.
-                    if let Some(fact) = unbound.filter(|_| rebound_at != Some(i))
+                    let (fact, held_back) = match unbound {
+                        Some(u) => (Some(u.fact), Some(u.event)),
+                        None => (None, None),
+                    };
+                    if let Some(fact) = fact.filter(|_| rebound_at != Some(i))
                         && let Some(again) = binder_of(&skills, &done, &fact)
                     {
                         rebound_at = Some(i);
@@ -401,6 +414,10 @@ impl CellAgent {
                             done.push(again);
                             continue;
                         }
+                    }
+                    // No rebind repaired it: the precondition failed after all.
+                    if let Some(ev) = held_back {
+                        self.sink.emit(*ev);
                     }
                     if recoveries >= self.config.max_recoveries {
                         self.state = Some(state);
@@ -608,7 +625,7 @@ impl CellAgent {
         if let Some(k) = pre.iter().position(|r| !r.holds) {
             let bad = &pre[k];
             let ev = self.event(job, index, step, EventPhase::Failed, skills);
-            let mut failure = self.fail(
+            let (mut failure, ev) = self.failure(
                 ev,
                 &format!("precondition {} {}", bad.predicate, bad.args.join(" ")),
                 &bad.reason,
@@ -626,7 +643,12 @@ impl CellAgent {
                     Some(Definition::Bound { .. })
                 )
             {
-                *unbound = Some((name.clone(), bad.args.clone()));
+                *unbound = Some(Unbound {
+                    fact: (name.clone(), bad.args.clone()),
+                    event: Box::new(ev),
+                });
+            } else {
+                self.sink.emit(ev);
             }
             return Err(failure);
         }
@@ -703,20 +725,33 @@ impl CellAgent {
     /// Report a failed step; remember what the gripper held, for recovery.
     fn fail(
         &self,
-        mut ev: BuildKitEvent,
+        ev: BuildKitEvent,
         predicate: &str,
         reason: &str,
         state: &WorldState,
     ) -> StepFailure {
+        let (failure, ev) = self.failure(ev, predicate, reason, state);
+        self.sink.emit(ev);
+        failure
+    }
+
+    /// A failed step and its FAILED event, which the caller emits.
+    fn failure(
+        &self,
+        mut ev: BuildKitEvent,
+        predicate: &str,
+        reason: &str,
+        state: &WorldState,
+    ) -> (StepFailure, BuildKitEvent) {
         ev.phase = EventPhase::Failed as i32;
         ev.failure_reason = format!("{predicate}: {reason}");
-        self.sink.emit(ev);
-        StepFailure::Predicate {
+        let failure = StepFailure::Predicate {
             predicate: predicate.to_string(),
             reason: reason.to_string(),
             held: execute::held_object(state),
             unbound: None,
-        }
+        };
+        (failure, ev)
     }
 
     async fn execute(

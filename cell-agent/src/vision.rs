@@ -170,9 +170,18 @@ mod hint_tests {
             timeout: Duration::from_secs(5),
         };
         let text = e.to_string();
-        assert!(text.contains("kitfleet/default/cells/cell-7/vision"), "{text}");
-        assert!(text.contains("`kitfleet sim serve --cell cell-7`"), "{text}");
+        assert!(
+            text.contains("kitfleet/default/cells/cell-7/vision"),
+            "{text}"
+        );
+        assert!(
+            text.contains("`kitfleet sim serve --cell cell-7`"),
+            "{text}"
+        );
         let supply = no_sim_hint("kitfleet/default/cells/cell-7/supply");
-        assert!(supply.starts_with("nothing answers supply for cell `cell-7`"), "{supply}");
+        assert!(
+            supply.starts_with("nothing answers supply for cell `cell-7`"),
+            "{supply}"
+        );
     }
 }

@@ -49,4 +49,15 @@ async fn one_kit_is_built_with_progress_and_a_verification_report() {
         .filter(|l| l.trim_start().starts_with("slot "))
         .count();
     assert_eq!(slots, 4, "a2b1c1's four slots reported:\n{stdout}");
+    // Late binding is normal operation: NIST's plan rebinds the one FOUND_* buffer per kind
+    // (a2b1c1 takes three parts), and each rebind is shown as such, never as a failure.
+    let rebinds = stdout
+        .lines()
+        .filter(|l| l.trim_start().starts_with("rebind "))
+        .count();
+    assert!(rebinds > 0, "the plan's rebinds are shown:\n{stdout}");
+    assert!(
+        !stdout.contains("FAIL"),
+        "a clean kit shows no FAIL:\n{stdout}"
+    );
 }

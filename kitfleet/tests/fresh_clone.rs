@@ -55,7 +55,10 @@ fn every_listed_file_is_there(clone: &Path) {
         .collect();
     assert!(listed.len() > 40, "the README lists the files: {listed:?}");
     for file in listed {
-        assert!(nist.join(file).is_file(), "{file} is listed and in the clone");
+        assert!(
+            nist.join(file).is_file(),
+            "{file} is listed and in the clone"
+        );
     }
 }
 
@@ -134,5 +137,9 @@ fn a_fresh_clone_runs_the_demo_and_the_readme_walkthrough() {
         .current_dir(&clone)
         .output()
         .unwrap();
-    assert_eq!(String::from_utf8_lossy(&status.stdout), "", "the clone is as cloned");
+    assert_eq!(
+        String::from_utf8_lossy(&status.stdout),
+        "",
+        "the clone is as cloned"
+    );
 }

@@ -445,7 +445,10 @@ mod tests {
         let err = plan.apply_at_start(&mut little_world()).unwrap_err();
         assert!(matches!(err, FaultError::RemovedObject { .. }), "{err}");
         let text = err.to_string();
-        assert!(text.contains("part_b_1") && text.contains("remove_parts took away"), "{text}");
+        assert!(
+            text.contains("part_b_1") && text.contains("remove_parts took away"),
+            "{text}"
+        );
         let unknown = FaultPlan {
             flipped_parts: PartChoice {
                 names: vec!["part_z_9".into()],

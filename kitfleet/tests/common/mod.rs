@@ -96,9 +96,16 @@ impl Fleet {
         let router_flags: Vec<String> = if flagless {
             vec!["--fleet".into(), fleet.name.clone()]
         } else {
-            ["--fleet", &fleet.name, "--mode", "router", "--listen", &endpoint]
-                .map(String::from)
-                .to_vec()
+            [
+                "--fleet",
+                &fleet.name,
+                "--mode",
+                "router",
+                "--listen",
+                &endpoint,
+            ]
+            .map(String::from)
+            .to_vec()
         };
         match router {
             Router::KbStore => {
