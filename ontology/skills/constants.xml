@@ -3,6 +3,13 @@
      the FOUND_* buffers are filled by vision actions and read by the robot action after them
      (late binding, section 3.2). -->
 <SkillDocument xmlns="urn:kitfleet:skills" name="constants">
+  <!-- The sensing tolerance measurable ISRs are decided within (ontology::skill::tolerance):
+       k = 3.7 for a camera of 2 mm per axis and 5 mrad, at most 1 false alarm in 1,000
+       checks. POSITION_TOLERANCE = k * sqrt(2) * 2 mm, ORIENTATION_TOLERANCE = k * 5 mrad. -->
+  <SystemConstant name="POSITION_TOLERANCE" valueType="Real" value="10.5" unit="mm"
+                  description="band on the separation of two sensed boundaries"/>
+  <SystemConstant name="ORIENTATION_TOLERANCE" valueType="Real" value="18.5" unit="mrad"
+                  description="band on a sensed body's orientation"/>
   <SystemConstant name="SAFE" valueType="Pose" value="0 0 0.5 0 0 0"
                   description="a pose clear of every fixture, where every motion starts and ends"/>
   <SystemConstant name="FOUND_SLOT" valueType="Pose" description="the kit slot located by look-for-slot"/>

@@ -59,6 +59,47 @@ vocabulary! {
 }
 
 vocabulary! {
+    /// The unit a numeric SystemConstant's value is written in.
+    Unit {
+        /// Metres.
+        Metre => "m",
+        /// Millimetres.
+        Millimetre => "mm",
+        /// Radians.
+        Radian => "rad",
+        /// Milliradians.
+        Milliradian => "mrad",
+    }
+}
+
+/// What a unit measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dimension {
+    /// A length; SI unit the metre.
+    Length,
+    /// A plane angle; SI unit the radian.
+    Angle,
+}
+
+impl Unit {
+    /// What the unit measures.
+    pub fn dimension(self) -> Dimension {
+        match self {
+            Unit::Metre | Unit::Millimetre => Dimension::Length,
+            Unit::Radian | Unit::Milliradian => Dimension::Angle,
+        }
+    }
+
+    /// A value in this unit, in SI units (metres or radians).
+    pub fn to_si(self, value: f64) -> f64 {
+        match self {
+            Unit::Metre | Unit::Radian => value,
+            Unit::Millimetre | Unit::Milliradian => value / 1000.0,
+        }
+    }
+}
+
+vocabulary! {
     /// The eight RCC-8 relations of region `a` to region `b`: the one enum that SOAP's state
     /// relations, skill documents and the cells' measurements all use.
     Rcc8 {

@@ -86,6 +86,9 @@ pub enum SkillProblem {
     /// A SystemConstant that no document declares.
     #[error("SystemConstant `{0}` does not exist")]
     UnknownConstant(String),
+    /// A sensing tolerance constant missing or unusable.
+    #[error("{0}")]
+    Tolerance(String),
     /// An argument of the wrong kind or type.
     #[error("{0}")]
     Mismatch(String),

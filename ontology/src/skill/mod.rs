@@ -12,6 +12,7 @@ mod model;
 mod parse;
 mod pddl;
 mod set;
+pub mod tolerance;
 pub mod types;
 mod validate;
 
@@ -20,6 +21,7 @@ pub use model::*;
 pub use parse::{NAMESPACE, parse_file, parse_str};
 pub use pddl::DOMAIN_NAME;
 pub use set::SkillSet;
+pub use tolerance::SensingTolerance;
 
 /// A map keyed by names from skill documents: every cell validates the whole set on each push,
 /// and SipHash's DoS resistance buys nothing for names an operator pushed.

@@ -1,8 +1,8 @@
 //! Skill documents as data: what the XML says, with where each element stood.
 
 use super::basis::{
-    Axis, CrclCommand, FunctionalPredicate, JoinType, Observable, Plane, Rcc8, Sign, ValueType,
-    VisionPrimitive,
+    Axis, CrclCommand, FunctionalPredicate, JoinType, Observable, Plane, Rcc8, Sign, Unit,
+    ValueType, VisionPrimitive,
 };
 use crate::xml::SourceLoc;
 
@@ -51,6 +51,8 @@ pub struct SystemConstant {
     pub value_type: ValueType,
     /// Its value when fixed in advance (e.g. the SAFE pose), as written.
     pub value: Option<String>,
+    /// The unit a numeric value is written in, if it has one.
+    pub unit: Option<Unit>,
     /// What it is for.
     pub description: Option<String>,
     /// Where declared.

@@ -2,8 +2,8 @@
 //! here; references between definitions are checked when documents join a `SkillSet`.
 
 use super::basis::{
-    Axis, CrclCommand, FunctionalPredicate, JoinType, Observable, Plane, Rcc8, Sign, ValueType,
-    VisionPrimitive,
+    Axis, CrclCommand, FunctionalPredicate, JoinType, Observable, Plane, Rcc8, Sign, Unit,
+    ValueType, VisionPrimitive,
 };
 use super::error::{SkillError, SkillProblem};
 use super::model::*;
@@ -158,6 +158,16 @@ impl Reader<'_> {
                 |t| t.as_str(),
             )?,
             value: el.attr("value").map(str::to_string),
+            unit: match el.attr("unit") {
+                Some(_) => {
+                    Some(
+                        self.term(el, "unit", "unit", Unit::from_name, Unit::ALL, |u| {
+                            u.as_str()
+                        })?,
+                    )
+                }
+                None => None,
+            },
             description: el.attr("description").map(str::to_string),
             loc: self.loc(el),
         })

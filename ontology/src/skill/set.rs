@@ -367,6 +367,12 @@ impl SkillSet {
             .map(|&(d, i)| &self.docs[d].constants[i])
     }
 
+    /// The sensing tolerance its measurable ISRs are decided within; an error only for a
+    /// set that skipped validation (`from_validated`) without valid tolerance constants.
+    pub fn sensing_tolerance(&self) -> Result<super::SensingTolerance, SkillError> {
+        super::SensingTolerance::of(self)
+    }
+
     /// A function (numeric fluent) by name.
     pub fn function(&self, name: &str) -> Option<&Function> {
         let (d, i) = self.index.functions.get(name)?;

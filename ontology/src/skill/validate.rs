@@ -19,6 +19,7 @@ pub(super) fn check(set: &SkillSet) -> Vec<SkillError> {
         c.document(doc);
     }
     c.cycles();
+    c.errors.extend(super::tolerance::problems(set));
     c.errors
 }
 

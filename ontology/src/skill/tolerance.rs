@@ -1,0 +1,148 @@
+//! The sensing tolerance that measurable ISRs are decided within: the SystemConstants
+//! `POSITION_TOLERANCE` (a length) and `ORIENTATION_TOLERANCE` (an angle), declared as data
+//! so that a pushed constants document changes the band of every cell without a restart.
+//!
+//! How an engineer picks them from a camera's spec, for per-axis position noise `σp` and
+//! rotation noise `σθ` (the angle about a random axis), and a false-alarm rate per check:
+//!
+//! - A relation compares the boundaries of two sensed bodies, each off by `σp` along any
+//!   axis, so a signed separation is off by `√2·σp`. `POSITION_TOLERANCE = k·√2·σp`.
+//! - A rotation error `θ` moves a boundary point at distance `ρ` from the body's centre by
+//!   `θ·ρ`, of which the part along a contact normal has standard deviation `σθ·ρ/√3` (two
+//!   of the three rotation components tilt a face). `ORIENTATION_TOLERANCE = k·σθ`.
+//! - `k` comes from the false-alarm rate. A check reads a few independent coordinates (an ISR
+//!   on three planes compares about four boundaries), and a Gaussian error leaves a band of
+//!   `k·σ` with probability `2·(1 − Φ(k))`: for at most 1 false alarm in 1,000 checks over 4
+//!   coordinates, `2·(1 − Φ(k)) ≤ 0.001 / 4`, so `k ≥ 3.66`; 3.3 suffices for one
+//!   coordinate, 4 leaves room for a worse camera. The shipped constants take `k = 3.7` for
+//!   σp = 2 mm and σθ = 5 mrad: `3.7·√2·2 mm = 10.5 mm` and `3.7·5 mrad = 18.5 mrad`.
+//!
+//! A set with measurable ISRs must declare both: without them there is no band to decide
+//! contact in, and a silent default would be a guess about a camera nobody named.
+
+use super::basis::{Dimension, ValueType};
+use super::error::{SkillError, SkillProblem};
+use super::model::{IsrKind, SystemConstant};
+use super::set::SkillSet;
+use crate::xml::SourceLoc;
+
+/// The SystemConstant holding the position band (a length).
+pub const POSITION_TOLERANCE: &str = "POSITION_TOLERANCE";
+
+/// The SystemConstant holding the orientation band (an angle).
+pub const ORIENTATION_TOLERANCE: &str = "ORIENTATION_TOLERANCE";
+
+/// The sensing tolerance of a skill set, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensingTolerance {
+    /// Band on the separation of two sensed boundaries, metres (`k·√2·σp`).
+    pub position: f64,
+    /// Band on a sensed body's orientation, radians (`k·σθ`).
+    pub orientation: f64,
+}
+
+impl SensingTolerance {
+    /// No band at all: exact comparison.
+    pub const EXACT: SensingTolerance = SensingTolerance {
+        position: 0.0,
+        orientation: 0.0,
+    };
+
+    /// The band (metres) for relating two bodies whose boundaries lie at most `lever_a` and
+    /// `lever_b` from their centres: the position band and each body's turn, added in
+    /// quadrature as independent errors are.
+    pub fn band(&self, lever_a: f64, lever_b: f64) -> f64 {
+        let turned = self.orientation * lever_a.hypot(lever_b) / 3f64.sqrt();
+        self.position.hypot(turned)
+    }
+
+    /// The set's tolerance, or why it has none usable.
+    pub fn of(set: &SkillSet) -> Result<SensingTolerance, SkillError> {
+        let needed_at = first_measurable(set).unwrap_or_default();
+        Ok(SensingTolerance {
+            position: read(set, POSITION_TOLERANCE, Dimension::Length, &needed_at)?,
+            orientation: read(set, ORIENTATION_TOLERANCE, Dimension::Angle, &needed_at)?,
+        })
+    }
+}
+
+/// The problems of a set's tolerance constants: each declared one must be valid, and a set
+/// with measurable ISRs must declare both.
+pub(super) fn problems(set: &SkillSet) -> Vec<SkillError> {
+    let needed_at = first_measurable(set);
+    [
+        (POSITION_TOLERANCE, Dimension::Length),
+        (ORIENTATION_TOLERANCE, Dimension::Angle),
+    ]
+    .into_iter()
+    .filter(|(name, _)| needed_at.is_some() || set.constant(name).is_some())
+    .filter_map(|(name, dim)| read(set, name, dim, &needed_at.clone().unwrap_or_default()).err())
+    .collect()
+}
+
+/// Where the first measurable ISR is declared: what needs a band.
+fn first_measurable(set: &SkillSet) -> Option<SourceLoc> {
+    set.relations()
+        .find(|r| matches!(r.kind, IsrKind::Measurable(_)))
+        .map(|r| r.loc.clone())
+}
+
+/// A tolerance constant's value in SI units; `needed_at` locates the error if it is missing.
+fn read(
+    set: &SkillSet,
+    name: &str,
+    dim: Dimension,
+    needed_at: &SourceLoc,
+) -> Result<f64, SkillError> {
+    let Some(c) = set.constant(name) else {
+        return Err(SkillError::new(
+            needed_at,
+            SkillProblem::Tolerance(format!(
+                "measurable ISRs are decided within the sensing tolerance, but no document \
+                 declares SystemConstant `{name}` (a Real {dim:?} with a unit)"
+            )),
+        ));
+    };
+    value(c, dim).map_err(|why| {
+        SkillError::new(
+            &c.loc,
+            SkillProblem::Tolerance(format!("SystemConstant `{name}` {why}")),
+        )
+    })
+}
+
+/// The constant's value in SI units, or what is wrong with it.
+fn value(c: &SystemConstant, dim: Dimension) -> Result<f64, String> {
+    if c.value_type != ValueType::Real {
+        return Err(format!("must be a Real, not a {}", c.value_type));
+    }
+    let text = c.value.as_deref().ok_or("needs a value")?;
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("has value `{text}`, which is not a number"))?;
+    if !v.is_finite() || v < 0.0 {
+        return Err(format!("must be finite and non-negative, not {v}"));
+    }
+    match c.unit {
+        Some(u) if u.dimension() == dim => Ok(u.to_si(v)),
+        Some(u) => Err(format!("must be a {dim:?}, but its unit is `{u}`")),
+        None => Err(format!("needs a unit of {dim:?} (`unit=\"...\"`)")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_band_adds_the_turn_in_quadrature() {
+        let t = SensingTolerance {
+            position: 0.003,
+            orientation: 0.004 * 3f64.sqrt(),
+        };
+        // Levers of 0.6 and 0.8 m: a hypotenuse of 1 m, turned by 4 mm.
+        assert!((t.band(0.6, 0.8) - 0.005).abs() < 1e-12);
+        assert_eq!(SensingTolerance::EXACT.band(1.0, 1.0), 0.0);
+    }
+}
