@@ -21,21 +21,15 @@ use crate::events::EventSink;
 use crate::execute::{self, Binding, CellIo, ExecError};
 use crate::plan::{self, PlanError, PlanStep};
 use crate::robot::Robot;
-use crate::spatial::DEFAULT_TOLERANCE;
 use crate::state::{ConstantValue, Ground, Observation, Sighting, WorldState};
 use crate::vision::{VisionSource, checked, isometry_of};
 use crate::world_model::WorldModel;
 
-/// The contact tolerance BuildKit uses unless configured: half a millimetre, below the 1 mm
-/// of the thinnest fixture in NIST's cells (the effector holder plates), which the spatial
-/// default (`DEFAULT_TOLERANCE`, 1 mm) would flatten into mere contact on every plane.
-pub const CONTACT_TOLERANCE: f64 = DEFAULT_TOLERANCE / 2.0;
-
-/// How BuildKit verifies and recovers.
+/// How BuildKit verifies and recovers. The band RCC-8 relations are decided within is not
+/// here: it is the skill set's sensing tolerance (`SkillSet::sensing_tolerance`), so that a
+/// pushed constants document changes it.
 #[derive(Debug, Clone)]
 pub struct BuildKitConfig {
-    /// Contact tolerance of every RCC-8 relation, metres.
-    pub tolerance: f64,
     /// How many times one kit may recover (re-sense and replan) before it is reported failed.
     pub max_recoveries: u32,
     /// Where a held part that fails an observable is put down; `None` leaves it held.
@@ -49,7 +43,6 @@ pub struct BuildKitConfig {
 impl Default for BuildKitConfig {
     fn default() -> Self {
         BuildKitConfig {
-            tolerance: CONTACT_TOLERANCE,
             max_recoveries: 3,
             reject_pose: None,
             planner_timeout: Duration::from_secs(60),
@@ -554,9 +547,8 @@ impl CellAgent {
         binding: &Binding,
     ) -> Result<Vec<PredicateResult>, String> {
         self.sense(state).await?;
-        let eval =
-            PredicateEvaluation::new(skills, state, self.vision.as_ref(), self.config.tolerance)
-                .map_err(|e| e.to_string())?;
+        let eval = PredicateEvaluation::new(skills, state, self.vision.as_ref())
+            .map_err(|e| e.to_string())?;
         let mut out = Vec::new();
         for st in statements {
             out.push(eval.statement(st, binding).await);
@@ -880,9 +872,8 @@ impl CellAgent {
         state: &WorldState,
         problem: &Problem,
     ) -> Result<Problem, String> {
-        let eval =
-            PredicateEvaluation::new(skills, state, self.vision.as_ref(), self.config.tolerance)
-                .map_err(|e| e.to_string())?;
+        let eval = PredicateEvaluation::new(skills, state, self.vision.as_ref())
+            .map_err(|e| e.to_string())?;
         let present = |o: &str| {
             !state.rejected.contains(o)
                 && (state.detected.contains(o) || state.class_of(o) != Some(&ObjectClass::Part))

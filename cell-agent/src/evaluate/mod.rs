@@ -13,8 +13,8 @@ use std::collections::HashMap;
 use futures::future::BoxFuture;
 use ontology::skill::basis::{FunctionalPredicate, JoinType, Observable};
 use ontology::skill::{
-    Arg, ArgValue, Definition, IntermediateStateRelation, IsrKind, Operand, RelationCall, SkillSet,
-    SpatialExpr, Statement,
+    Arg, ArgValue, Definition, IntermediateStateRelation, IsrKind, Operand, RelationCall,
+    SensingTolerance, SkillSet, SpatialExpr, Statement,
 };
 use wire::msg::{self, PredicateResult, RelationValue, VisionQuery, vision_query::Query};
 
@@ -61,24 +61,55 @@ pub struct PredicateEvaluation<'a> {
     state: &'a WorldState,
     index: SpatialIndex,
     vision: &'a dyn VisionSource,
-    tol: f64,
+    /// The skill set's sensing tolerance, or why it has none (every measurable ISR then
+    /// fails with that reason: a guessed band would hide it).
+    tolerance: Result<SensingTolerance, String>,
+    /// The largest lever of any body, bounding the band of a one-argument ISR's targets.
+    widest: f64,
 }
 
 impl<'a> PredicateEvaluation<'a> {
-    /// An evaluator over `state`'s bodies, with contact tolerance `tol` (metres).
+    /// An evaluator over `state`'s bodies, deciding measurable ISRs within the sensing
+    /// tolerance of the skill set in force (`SkillSet::sensing_tolerance`).
     pub fn new(
         skills: &'a SkillSet,
         state: &'a WorldState,
         vision: &'a dyn VisionSource,
-        tol: f64,
     ) -> Result<Self, crate::spatial::SpatialError> {
+        let index = bodies::index(state)?;
+        let widest = index.bodies().iter().map(|b| b.lever()).fold(0.0, f64::max);
         Ok(PredicateEvaluation {
-            index: bodies::index(state)?,
+            index,
             skills,
             state,
             vision,
-            tol,
+            tolerance: skills.sensing_tolerance().map_err(|e| e.to_string()),
+            widest,
         })
+    }
+
+    /// The band for relating `a` to `b`: the sensing tolerance at their levers.
+    pub fn band(&self, a: &str, b: &str) -> Result<f64, String> {
+        let t = self.tolerance.as_ref().map_err(String::clone)?;
+        let lever = |n: &str| {
+            self.index
+                .body(n)
+                .map(|b| b.lever())
+                .map_err(|e| e.to_string())
+        };
+        Ok(t.band(lever(a)?, lever(b)?))
+    }
+
+    /// The band for relating `reference` to whichever body is widest: the bound that a
+    /// one-argument ISR's search uses for every target.
+    fn band_for_any(&self, reference: &str) -> Result<f64, String> {
+        let t = self.tolerance.as_ref().map_err(String::clone)?;
+        let lever = self
+            .index
+            .body(reference)
+            .map_err(|e| e.to_string())?
+            .lever();
+        Ok(t.band(lever, self.widest))
     }
 
     /// The spatial index of the sensed bodies.
@@ -446,9 +477,12 @@ impl<'a> PredicateEvaluation<'a> {
             Some(a) => resolve(a, env),
             None => env.get("").cloned().unwrap_or_default(),
         };
+        let band = self
+            .band_for_any(&reference)
+            .map_err(|e| format!("{}({reference}): {e}", call.relation))?;
         let found = self
             .index
-            .targets_of(&reference, expr, self.tol)
+            .targets_of(&reference, expr, band)
             .map_err(|e| format!("{}({reference}): {e}", call.relation))?;
         // The robot's body is the flange CRCL reports, not something vision detected.
         Ok(found
@@ -463,7 +497,10 @@ impl<'a> PredicateEvaluation<'a> {
         let [a, b] = args else {
             return Verdict::no(format!("{name} applied to {} objects", args.len()));
         };
-        let r = match self.index.relate(a, b, self.tol) {
+        let related = self
+            .band(a, b)
+            .and_then(|band| self.index.relate(a, b, band).map_err(|e| e.to_string()));
+        let r = match related {
             Ok(r) => r,
             Err(e) => return Verdict::no(format!("{name}({a}, {b}): {e}")),
         };

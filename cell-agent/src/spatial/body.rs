@@ -68,6 +68,18 @@ impl Solid {
         solid.checked(object)
     }
 
+    /// The farthest any point of the solid lies from its centre: how far a turn of the
+    /// body carries its boundary, per radian.
+    pub fn lever(&self) -> f64 {
+        match self {
+            Solid::Cuboid { half_extents } => half_extents.norm(),
+            Solid::Cylinder {
+                radius,
+                half_height,
+            } => radius.hypot(*half_height),
+        }
+    }
+
     /// Half the height along the local z axis.
     pub fn half_height(&self) -> f64 {
         match self {
@@ -185,6 +197,11 @@ impl Body {
     /// The solid.
     pub fn solid(&self) -> &Solid {
         &self.solid
+    }
+
+    /// The solid's lever (`Solid::lever`).
+    pub fn lever(&self) -> f64 {
+        self.solid.lever()
     }
 
     /// The exact extent `[min, max]` of the body along each world axis (its world AABB).

@@ -3,9 +3,11 @@
 //! cardinal directions and Intermediate State Relations built from them, and a spatial index
 //! that answers one-argument ISRs such as `In-Contact-With(endeffector)` over a whole cell.
 //!
-//! All lengths are metres in the workstation frame. The contact tolerance `tol` (default
-//! `DEFAULT_TOLERANCE`, 1 mm) makes a gap or an overlap of at most `tol` count as
-//! externally connected, and boundaries within `tol` of each other count as touching.
+//! All lengths are metres in the workstation frame. Every relation is decided within a band
+//! `tol` (`rcc8::classify_measures` states the rule): a gap or an overlap of at most `tol`
+//! counts as externally connected, and boundaries within `tol` of each other as touching.
+//! BuildKit takes the band from the skill set's sensing tolerance; `DEFAULT_TOLERANCE` is
+//! only for benches and tests of geometry alone.
 
 pub mod bench;
 pub mod body;

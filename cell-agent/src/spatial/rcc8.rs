@@ -190,20 +190,43 @@ impl Measures {
 }
 
 /// The shared decision rule, from the signed separation of the regions (negative when they
-/// overlap: minus the penetration depth) and the depth of each inside the other.
-pub(crate) fn classify_measures(separation: f64, a_in_b: f64, b_in_a: f64, tol: f64) -> Rcc8 {
-    if separation > tol {
+/// overlap: minus the penetration depth) and the depth of each inside the other, within the
+/// band `band` (metres, `SensingTolerance::band`: the sensing accuracy, so that noise within
+/// it never flips a relation across a boundary).
+///
+/// With separation `d`, depths `a_in_b` and `b_in_a` (the least distance of one region's
+/// boundary inside the other's, negative where it sticks out) and band `ε`:
+///
+/// 1. `d > ε`: DC. A gap of at most `ε` is no gap.
+/// 2. `a_in_b ≥ −ε` and `b_in_a ≥ −ε`: EQ (each inside the other within the band).
+/// 3. `a_in_b ≥ −ε`: `a` is a part; TPP if `a_in_b ≤ ε` (a boundary within the band of
+///    `b`'s is tangential: the tangential reading wins on the boundary), else NTPP. Likewise
+///    TPPi / NTPPi for `b_in_a`.
+/// 4. Otherwise EC if `|d| ≤ ε`, else PO.
+///
+/// A part reading (2, 3) is taken within the band only if it fits the measures at least as
+/// well as contact does: when `|d| ≤ ε` the region sticking out least (`max(0, −depth)`)
+/// must stick out no more than `|d|`. A 1 mm plate inside a box, flush with its side, is
+/// then a part (it sticks out 0, is sunk 1 mm), and the same plate lying on a table top is
+/// EC (it sticks out 1 mm, touches at 0): for a region thinner than the band both readings
+/// are within it, and the nearer one is taken.
+///
+/// Every test is inclusive at `±ε`: a measure exactly on the band's edge is inside it.
+pub(crate) fn classify_measures(separation: f64, a_in_b: f64, b_in_a: f64, band: f64) -> Rcc8 {
+    if separation > band {
         return Rcc8::Dc;
     }
-    if separation >= -tol {
-        return Rcc8::Ec;
-    }
-    match (a_in_b >= -tol, b_in_a >= -tol) {
+    let touching = separation >= -band;
+    // A depth admits a part reading if within the band, and, where contact is also within
+    // it, if it is no worse a fit than contact.
+    let part = |depth: f64| depth >= -band && (!touching || (-depth).max(0.0) <= separation.abs());
+    match (part(a_in_b), part(b_in_a)) {
         (true, true) => Rcc8::Eq,
-        (true, false) if a_in_b <= tol => Rcc8::Tpp,
+        (true, false) if a_in_b <= band => Rcc8::Tpp,
         (true, false) => Rcc8::Ntpp,
-        (false, true) if b_in_a <= tol => Rcc8::Tppi,
+        (false, true) if b_in_a <= band => Rcc8::Tppi,
         (false, true) => Rcc8::Ntppi,
+        (false, false) if touching => Rcc8::Ec,
         (false, false) => Rcc8::Po,
     }
 }
@@ -239,6 +262,76 @@ mod tests {
             classify_intervals([0.0, 1.0], [0.0005, 0.9995], TOL),
             Rcc8::Eq
         );
+    }
+
+    /// A band and a step that are exact in binary, so that "exactly at the edge" is exact.
+    const E: f64 = 0.25;
+    const D: f64 = 1.0 / 1024.0;
+    /// Far outside the other region: no part reading.
+    const OUT: f64 = -1.0;
+    /// Overlapping deeply: no contact reading.
+    const DEEP: f64 = -1.0;
+
+    #[test]
+    fn a_gap_up_to_the_band_is_contact() {
+        assert_eq!(classify_measures(E + D, OUT, OUT, E), Rcc8::Dc);
+        assert_eq!(classify_measures(E, OUT, OUT, E), Rcc8::Ec);
+        assert_eq!(classify_measures(E - D, OUT, OUT, E), Rcc8::Ec);
+    }
+
+    #[test]
+    fn an_overlap_up_to_the_band_is_contact() {
+        assert_eq!(classify_measures(-E + D, OUT, OUT, E), Rcc8::Ec);
+        assert_eq!(classify_measures(-E, OUT, OUT, E), Rcc8::Ec);
+        assert_eq!(classify_measures(-E - D, OUT, OUT, E), Rcc8::Po);
+    }
+
+    #[test]
+    fn a_boundary_within_the_band_inside_is_tangential() {
+        assert_eq!(classify_measures(DEEP, E - D, OUT, E), Rcc8::Tpp);
+        assert_eq!(classify_measures(DEEP, E, OUT, E), Rcc8::Tpp);
+        assert_eq!(classify_measures(DEEP, E + D, OUT, E), Rcc8::Ntpp);
+        assert_eq!(classify_measures(DEEP, OUT, E - D, E), Rcc8::Tppi);
+        assert_eq!(classify_measures(DEEP, OUT, E, E), Rcc8::Tppi);
+        assert_eq!(classify_measures(DEEP, OUT, E + D, E), Rcc8::Ntppi);
+    }
+
+    #[test]
+    fn sticking_out_up_to_the_band_is_still_a_tangential_part() {
+        assert_eq!(classify_measures(DEEP, -E + D, OUT, E), Rcc8::Tpp);
+        assert_eq!(classify_measures(DEEP, -E, OUT, E), Rcc8::Tpp);
+        assert_eq!(classify_measures(DEEP, -E - D, OUT, E), Rcc8::Po);
+        assert_eq!(classify_measures(DEEP, OUT, -E + D, E), Rcc8::Tppi);
+        assert_eq!(classify_measures(DEEP, OUT, -E, E), Rcc8::Tppi);
+        assert_eq!(classify_measures(DEEP, OUT, -E - D, E), Rcc8::Po);
+    }
+
+    #[test]
+    fn boundaries_within_the_band_on_both_sides_are_equal() {
+        for (a, b) in [(E, -E), (-E, E), (-E + D, E - D), (0.0, 0.0)] {
+            assert_eq!(classify_measures(DEEP, a, b, E), Rcc8::Eq, "{a} {b}");
+        }
+        assert_eq!(classify_measures(DEEP, -E - D, -E, E), Rcc8::Tppi);
+        assert_eq!(classify_measures(DEEP, -E, -E - D, E), Rcc8::Tpp);
+    }
+
+    #[test]
+    fn a_region_thinner_than_the_band_takes_the_nearer_reading() {
+        // Sunk 1/8 into the other, flush with its side: a part.
+        assert_eq!(classify_measures(-E / 2.0, 0.0, OUT, E), Rcc8::Tpp);
+        // Touching it, sticking out by its whole 1/8: contact.
+        assert_eq!(classify_measures(0.0, -E / 2.0, OUT, E), Rcc8::Ec);
+        // A tie goes to the part.
+        assert_eq!(classify_measures(-E / 2.0, -E / 2.0, OUT, E), Rcc8::Tpp);
+    }
+
+    #[test]
+    fn a_zero_band_is_exact_comparison() {
+        assert_eq!(classify_measures(D, OUT, OUT, 0.0), Rcc8::Dc);
+        assert_eq!(classify_measures(0.0, OUT, OUT, 0.0), Rcc8::Ec);
+        assert_eq!(classify_measures(-D, OUT, OUT, 0.0), Rcc8::Po);
+        assert_eq!(classify_measures(DEEP, 0.0, OUT, 0.0), Rcc8::Tpp);
+        assert_eq!(classify_measures(DEEP, D, OUT, 0.0), Rcc8::Ntpp);
     }
 
     #[test]

@@ -162,9 +162,11 @@ impl ConvexRegion {
     /// The RCC-8 relation of `self` to `other` with contact tolerance `tol`.
     pub fn classify(&self, other: &ConvexRegion, tol: f64) -> Rcc8 {
         let separation = self.signed_distance(other, tol);
-        if separation >= -tol {
-            return classify_measures(separation, 0.0, 0.0, tol);
+        if separation > tol {
+            return Rcc8::Dc;
         }
+        // Within the band a thin region can be a part as well as touching: the rule needs
+        // the depths to choose.
         classify_measures(separation, other.depth_of(self), self.depth_of(other), tol)
     }
 }

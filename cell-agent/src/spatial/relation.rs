@@ -9,8 +9,8 @@ use super::body::{Body, Solid};
 use super::rcc8::{Axis, CardinalDirection, Measures, Plane, Rcc8};
 use super::region::ConvexRegion;
 
-/// The contact tolerance used unless a skill says otherwise: 1 mm. A gap or an overlap of at
-/// most this much counts as touching (EC), and boundaries this close count as tangential.
+/// A band for benches and tests of geometry alone: 1 mm. BuildKit never falls back on it;
+/// it decides within the skill set's sensing tolerance.
 pub const DEFAULT_TOLERANCE: f64 = 1e-3;
 
 /// Everything measured about body `a` relative to body `b`.
