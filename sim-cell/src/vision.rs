@@ -176,7 +176,10 @@ fn gaussian(rng: &mut StdRng) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
-fn noisy(pose: Isometry3<f64>, noise: &VisionNoise, rng: &mut StdRng) -> Isometry3<f64> {
+/// A pose as vision reports it: Gaussian noise of `position_sigma` on each axis, and a turn
+/// of `angle_sigma` about a random axis (public so that tests of verification perturb
+/// sensed poses with the model the sim uses).
+pub fn noisy(pose: Isometry3<f64>, noise: &VisionNoise, rng: &mut StdRng) -> Isometry3<f64> {
     if noise.position_sigma <= 0.0 && noise.angle_sigma <= 0.0 {
         return pose;
     }
