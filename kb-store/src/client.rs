@@ -1,5 +1,5 @@
-//! The client side of kb-store's queryables: pushing, listing and showing skills
-//! ([`KbClient`]), and pulling plans ([`PlanClient`]).
+//! The client side of kb-store's queryables: pushing, listing and showing skills and
+//! workstation files ([`KbClient`]), and pulling plans ([`PlanClient`]).
 
 use std::time::Duration;
 
@@ -132,6 +132,46 @@ impl KbClient {
         .await?;
         docs.sort_by_key(|d| d.version);
         Ok(docs)
+    }
+}
+
+/// The ontology side of [`KbClient`]: workstation models and kit designs.
+impl KbClient {
+    /// Push workstation files: the reply holds the versions now live, or every error.
+    pub async fn push_ontology(
+        &self,
+        push: &msg::OntologyPush,
+    ) -> Result<msg::OntologyPushReply, ClientError> {
+        let key = self.keys.ontology_push();
+        query_one(&self.session, &key, Some(msg::encode(push)), self.timeout).await
+    }
+
+    /// The current version of every workstation document, by name.
+    pub async fn ontology_list(&self) -> Result<Vec<msg::OntologyDocument>, ClientError> {
+        let key = self.keys.ontology_workstations();
+        let mut docs: Vec<msg::OntologyDocument> =
+            query_all(&self.session, &key, None, self.timeout).await?;
+        docs.sort_by(|a, b| a.name.cmp(&b.name));
+        Ok(docs)
+    }
+
+    /// One workstation document: the current version, or version `version`.
+    pub async fn ontology_show(
+        &self,
+        name: &str,
+        version: Option<u64>,
+    ) -> Result<Option<msg::OntologyDocument>, ClientError> {
+        let key = self
+            .keys
+            .ontology_workstation(name)
+            .map_err(WireError::from)?;
+        let selector = match version {
+            Some(v) => format!("{key}?version={v}"),
+            None => key,
+        };
+        let docs: Vec<msg::OntologyDocument> =
+            query_all(&self.session, &selector, None, self.timeout).await?;
+        Ok(docs.into_iter().next())
     }
 }
 

@@ -39,6 +39,13 @@ pub enum ServeError {
     /// The shipped skill set used to seed an empty store does not validate.
     #[error("the shipped skill set does not validate: {}", .0.join("; "))]
     InvalidShippedSet(Vec<String>),
+    /// The stored ontology is not a catalog (e.g. the workstation loader changed under it).
+    #[error("the stored ontology does not load: {0}")]
+    InvalidStoredOntology(String),
+    /// The workstation files of `--ontology DIR` were refused, one `file:line:col: problem`
+    /// each; nothing was stored.
+    #[error("the ontology push was refused, nothing stored:\n{}", .0.join("\n"))]
+    OntologyRejected(Vec<String>),
     /// A workstation file of `--ontology DIR` could not be read or parsed.
     #[error("workstation {file}: {reason}")]
     Workstation {

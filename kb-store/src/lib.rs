@@ -6,6 +6,8 @@
 //! - [`push`]: checking a push against the whole current set.
 //! - [`publish`]: how the current set reaches late joiners (the choice is documented there).
 //! - [`plans`]: plan library and planning on demand.
+//! - [`ontology`]: workstation models and kit designs, versioned and published; its
+//!   [`OntologyFeed`] is the client side.
 //! - [`server`]: [`KbServer`], the queryables and the `alive/kb` token.
 //!
 //! Client side:
@@ -17,6 +19,7 @@
 pub mod client;
 pub mod error;
 pub mod feed;
+pub mod ontology;
 pub mod plans;
 pub mod publish;
 pub mod push;
@@ -27,6 +30,7 @@ pub mod store;
 pub use client::{KbClient, PlanClient};
 pub use error::{ClientError, ServeError, StoreError};
 pub use feed::SkillFeed;
+pub use ontology::{Catalog, OntologyFeed};
 pub use server::{KbServer, ServeOptions};
 pub use skillset::VersionedSet;
 pub use store::Store;

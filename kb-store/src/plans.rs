@@ -68,7 +68,7 @@ pub enum PlanFailure {
 }
 
 /// Whether `ws` holds a finished kit of `design`.
-fn has_kit_of(ws: &Workstation, design: &str) -> bool {
+pub fn has_kit_of(ws: &Workstation, design: &str) -> bool {
     ws.objects_of(&ObjectClass::Kit)
         .any(|k| k.properties.get("DesignName").is_some_and(|d| d == design))
 }

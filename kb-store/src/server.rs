@@ -1,6 +1,9 @@
 //! The running kb-store: the push, skills and plans queryables and the liveliness token over
 //! one Zenoh session, in front of one [`Store`].
 //!
+//! Ontology pushes ([`crate::ontology::apply`]) are serialised the same way, and swap the
+//! plan library's goals with the catalog, so a kit design pushed is planned for at once.
+//!
 //! Pushes are serialised: each is checked against the set current when it starts, stored in
 //! one transaction, swapped in, and only then put on the skill keys, so a query made after a
 //! put always sees the version it announced. The set swapped in is built from the current
@@ -21,6 +24,7 @@ use zenoh::liveliness::LivelinessToken;
 use zenoh::query::Query;
 
 use crate::error::ServeError;
+use crate::ontology::{Catalog, apply, publish as ontology_publish};
 use crate::plans::{self, PlanFailure, Registered};
 use crate::publish;
 use crate::push;
@@ -48,7 +52,11 @@ struct Inner {
     store: Store,
     options: ServeOptions,
     current: RwLock<Arc<VersionedSet>>,
-    registered: Arc<Vec<Registered>>,
+    /// The ontology served now, and its workstations as the plan library takes them; both
+    /// swapped together on an ontology push.
+    ontology: RwLock<(Arc<Catalog>, Arc<Vec<Registered>>)>,
+    /// Serialises ontology pushes.
+    ontology_lock: Mutex<()>,
     /// Serialises pushes, and holds the parsed documents of `current`, so that the set after
     /// a push parses only the documents it stored.
     push_lock: Mutex<ParsedDocs>,
@@ -100,45 +108,39 @@ pub async fn seed(store: &Store) -> Result<Vec<StoredSkill>, ServeError> {
     Ok(store.insert(&docs, "shipped", &hash, &members).await?)
 }
 
-/// Register every `*.xml` workstation file directly in `dir` under its file stem; each must
-/// load. Returns the names registered.
+/// Push every `*.xml` workstation file directly in `dir` into the store under its file stem
+/// (what `kb serve --ontology DIR` does before serving), as [`apply::DIR_ORIGIN`]; all must
+/// be valid or none is stored. Returns the names stored or unchanged.
 pub async fn register_dir(store: &Store, dir: &Path) -> Result<Vec<String>, ServeError> {
-    let bad = |file: &Path, reason: String| ServeError::Workstation {
-        file: file.display().to_string(),
-        reason,
-    };
-    let entries = std::fs::read_dir(dir).map_err(|e| bad(dir, e.to_string()))?;
-    let mut paths: Vec<_> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "xml"))
-        .collect();
-    paths.sort();
-    let mut names = Vec::new();
-    for path in paths {
-        let xml = std::fs::read_to_string(&path).map_err(|e| bad(&path, e.to_string()))?;
-        ontology::workstation::load_str(&path.display().to_string(), &xml)
-            .map_err(|e| bad(&path, e.to_string()))?;
-        let name = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        store.put_workstation(&name, &xml).await?;
-        names.push(name);
-    }
-    Ok(names)
+    apply::push_dir(store, dir, apply::DIR_ORIGIN).await
 }
 
-async fn load_registered(store: &Store) -> Result<Vec<Registered>, ServeError> {
-    let mut out = Vec::new();
-    for (name, xml) in store.workstations().await? {
-        let workstation =
-            ontology::workstation::load_str(&name, &xml).map_err(|e| ServeError::Workstation {
-                file: name.clone(),
-                reason: e.to_string(),
-            })?;
-        out.push(Registered { name, workstation });
+/// The ontology as the store holds it; a store from before ontology versions has its
+/// registered workstations pushed as version 1 first.
+async fn load_ontology(store: &Store) -> Result<Catalog, ServeError> {
+    let catalog = apply::load(store).await?;
+    let legacy = store.workstations().await?;
+    if !catalog.documents.is_empty() || legacy.is_empty() {
+        return Ok(catalog);
     }
-    Ok(out)
+    let push = msg::OntologyPush {
+        sources: legacy
+            .into_iter()
+            .map(|(name, xml)| msg::OntologySource {
+                file: format!("{name}.xml"),
+                xml,
+            })
+            .collect(),
+        origin: "workstations registered before ontology versions".into(),
+        cells: Vec::new(),
+    };
+    match apply::apply(store, &catalog, &push).await {
+        Ok(applied) => Ok((*applied.catalog).clone()),
+        Err(apply::Refused::Store(e)) => Err(e.into()),
+        Err(apply::Refused::Invalid(errors)) => Err(ServeError::OntologyRejected(
+            apply::error_lines(&errors),
+        )),
+    }
 }
 
 /// The current set as the store holds it (at start: SQL is the source of truth), its parsed
@@ -184,7 +186,8 @@ impl KbServer {
         seed(&store).await?;
         let mut parsed = ParsedDocs::default();
         let current = current_set(&store, &mut parsed).await?;
-        let registered = load_registered(&store).await?;
+        let catalog = load_ontology(&store).await?;
+        let registered = Arc::new(catalog.registered());
         tracing::info!(
             skills = current.documents.len(),
             set = %current.hash,
@@ -197,13 +200,21 @@ impl KbServer {
             store,
             options,
             current: RwLock::new(Arc::new(current)),
-            registered: Arc::new(registered),
+            ontology: RwLock::new((Arc::new(catalog), registered)),
+            ontology_lock: Mutex::new(()),
             push_lock: Mutex::new(parsed),
         });
         let tasks = vec![
             Self::serve(&inner, inner.keys.push(), Inner::on_push).await?,
             Self::serve(&inner, inner.keys.skills_all(), Inner::on_skills).await?,
             Self::serve(&inner, inner.keys.plans_all(), Inner::on_plan).await?,
+            Self::serve(&inner, inner.keys.ontology_push(), Inner::on_ontology_push).await?,
+            Self::serve(
+                &inner,
+                inner.keys.ontology_workstations(),
+                Inner::on_ontology,
+            )
+            .await?,
         ];
         let alive = inner.keys.alive_kb();
         let token = inner
@@ -258,6 +269,17 @@ impl KbServer {
         self.inner.push(push).await
     }
 
+    /// The ontology being served now.
+    pub async fn catalog(&self) -> Arc<Catalog> {
+        Arc::clone(&self.inner.ontology.read().await.0)
+    }
+
+    /// Check and, if valid, store and publish workstation files (what the
+    /// `kb/ontology/push` queryable does).
+    pub async fn push_ontology(&self, push: &msg::OntologyPush) -> msg::OntologyPushReply {
+        self.inner.push_ontology(push).await
+    }
+
     /// Undeclare the token and queryables; the session stays open for the caller to close.
     pub async fn stop(self) {
         if let Err(e) = self.token.undeclare().await {
@@ -284,6 +306,19 @@ fn internal(message: String) -> msg::SkillPushReply {
         message: format!("kb-store could not store the push: {message}"),
         ..Default::default()
     }])
+}
+
+fn ontology_refusal(message: String) -> msg::OntologyPushReply {
+    msg::OntologyPushReply {
+        outcome: Some(msg::ontology_push_reply::Outcome::Rejected(
+            msg::OntologyPushRejected {
+                errors: vec![msg::ValidationError {
+                    message,
+                    ..Default::default()
+                }],
+            },
+        )),
+    }
 }
 
 impl Inner {
@@ -409,6 +444,60 @@ impl Inner {
         })
     }
 
+    async fn push_ontology(&self, push: &msg::OntologyPush) -> msg::OntologyPushReply {
+        let _serialised = self.ontology_lock.lock().await;
+        let current = Arc::clone(&self.ontology.read().await.0);
+        let outcome = match apply::apply(&self.store, &current, push).await {
+            Ok(applied) => {
+                let registered = Arc::new(applied.catalog.registered());
+                *self.ontology.write().await = (Arc::clone(&applied.catalog), registered);
+                let changed = &applied.changed;
+                if let Err(e) = ontology_publish::put_documents(&self.session, &self.keys, changed).await {
+                    tracing::warn!("publishing accepted workstations: {e}");
+                }
+                tracing::info!(
+                    origin = %push.origin,
+                    stored = applied.reply.stored.len(),
+                    designs = applied.catalog.designs.len(),
+                    "ontology push accepted"
+                );
+                msg::ontology_push_reply::Outcome::Accepted(applied.reply)
+            }
+            Err(refused) => {
+                msg::ontology_push_reply::Outcome::Rejected(msg::OntologyPushRejected {
+                    errors: refused.errors(),
+                })
+            }
+        };
+        msg::OntologyPushReply {
+            outcome: Some(outcome),
+        }
+    }
+
+    async fn on_ontology_push(self: Arc<Self>, query: Query) {
+        let reply = match query.payload().map(msg::decode_payload::<msg::OntologyPush>) {
+            Some(Ok(push)) => self.push_ontology(&push).await,
+            Some(Err(e)) => ontology_refusal(e.to_string()),
+            None => ontology_refusal("the query carries no OntologyPush payload".into()),
+        };
+        if let Err(e) = query
+            .reply(query.key_expr().clone(), msg::encode(&reply))
+            .await
+        {
+            tracing::warn!("replying to an ontology push: {e}");
+        }
+    }
+
+    async fn on_ontology(self: Arc<Self>, query: Query) {
+        let catalog = Arc::clone(&self.ontology.read().await.0);
+        if let Err(e) = ontology_publish::answer(&query, &self.keys, &self.store, &catalog).await {
+            tracing::warn!("answering {}: {e}", query.selector());
+            if let Err(e) = query.reply_err(e).await {
+                tracing::warn!("replying an error: {e}");
+            }
+        }
+    }
+
     async fn on_plan(self: Arc<Self>, query: Query) {
         let reply = self.plan_reply(&query).await;
         if let Err(e) = query
@@ -440,7 +529,7 @@ impl Inner {
             Err(f) => return plans::reply_error(&design, &request.skill_set_hash, &f),
         };
         let hash = skills.hash.clone();
-        let registered = Arc::clone(&self.registered);
+        let registered = Arc::clone(&self.ontology.read().await.1);
         match plans::plan(
             &self.store,
             registered,

@@ -2,7 +2,8 @@
 //! in SQL: SQLite by default (a path or `sqlite:` URL), PostgreSQL by `postgres://` URL.
 //!
 //! All queries go through sqlx's `Any` driver with portable SQL (`$N` parameters, integers as
-//! `BIGINT`), so one migration (`migrations/0001_kb.sql`) serves both dialects. Versions are
+//! `BIGINT`), so each migration (`migrations/0001_kb.sql`, `0002_ontology.sql`) serves both
+//! dialects. Versions are
 //! append-only: a push adds rows, nothing is ever rewritten, so every version stays showable.
 
 use sqlx::any::AnyRow;
@@ -12,6 +13,9 @@ use wire::msg;
 
 use crate::error::StoreError;
 pub use sql_store::{Dialect, now_ms};
+
+mod ontology;
+pub use ontology::{NewOntologyVersion, StoredOntology};
 
 type Result<T> = std::result::Result<T, StoreError>;
 
@@ -80,13 +84,22 @@ pub struct Store {
 }
 
 fn migrator(_: Dialect) -> Migrator {
-    Migrator::with_migrations(vec![Migration::new(
-        1,
-        "kb".into(),
-        MigrationType::Simple,
-        include_str!("../migrations/0001_kb.sql").into_sql_str(),
-        false,
-    )])
+    Migrator::with_migrations(vec![
+        Migration::new(
+            1,
+            "kb".into(),
+            MigrationType::Simple,
+            include_str!("../migrations/0001_kb.sql").into_sql_str(),
+            false,
+        ),
+        Migration::new(
+            2,
+            "ontology".into(),
+            MigrationType::Simple,
+            include_str!("../migrations/0002_ontology.sql").into_sql_str(),
+            false,
+        ),
+    ])
 }
 
 fn to_u64(v: i64, table: &'static str, column: &str) -> Result<u64> {

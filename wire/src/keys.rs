@@ -5,7 +5,9 @@
 //! | key | what |
 //! | --- | --- |
 //! | `kb/skills/<name>` | a skill document (`SkillDocument`), current version |
-//! | `kb/ontology/<path>` | classes, SKUs, kit designs |
+//! | `kb/ontology/workstations/<name>` | a workstation model or kit design's goal (`OntologyDocument`), current version; queryable too (`?version=N`) |
+//! | `kb/ontology/push` | queryable: `OntologyPush` -> `OntologyPushReply` |
+//! | `kb/ontology/<path>` | other ontology items (reserved) |
 //! | `kb/plans/<kit-design>` | queryable: `PlanRequest` -> `PlanReply` |
 //! | `kb/push` | queryable: `SkillPush` -> `SkillPushReply` |
 //! | `cells/<cell>/status` | `CellStatus` |
@@ -76,7 +78,11 @@ pub fn validate_name(kind: &'static str, name: &str) -> Result<(), KeyError> {
 pub enum FleetKey {
     /// `kb/skills/<name>`.
     Skill(String),
-    /// `kb/ontology/<path>`, the path after `kb/ontology/`.
+    /// `kb/ontology/workstations/<name>`.
+    OntologyWorkstation(String),
+    /// `kb/ontology/push`.
+    OntologyPush,
+    /// `kb/ontology/<path>`, the path after `kb/ontology/` (any other path).
     Ontology(String),
     /// `kb/plans/<kit-design>`.
     Plan(String),
@@ -190,6 +196,22 @@ impl FleetKeys {
     /// `kb/ontology/**`: the whole ontology.
     pub fn ontology_all(&self) -> String {
         self.key("kb/ontology/**")
+    }
+
+    /// `kb/ontology/workstations/<name>`: one workstation document's current version.
+    pub fn ontology_workstation(&self, name: &str) -> Result<String, KeyError> {
+        validate_name("workstation", name)?;
+        Ok(self.key(&format!("kb/ontology/workstations/{name}")))
+    }
+
+    /// `kb/ontology/workstations/*`: every workstation document, for the feed and its query.
+    pub fn ontology_workstations(&self) -> String {
+        self.key("kb/ontology/workstations/*")
+    }
+
+    /// `kb/ontology/push`: the queryable operators push workstation files to.
+    pub fn ontology_push(&self) -> String {
+        self.key("kb/ontology/push")
     }
 
     /// `kb/plans/<kit-design>`: the planning queryable for one design.
@@ -330,6 +352,8 @@ impl FleetKeys {
         };
         match chunks.as_slice() {
             ["kb", "skills", name] => named(name, FleetKey::Skill),
+            ["kb", "ontology", "workstations", name] => named(name, FleetKey::OntologyWorkstation),
+            ["kb", "ontology", "push"] => Some(FleetKey::OntologyPush),
             ["kb", "ontology", path @ ..] if !path.is_empty() => {
                 let ok = path.iter().all(|c| validate_name("", c).is_ok());
                 ok.then(|| FleetKey::Ontology(path.join("/")))
@@ -376,6 +400,15 @@ mod tests {
         );
         assert_eq!(k.plan("kit-a").unwrap(), "kitfleet/f1/kb/plans/kit-a");
         assert_eq!(k.push(), "kitfleet/f1/kb/push");
+        assert_eq!(
+            k.ontology_workstation("init1").unwrap(),
+            "kitfleet/f1/kb/ontology/workstations/init1"
+        );
+        assert_eq!(
+            k.ontology_workstations(),
+            "kitfleet/f1/kb/ontology/workstations/*"
+        );
+        assert_eq!(k.ontology_push(), "kitfleet/f1/kb/ontology/push");
         assert_eq!(k.cell_status("c1").unwrap(), "kitfleet/f1/cells/c1/status");
         assert_eq!(k.cell_events("c1").unwrap(), "kitfleet/f1/cells/c1/events");
         assert_eq!(k.cell_orders("c1").unwrap(), "kitfleet/f1/cells/c1/orders");
@@ -395,6 +428,8 @@ mod tests {
             k.skill("s").unwrap(),
             k.skills_all(),
             k.ontology_all(),
+            k.ontology_workstations(),
+            k.ontology_push(),
             k.plans_all(),
             k.cells_status(),
             k.cells_acks(),
@@ -419,6 +454,11 @@ mod tests {
                 k.ontology("skus/a").unwrap(),
                 FleetKey::Ontology("skus/a".into()),
             ),
+            (
+                k.ontology_workstation("init1").unwrap(),
+                FleetKey::OntologyWorkstation("init1".into()),
+            ),
+            (k.ontology_push(), FleetKey::OntologyPush),
             (k.plan("kit-a").unwrap(), FleetKey::Plan("kit-a".into())),
             (k.push(), FleetKey::Push),
             (
@@ -470,6 +510,7 @@ mod tests {
             "kitfleet/f1/cells/c1",
             "kitfleet/f1/cells/c1/status/extra",
             "kitfleet/f1/kb/ontology",
+            "kitfleet/f1/kb/ontology/workstations/a*",
             "kitfleet/f1x/kb/push",
             "other/f1/kb/push",
         ] {

@@ -95,3 +95,27 @@ pub enum WorkstationError {
         chain: String,
     },
 }
+
+impl WorkstationError {
+    /// Where the problem is, so that callers can report it as fields (e.g. on the wire).
+    pub fn loc(&self) -> &SourceLoc {
+        match self {
+            WorkstationError::Xml(e) => &e.loc,
+            WorkstationError::NotAWorkstation { loc, .. }
+            | WorkstationError::Missing { loc, .. }
+            | WorkstationError::BadValue { loc, .. }
+            | WorkstationError::UnknownUnit { loc, .. }
+            | WorkstationError::Duplicate { loc, .. }
+            | WorkstationError::Dangling { loc, .. }
+            | WorkstationError::Unrooted { loc, .. }
+            | WorkstationError::Cycle { loc, .. } => loc,
+        }
+    }
+
+    /// The problem without its location prefix.
+    pub fn problem(&self) -> String {
+        let text = self.to_string();
+        let prefix = format!("{}: ", self.loc());
+        text.strip_prefix(&prefix).map_or(text.clone(), str::to_string)
+    }
+}

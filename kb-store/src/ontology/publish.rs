@@ -1,0 +1,102 @@
+//! How the ontology reaches every client: a live put on `kb/ontology/workstations/<name>` for
+//! every accepted version or rebinding, and a queryable on `kb/ontology/workstations/*`
+//! answering from the store (`?version=N` for one older version, `?version=all` for every
+//! one). The choice and its reasons are the skills' ([`crate::publish`]).
+
+use wire::{FleetKey, FleetKeys, WireError, msg};
+use zenoh::Session;
+use zenoh::key_expr::KeyExpr;
+use zenoh::query::Query;
+
+use super::catalog::Catalog;
+use crate::store::{Store, StoredOntology};
+
+/// Put each changed document on its key.
+pub async fn put_documents(
+    session: &Session,
+    keys: &FleetKeys,
+    docs: &[std::sync::Arc<msg::OntologyDocument>],
+) -> Result<(), WireError> {
+    for doc in docs {
+        let key = keys.ontology_workstation(&doc.name)?;
+        session
+            .put(&key, msg::encode(&**doc))
+            .await
+            .map_err(|e| WireError::zenoh(format!("put on {key}"), e))?;
+    }
+    Ok(())
+}
+
+/// Which documents a query asks for.
+enum Wanted {
+    /// The current version of every document whose key the query matches.
+    Current,
+    /// One version of one document.
+    Version(String, u64),
+    /// Every version of one document.
+    All(String),
+}
+
+fn wanted(keys: &FleetKeys, query: &Query) -> Result<Wanted, String> {
+    let Some(version) = query.parameters().get("version") else {
+        return Ok(Wanted::Current);
+    };
+    let Ok(FleetKey::OntologyWorkstation(name)) = keys.parse(query.key_expr().as_str()) else {
+        return Err("?version= needs one document's key, kb/ontology/workstations/<name>".into());
+    };
+    if version == "all" {
+        return Ok(Wanted::All(name));
+    }
+    version
+        .parse()
+        .map(|v| Wanted::Version(name, v))
+        .map_err(|_| format!("version {version:?} is not a number or `all`"))
+}
+
+/// An older version as served: with the cells bound to its name now.
+fn stored_msg(row: &StoredOntology, catalog: &Catalog) -> msg::OntologyDocument {
+    let cells = catalog
+        .documents
+        .get(&row.name)
+        .map(|d| d.cells.clone())
+        .unwrap_or_default();
+    row.to_msg(cells)
+}
+
+/// Answer one query on `kb/ontology/workstations/*`.
+pub async fn answer(
+    query: &Query,
+    keys: &FleetKeys,
+    store: &Store,
+    catalog: &Catalog,
+) -> Result<(), String> {
+    let docs: Vec<msg::OntologyDocument> = match wanted(keys, query)? {
+        Wanted::Current => {
+            let mut docs = Vec::new();
+            for doc in catalog.documents.values() {
+                let key = keys.ontology_workstation(&doc.name).map_err(|e| e.to_string())?;
+                let key = KeyExpr::try_from(key).map_err(|e| e.to_string())?;
+                if query.key_expr().intersects(&key) {
+                    docs.push((**doc).clone());
+                }
+            }
+            docs
+        }
+        Wanted::Version(name, v) => match store.ontology_version(&name, v).await {
+            Ok(found) => found.iter().map(|r| stored_msg(r, catalog)).collect(),
+            Err(e) => return Err(e.to_string()),
+        },
+        Wanted::All(name) => match store.ontology_versions(&name).await {
+            Ok(all) => all.iter().map(|r| stored_msg(r, catalog)).collect(),
+            Err(e) => return Err(e.to_string()),
+        },
+    };
+    for doc in &docs {
+        let key = keys.ontology_workstation(&doc.name).map_err(|e| e.to_string())?;
+        query
+            .reply(key, msg::encode(doc))
+            .await
+            .map_err(|e| format!("reply on {}: {e}", doc.name))?;
+    }
+    Ok(())
+}
