@@ -137,9 +137,9 @@ async fn load_ontology(store: &Store) -> Result<Catalog, ServeError> {
     match apply::apply(store, &catalog, &push).await {
         Ok(applied) => Ok((*applied.catalog).clone()),
         Err(apply::Refused::Store(e)) => Err(e.into()),
-        Err(apply::Refused::Invalid(errors)) => Err(ServeError::OntologyRejected(
-            apply::error_lines(&errors),
-        )),
+        Err(apply::Refused::Invalid(errors)) => {
+            Err(ServeError::OntologyRejected(apply::error_lines(&errors)))
+        }
     }
 }
 
@@ -452,7 +452,9 @@ impl Inner {
                 let registered = Arc::new(applied.catalog.registered());
                 *self.ontology.write().await = (Arc::clone(&applied.catalog), registered);
                 let changed = &applied.changed;
-                if let Err(e) = ontology_publish::put_documents(&self.session, &self.keys, changed).await {
+                if let Err(e) =
+                    ontology_publish::put_documents(&self.session, &self.keys, changed).await
+                {
                     tracing::warn!("publishing accepted workstations: {e}");
                 }
                 tracing::info!(
@@ -475,7 +477,10 @@ impl Inner {
     }
 
     async fn on_ontology_push(self: Arc<Self>, query: Query) {
-        let reply = match query.payload().map(msg::decode_payload::<msg::OntologyPush>) {
+        let reply = match query
+            .payload()
+            .map(msg::decode_payload::<msg::OntologyPush>)
+        {
             Some(Ok(push)) => self.push_ontology(&push).await,
             Some(Err(e)) => ontology_refusal(e.to_string()),
             None => ontology_refusal("the query carries no OntologyPush payload".into()),

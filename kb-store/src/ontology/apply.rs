@@ -97,7 +97,10 @@ fn candidate(current: &Catalog, checked: &Checked) -> Vec<msg::OntologyDocument>
             pushed_ms: 0,
             designs: new.designs.clone(),
         };
-        let cells = docs.get(&new.name).map(|d| d.cells.clone()).unwrap_or_default();
+        let cells = docs
+            .get(&new.name)
+            .map(|d| d.cells.clone())
+            .unwrap_or_default();
         docs.insert(new.name.clone(), row.to_msg(cells));
     }
     for (cell, name) in &checked.bind {
@@ -167,7 +170,10 @@ pub async fn apply(
         .map(|d| (d.name.clone(), d))
         .collect();
     for row in &stored {
-        let cells = docs.get(&row.name).map(|d| d.cells.clone()).unwrap_or_default();
+        let cells = docs
+            .get(&row.name)
+            .map(|d| d.cells.clone())
+            .unwrap_or_default();
         docs.insert(row.name.clone(), row.to_msg(cells));
     }
     let catalog = Arc::new(build(docs.into_values().collect(), current, &checked)?);

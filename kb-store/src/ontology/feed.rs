@@ -141,11 +141,8 @@ impl OntologyFeed {
         ready: impl Fn(&Catalog) -> bool,
     ) -> Result<Arc<Catalog>, Option<Arc<Catalog>>> {
         let mut rx = self.rx.clone();
-        let found = tokio::time::timeout(
-            timeout,
-            rx.wait_for(|c| c.as_deref().is_some_and(&ready)),
-        )
-        .await;
+        let found =
+            tokio::time::timeout(timeout, rx.wait_for(|c| c.as_deref().is_some_and(&ready))).await;
         match found {
             Ok(Ok(c)) => c.clone().ok_or(None),
             _ => Err(self.current()),

@@ -74,7 +74,9 @@ pub async fn answer(
         Wanted::Current => {
             let mut docs = Vec::new();
             for doc in catalog.documents.values() {
-                let key = keys.ontology_workstation(&doc.name).map_err(|e| e.to_string())?;
+                let key = keys
+                    .ontology_workstation(&doc.name)
+                    .map_err(|e| e.to_string())?;
                 let key = KeyExpr::try_from(key).map_err(|e| e.to_string())?;
                 if query.key_expr().intersects(&key) {
                     docs.push((**doc).clone());
@@ -92,7 +94,9 @@ pub async fn answer(
         },
     };
     for doc in &docs {
-        let key = keys.ontology_workstation(&doc.name).map_err(|e| e.to_string())?;
+        let key = keys
+            .ontology_workstation(&doc.name)
+            .map_err(|e| e.to_string())?;
         query
             .reply(key, msg::encode(doc))
             .await

@@ -121,12 +121,18 @@ impl Store {
             .bind(name)
             .fetch_all(&self.pool)
             .await
-            .map_err(query_err(format!("reading the versions of workstation {name}")))?;
+            .map_err(query_err(format!(
+                "reading the versions of workstation {name}"
+            )))?;
         rows.iter().map(ontology_row).collect()
     }
 
     /// One version of one workstation file.
-    pub async fn ontology_version(&self, name: &str, version: u64) -> Result<Option<StoredOntology>> {
+    pub async fn ontology_version(
+        &self,
+        name: &str,
+        version: u64,
+    ) -> Result<Option<StoredOntology>> {
         let sql =
             format!("SELECT {COLUMNS} FROM ontology_versions WHERE name = $1 AND version = $2");
         let row = sqlx::query(sqlx::AssertSqlSafe(sql))
@@ -134,7 +140,9 @@ impl Store {
             .bind(i64::try_from(version).unwrap_or(i64::MAX))
             .fetch_optional(&self.pool)
             .await
-            .map_err(query_err(format!("reading workstation {name} version {version}")))?;
+            .map_err(query_err(format!(
+                "reading workstation {name} version {version}"
+            )))?;
         row.as_ref().map(ontology_row).transpose()
     }
 

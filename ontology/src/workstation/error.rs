@@ -116,6 +116,7 @@ impl WorkstationError {
     pub fn problem(&self) -> String {
         let text = self.to_string();
         let prefix = format!("{}: ", self.loc());
-        text.strip_prefix(&prefix).map_or(text.clone(), str::to_string)
+        text.strip_prefix(&prefix)
+            .map_or(text.clone(), str::to_string)
     }
 }
