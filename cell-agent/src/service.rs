@@ -16,6 +16,9 @@
 //! starts from the cell's workstation layout; its reply is the stock the cell reports. A cell
 //! without one reports the stock of its workstation file.
 //!
+//! The goals can change while the cell serves ([`CellService::follow_goals`]: a kit design
+//! pushed to kb-store's ontology), between kits; the status's capabilities list the designs.
+//!
 //! `CellStatus` (state, current kit and action, last verification, stock, capabilities) goes
 //! out on every change and every [`ServiceConfig::status_period`]. Assignments are
 //! deduplicated by (order, kit, epoch): the orchestrator re-puts an assignment until it hears
@@ -122,6 +125,8 @@ pub struct CellService {
     session: Session,
     keys: FleetKeys,
     goals: BTreeMap<String, Workstation>,
+    /// New goal sets while serving (kb-store's ontology, say); taken between kits.
+    goal_updates: Option<watch::Receiver<BTreeMap<String, Workstation>>>,
     config: ServiceConfig,
     supply_key: String,
     kits: Publisher<'static>,
@@ -195,6 +200,7 @@ impl CellService {
             session,
             keys: keys.clone(),
             goals,
+            goal_updates: None,
             config,
             kits,
             orders,
@@ -209,6 +215,27 @@ impl CellService {
         }
         service.publish_status().await;
         Ok(service)
+    }
+
+    /// Take every goal set `updates` gives from now on (design → goal workstation), replacing
+    /// the goals the cell started with, between kits; the status reports the new designs.
+    pub fn follow_goals(&mut self, updates: watch::Receiver<BTreeMap<String, Workstation>>) {
+        self.goal_updates = Some(updates);
+    }
+
+    /// Wait for the next goal set; never, when the cell follows none.
+    async fn next_goals(
+        updates: &mut Option<watch::Receiver<BTreeMap<String, Workstation>>>,
+    ) -> Option<BTreeMap<String, Workstation>> {
+        let Some(rx) = updates else {
+            return std::future::pending().await;
+        };
+        if rx.changed().await.is_err() {
+            // The sender is gone: keep the goals held, stop following.
+            *updates = None;
+            return None;
+        }
+        Some(rx.borrow_and_update().clone())
     }
 
     /// The fleet link (for its applied skill set and events).
@@ -233,6 +260,13 @@ impl CellService {
                 sample = self.orchestrator.recv_async() => {
                     if let Ok(s) = sample {
                         self.orchestrator_seen(&s).await;
+                    }
+                }
+                goals = Self::next_goals(&mut self.goal_updates) => {
+                    if let Some(goals) = goals {
+                        tracing::info!(designs = ?goals.keys().collect::<Vec<_>>(), "goals updated");
+                        self.goals = goals;
+                        self.publish_status().await;
                     }
                 }
                 _ = tick.tick() => self.publish_status().await,
@@ -597,7 +631,10 @@ async fn put_status(
 ) {
     let mut status = status.clone();
     status.stock = stock_now(stock, goals, &status).into_iter().collect();
-    status.capabilities = Some(caps);
+    status.capabilities = Some(msg::Capabilities {
+        designs: goals.keys().cloned().collect(),
+        ..caps
+    });
     if let Err(e) = link.publish_status(status).await {
         tracing::warn!("publishing the cell's status: {e}");
     }
@@ -778,6 +815,8 @@ pub fn capabilities(ws: &Workstation, skills: &SkillSet, speed: f64) -> msg::Cap
         effectors,
         speed,
         tool_change_secs: 0.0,
+        // The goals are the service's, filled in where the status is put.
+        designs: Vec::new(),
     }
 }
 

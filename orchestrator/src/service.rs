@@ -433,6 +433,36 @@ impl Orchestrator {
         &self.inner.store
     }
 
+    /// Learn kit designs while running (a goal pushed to kb-store's ontology, say): each is
+    /// added, or replaces the one of its name, and orders for it are taken at once. Returns
+    /// the names that were new or changed.
+    pub async fn add_designs(&self, designs: Vec<KitDesign>) -> Vec<String> {
+        let mut st = self.inner.state.lock().await;
+        let mut learned = Vec::new();
+        for design in designs {
+            if st.designs.get(&design.name) == Some(&design) {
+                continue;
+            }
+            tracing::info!(design = %design.name, "kit design learned");
+            learned.push(design.name.clone());
+            st.designs.insert(design.name.clone(), design.clone());
+            st.schedule.add_design(design);
+        }
+        learned
+    }
+
+    /// The names of the kit designs it takes orders for.
+    pub async fn designs(&self) -> Vec<String> {
+        self.inner
+            .state
+            .lock()
+            .await
+            .designs
+            .keys()
+            .cloned()
+            .collect()
+    }
+
     /// Undeclare `alive/orchestrator` and stop every task; the session stays open.
     pub async fn stop(mut self) {
         if let Some(token) = self.token.take()
@@ -877,7 +907,10 @@ impl Inner {
             if let crate::assign::Refusal::UnknownDesign { .. } = refusal {
                 let known: Vec<&str> = st.designs.keys().map(String::as_str).collect();
                 reason = if known.is_empty() {
-                    format!("{reason}: the orchestrator knows no design (start it with --designs)")
+                    format!(
+                        "{reason}: the orchestrator knows no design (push a goal workstation \
+                         with `kitfleet ontology push`, or start it with --designs)"
+                    )
                 } else {
                     format!("{reason}: known designs are {}", known.join(", "))
                 };

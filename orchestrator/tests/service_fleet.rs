@@ -241,6 +241,7 @@ impl TestCell {
                 ],
                 speed: 1.0,
                 tool_change_secs: 5.0,
+                ..Default::default()
             }),
             ..Default::default()
         }));

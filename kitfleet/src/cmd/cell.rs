@@ -7,6 +7,11 @@
 //! `cells/<cell>/events`. With a kb-store on the fleet, kb-store's current skill set replaces
 //! the local one as soon as it arrives, and every later accepted push too, between actions,
 //! each acknowledged on `cells/<cell>/acks`; `--kb-wait` waits for that set before building.
+//!
+//! The cell's model and kit designs come from kb-store's ontology when no file is given: the
+//! workstation bound to `--cell` (`kitfleet ontology push FILE --cell ID`) and every goal
+//! workstation, waited for up to `--ontology-wait`. A serving cell follows the ontology: a
+//! kit design pushed later is built without a restart. `--workstation` and `--goal` override.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -25,6 +30,8 @@ use wire::msg::{BuildKitEvent, CellState, CellStatus, CrclCommandState, EventPha
 
 use ontology::workstation::Workstation;
 
+use kb_store::{Catalog, OntologyFeed};
+
 use super::fleet_args::{FleetArgs, runtime, shutdown};
 
 /// Cell agent commands.
@@ -38,9 +45,10 @@ pub enum CellCommand {
 /// `kitfleet cell run`.
 #[derive(Args)]
 pub struct RunArgs {
-    /// The cell's workstation file (its initial state).
+    /// The cell's workstation file (its initial state); default: the workstation kb-store's
+    /// ontology binds to `--cell`.
     #[arg(long, value_name = "FILE")]
-    workstation: PathBuf,
+    workstation: Option<PathBuf>,
     /// The cell's CRCL server.
     #[arg(long, value_name = "HOST:PORT")]
     crcl: String,
@@ -48,8 +56,9 @@ pub struct RunArgs {
     #[arg(long, value_name = "DESIGN")]
     kit: Option<String>,
     /// A goal workstation file: the cell with a kit built (repeatable); the cell can build
-    /// every kit design these files hold.
-    #[arg(long, value_name = "FILE", required = true)]
+    /// every kit design these files hold, besides those of kb-store's ontology (a file's
+    /// design overrides kb-store's of the same name).
+    #[arg(long, value_name = "FILE")]
     goal: Vec<PathBuf>,
     /// The speed factor the cell reports to the orchestrator (2.0: twice nominal).
     #[arg(long, default_value_t = 1.0)]
@@ -68,6 +77,10 @@ pub struct RunArgs {
     /// local set at once; kb-store's still replaces it between actions when it arrives).
     #[arg(long, value_name = "SECS", default_value_t = 0)]
     kb_wait: u64,
+    /// Wait up to SECS for kb-store's ontology when the cell's workstation or kit designs
+    /// come from it.
+    #[arg(long, value_name = "SECS", default_value_t = 30)]
+    ontology_wait: u64,
     /// How many times the kit may recover before it is reported failed.
     #[arg(long, default_value_t = 3)]
     max_recoveries: u32,
@@ -125,17 +138,110 @@ struct Joined {
     printer: tokio::task::JoinHandle<()>,
 }
 
-async fn join(args: &RunArgs) -> anyhow::Result<Joined> {
-    let init = ontology::workstation::load_file(&args.workstation)
-        .with_context(|| format!("loading {}", args.workstation.display()))?;
+/// The cell's start state: its workstation and the file's text (for plan requests).
+struct Model {
+    init: Workstation,
+    xml: String,
+}
+
+/// The cell's model from `--workstation`, or else from kb-store's catalog.
+fn model(args: &RunArgs, catalog: Option<&Catalog>) -> anyhow::Result<Model> {
+    if let Some(path) = &args.workstation {
+        let init = ontology::workstation::load_file(path)
+            .with_context(|| format!("loading {}", path.display()))?;
+        let xml =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        return Ok(Model { init, xml });
+    }
+    let found = catalog.and_then(|c| c.cell_model(&args.cell));
+    let Some(found) = found else {
+        bail!("{}", no_workstation(&args.cell));
+    };
+    Ok(Model {
+        init: (*found.workstation).clone(),
+        xml: found.document.xml.clone(),
+    })
+}
+
+fn no_workstation(cell: &str) -> String {
+    format!(
+        "kb-store has no workstation for cell {cell}: push one with          `kitfleet ontology push FILE --cell {cell}`"
+    )
+}
+
+/// kb-store's kit designs with the local goal files' over them.
+fn merged_goals(
+    catalog: Option<&Catalog>,
+    local: &BTreeMap<String, Workstation>,
+) -> BTreeMap<String, Workstation> {
+    let mut goals = catalog.map(Catalog::goals).unwrap_or_default();
+    goals.extend(local.iter().map(|(d, w)| (d.clone(), w.clone())));
+    goals
+}
+
+/// Whether the cell must wait for kb-store's ontology before it starts: for its model, or
+/// for the one kit it is to build.
+fn must_wait(args: &RunArgs, local: &BTreeMap<String, Workstation>) -> bool {
+    args.workstation.is_none() || args.kit.as_ref().is_some_and(|k| !local.contains_key(k))
+}
+
+/// Wait for a catalog holding what the cell needs; the one-line reason when none came.
+async fn wait_catalog(
+    feed: &OntologyFeed,
+    args: &RunArgs,
+    local: &BTreeMap<String, Workstation>,
+) -> anyhow::Result<Arc<Catalog>> {
+    let cell = args.cell.as_str();
+    let has_kit = |c: &Catalog| {
+        args.kit
+            .as_ref()
+            .is_none_or(|k| local.contains_key(k) || c.designs.contains_key(k))
+    };
+    let ready =
+        |c: &Catalog| (args.workstation.is_some() || c.cell_model(cell).is_some()) && has_kit(c);
+    let wait = Duration::from_secs(args.ontology_wait);
+    match feed.wait_for(wait, ready).await {
+        Ok(c) => Ok(c),
+        Err(None) => bail!(
+            "cell {cell}: no answer from kb-store's ontology within {}s (is `kitfleet kb              serve` running and reachable?)",
+            args.ontology_wait
+        ),
+        Err(Some(c)) if args.workstation.is_none() && c.cell_model(cell).is_none() => {
+            bail!("{}", no_workstation(cell))
+        }
+        Err(Some(c)) => {
+            let known: Vec<&str> = c.designs.keys().map(String::as_str).collect();
+            bail!(
+                "kb-store has no kit design {} for cell {cell} (it has: {}): push its goal                  with `kitfleet ontology push GOAL.xml`",
+                args.kit.as_deref().unwrap_or("?"),
+                if known.is_empty() {
+                    "none".to_string()
+                } else {
+                    known.join(", ")
+                }
+            )
+        }
+    }
+}
+
+async fn join(
+    args: &RunArgs,
+    model: &Model,
+    keys: wire::FleetKeys,
+    session: zenoh::Session,
+) -> anyhow::Result<Joined> {
+    let init = model.init.clone();
     let skills = load_skills(args.skills.as_ref())?;
-    let url = args.db.clone().unwrap_or_else(|| {
-        format!(
+    let url = match (&args.db, &args.workstation) {
+        (Some(db), _) => db.clone(),
+        (None, Some(file)) => format!("sqlite://{}", file.with_extension("sqlite").display()),
+        (None, None) => format!(
             "sqlite://{}",
-            args.workstation.with_extension("sqlite").display()
-        )
-    });
-    let (keys, session) = args.fleet.open().await?;
+            crate::data_home::dir()?
+                .join(format!("{}.sqlite", args.cell))
+                .display()
+        ),
+    };
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
     let spec = CellSpec {
         cell: &args.cell,
@@ -183,7 +289,20 @@ async fn join(args: &RunArgs) -> anyhow::Result<Joined> {
 }
 
 async fn run_cell(args: RunArgs) -> anyhow::Result<ExitCode> {
-    let goals = load_goals(&args.goal)?;
+    let local = load_goals(&args.goal)?;
+    let (keys, session) = args.fleet.open().await?;
+    // A serving cell always follows the ontology; one kit from local files needs none.
+    let feed = if must_wait(&args, &local) || args.kit.is_none() {
+        Some(OntologyFeed::start(&session, &keys).await?)
+    } else {
+        None
+    };
+    let catalog = match &feed {
+        Some(f) if must_wait(&args, &local) => Some(wait_catalog(f, &args, &local).await?),
+        _ => None,
+    };
+    let model = model(&args, catalog.as_deref())?;
+    let goals = merged_goals(catalog.as_deref(), &local);
     if let Some(kit) = &args.kit
         && !goals.contains_key(kit)
     {
@@ -192,19 +311,45 @@ async fn run_cell(args: RunArgs) -> anyhow::Result<ExitCode> {
             goals.keys().cloned().collect::<Vec<_>>().join(", ")
         );
     }
-    let joined = join(&args).await?;
+    let joined = join(&args, &model, keys, session).await?;
     match args.kit.clone() {
         Some(kit) => {
             let goal = goals[&kit].clone();
             run_one_kit(joined, kit, goal).await
         }
-        None => serve(joined, goals, &args).await,
+        None => {
+            let follow = feed.map(|f| follow_goals(f, local));
+            serve(joined, goals, follow, model.xml, &args).await
+        }
     }
+}
+
+/// Every goal set the ontology gives from now on, kb-store's designs under the local files'.
+fn follow_goals(
+    feed: OntologyFeed,
+    local: BTreeMap<String, Workstation>,
+) -> tokio::sync::watch::Receiver<BTreeMap<String, Workstation>> {
+    let mut catalogs = feed.subscribe();
+    let first = merged_goals(catalogs.borrow_and_update().as_deref(), &local);
+    let (tx, rx) = tokio::sync::watch::channel(first);
+    tokio::spawn(async move {
+        // The feed lives as long as this task: dropping it stops its subscription.
+        let _feed = feed;
+        while catalogs.changed().await.is_ok() {
+            let goals = merged_goals(catalogs.borrow_and_update().as_deref(), &local);
+            if tx.send(goals).is_err() {
+                break;
+            }
+        }
+    });
+    rx
 }
 
 async fn serve(
     joined: Joined,
     goals: BTreeMap<String, Workstation>,
+    follow: Option<tokio::sync::watch::Receiver<BTreeMap<String, Workstation>>>,
+    xml: String,
     args: &RunArgs,
 ) -> anyhow::Result<ExitCode> {
     let Joined {
@@ -214,17 +359,18 @@ async fn serve(
         keys,
         printer,
     } = joined;
-    let xml = std::fs::read_to_string(&args.workstation)
-        .with_context(|| format!("reading {}", args.workstation.display()))?;
     let config = ServiceConfig {
         speed: args.speed,
         workstation_xml: Some(xml),
         ..ServiceConfig::default()
     };
     let designs = goals.keys().cloned().collect::<Vec<_>>().join(", ");
-    let service = CellService::start(agent, link, session, &keys, goals, config)
+    let mut service = CellService::start(agent, link, session, &keys, goals, config)
         .await
         .context("serving the fleet")?;
+    if let Some(follow) = follow {
+        service.follow_goals(follow);
+    }
     eprintln!(
         "kitfleet cell {}: serving kit assignments on {} (designs: {designs})",
         args.cell,

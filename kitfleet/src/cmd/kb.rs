@@ -22,7 +22,8 @@ pub struct ServeArgs {
     /// The store: a SQLite file path or `sqlite:` URL, or a `postgres://` URL.
     #[arg(long, value_name = "URL", default_value = "kitfleet-kb.db")]
     pub db: String,
-    /// A folder of workstation files to register (goals for plan requests); none by default.
+    /// A folder of workstation files pushed to the ontology at start (as `ontology push` would,
+    /// origin `kb serve --ontology`): goals for plan requests, models for cells.
     #[arg(long, value_name = "DIR")]
     pub ontology: Option<PathBuf>,
     /// How long the planner may search for one plan, in seconds.
@@ -45,8 +46,9 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     if let Some(dir) = &args.ontology {
         let names = kb_store::server::register_dir(&store, dir).await?;
         eprintln!(
-            "registered {} workstation(s): {}",
+            "pushed {} workstation file(s) of {} to the ontology: {}",
             names.len(),
+            dir.display(),
             names.join(", ")
         );
     }

@@ -6,6 +6,7 @@ pub mod demo;
 pub mod fleet_args;
 pub mod kb;
 pub mod ontology;
+pub mod ontology_kb;
 pub mod orchestrator;
 pub mod order;
 pub mod pddl;

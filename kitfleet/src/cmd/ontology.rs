@@ -1,4 +1,6 @@
-//! `kitfleet ontology check`: load every document as the fleet would, and report what is wrong.
+//! `kitfleet ontology check`: load every document as the fleet would, and report what is wrong;
+//! `ontology push|list|show` ([`super::ontology_kb`]): the fleet's workstations and kit designs
+//! in kb-store.
 
 use clap::Subcommand;
 use ontology::skill::{SkillDocument, SkillSet};
@@ -17,6 +19,13 @@ pub enum OntologyCommand {
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
+    /// Push workstation files to kb-store (goals define kit designs); `--cell ID` binds cells
+    /// to the pushed workstation. All are stored or none, errors as file:line:col.
+    Push(super::ontology_kb::PushArgs),
+    /// List the current version of every workstation document kb-store holds.
+    List(super::ontology_kb::ListArgs),
+    /// Print one workstation document (the current version, or `--version N`).
+    Show(super::ontology_kb::ShowArgs),
 }
 
 /// What a file turned out to be.
@@ -28,10 +37,19 @@ enum Kind {
 
 /// Run an `ontology` subcommand.
 pub fn run(cmd: OntologyCommand) -> anyhow::Result<ExitCode> {
-    let OntologyCommand::Check { files } = cmd;
+    match cmd {
+        OntologyCommand::Check { files } => check(&files),
+        OntologyCommand::Push(a) => super::ontology_kb::push(a),
+        OntologyCommand::List(a) => super::ontology_kb::list(a),
+        OntologyCommand::Show(a) => super::ontology_kb::show(a),
+    }
+}
+
+/// `ontology check`.
+fn check(files: &[PathBuf]) -> anyhow::Result<ExitCode> {
     let mut failures = 0usize;
     let mut skills: Vec<(PathBuf, SkillDocument)> = Vec::new();
-    for file in &files {
+    for file in files {
         match check_one(file) {
             Ok(Some(doc)) => skills.push((file.clone(), doc)),
             Ok(None) => {}

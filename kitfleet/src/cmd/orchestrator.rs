@@ -1,10 +1,15 @@
 //! `kitfleet orchestrator serve`: the orchestrator service on the fleet.
+//!
+//! Besides the designs of `--designs` files, it takes orders for every kit design of
+//! kb-store's ontology, learning each one pushed while it runs (an [`OntologyFeed`] feeding
+//! [`Orchestrator::add_designs`]); a `--designs` file's design wins over kb-store's.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
+use kb_store::{Catalog, OntologyFeed};
 use orchestrator::KitDesign;
 use orchestrator::service::{Orchestrator, OrchestratorConfig};
 use orchestrator::store::Store;
@@ -26,8 +31,9 @@ pub struct ServeArgs {
     #[arg(long, value_name = "URL", default_value = "kitfleet-orders.sqlite")]
     pub db: String,
     /// NIST goal workstation files whose kit designs the orchestrator takes orders for, e.g.
-    /// kittingInstancesGoal1.xml (kit_design_a2b1c1).
-    #[arg(long, value_name = "FILE", num_args = 1.., required = true)]
+    /// kittingInstancesGoal1.xml (kit_design_a2b1c1); besides these, every kit design of
+    /// kb-store's ontology, as it is pushed.
+    #[arg(long, value_name = "FILE", num_args = 1..)]
     pub designs: Vec<PathBuf>,
     /// Milliseconds between re-puts of an assignment a cell has not yet started.
     #[arg(long, value_name = "MS", default_value_t = 500)]
@@ -35,6 +41,40 @@ pub struct ServeArgs {
     /// Which fleet and how to reach it.
     #[command(flatten)]
     pub fleet: FleetArgs,
+}
+
+/// The kit designs of `catalog`, but those `local` (the `--designs` files) names.
+fn designs_of(catalog: &Catalog, local: &[String]) -> Vec<KitDesign> {
+    catalog
+        .designs
+        .keys()
+        .filter(|d| !local.contains(d))
+        .filter_map(|d| {
+            let goal = catalog.goal(d)?;
+            KitDesign::from_workstation(goal, d)
+                .inspect_err(|e| tracing::warn!("kit design {d} of kb-store: {e}"))
+                .ok()
+        })
+        .collect()
+}
+
+/// Add every kit design of each catalog the feed yields, until the feed stops.
+async fn learn_designs(feed: OntologyFeed, orchestrator: &Orchestrator, local: Vec<String>) {
+    let mut catalogs = feed.subscribe();
+    while catalogs.changed().await.is_ok() {
+        let Some(catalog) = catalogs.borrow_and_update().clone() else {
+            continue;
+        };
+        let learned = orchestrator.add_designs(designs_of(&catalog, &local)).await;
+        if !learned.is_empty() {
+            println!(
+                "orchestrator: kit design(s) from kb-store: {}",
+                learned.join(", ")
+            );
+        }
+    }
+    // The feed ended (its session closed): keep serving what is known.
+    std::future::pending::<()>().await;
 }
 
 /// Run an `orchestrator` subcommand.
@@ -56,17 +96,26 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     };
     let names: Vec<String> = designs.iter().map(|d| d.name.clone()).collect();
     let orchestrator = Orchestrator::start(&session, &keys, store, designs, config).await?;
+    let feed = OntologyFeed::start(&session, &keys).await?;
+    let learning = learn_designs(feed, &orchestrator, names.clone());
     let kits = orchestrator.snapshot().await;
     let open = kits.iter().filter(|k| !k.state.is_final()).count();
     println!(
         "orchestrator serving fleet {} from {}: design(s) {}; {} kit(s) restored, {} unfinished",
         keys.fleet(),
         args.db,
-        names.join(", "),
+        if names.is_empty() {
+            "none yet (kb-store's ontology gives them)".to_string()
+        } else {
+            names.join(", ")
+        },
         kits.len(),
         open
     );
-    shutdown().await?;
+    tokio::select! {
+        r = shutdown() => r?,
+        () = learning => {}
+    }
     orchestrator.stop().await;
     session
         .close()

@@ -20,6 +20,16 @@ pub enum OrderCommand {
     List(ListArgs),
     /// One order, one line per kit: index, state, cell, current action or reason.
     Status(StatusArgs),
+    /// The kit designs the fleet knows (the goals of kb-store's ontology), with their goal.
+    Designs(DesignsArgs),
+}
+
+/// Arguments of `kitfleet order designs`.
+#[derive(Args)]
+pub struct DesignsArgs {
+    /// Which fleet and how to reach it.
+    #[command(flatten)]
+    pub fleet: FleetArgs,
 }
 
 /// How urgent an order is.
@@ -99,6 +109,7 @@ pub fn run(cmd: OrderCommand) -> anyhow::Result<ExitCode> {
         OrderCommand::Submit(a) => rt.block_on(submit(a)),
         OrderCommand::List(a) => rt.block_on(list(a)),
         OrderCommand::Status(a) => rt.block_on(status(a)),
+        OrderCommand::Designs(a) => rt.block_on(designs(a)),
     }
 }
 
@@ -156,6 +167,31 @@ async fn submit(args: SubmitArgs) -> anyhow::Result<ExitCode> {
     };
     close(session).await?;
     Ok(code)
+}
+
+async fn designs(args: DesignsArgs) -> anyhow::Result<ExitCode> {
+    let (keys, session) = args.fleet.open().await?;
+    let docs = kb_store::KbClient::new(session.clone(), keys)
+        .ontology_list()
+        .await;
+    close(session).await?;
+    let goals: Vec<msg::OntologyDocument> = docs?
+        .into_iter()
+        .filter(|d| d.kind() == msg::OntologyKind::Goal)
+        .collect();
+    if goals.is_empty() {
+        eprintln!(
+            "no kit design in kb-store's ontology: push a goal with `kitfleet ontology push GOAL.xml`"
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("{:<32} {:<32} VERSION", "DESIGN", "GOAL");
+    for d in &goals {
+        for design in &d.designs {
+            println!("{design:<32} {:<32} {}", d.name, d.version);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn phase(kit: &msg::KitState) -> msg::KitPhase {

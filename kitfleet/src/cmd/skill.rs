@@ -73,14 +73,14 @@ pub fn run(cmd: SkillCommand) -> anyhow::Result<ExitCode> {
     }
 }
 
-async fn close(session: Session) -> anyhow::Result<()> {
+pub(super) async fn close(session: Session) -> anyhow::Result<()> {
     session
         .close()
         .await
         .map_err(|e| anyhow::anyhow!("closing the Zenoh session: {e}"))
 }
 
-fn default_origin() -> String {
+pub(super) fn default_origin() -> String {
     let user = std::env::var("USER").unwrap_or_else(|_| "someone".into());
     let host = std::env::var("HOSTNAME")
         .ok()
@@ -90,7 +90,7 @@ fn default_origin() -> String {
     format!("{user}@{host}")
 }
 
-fn short(hash: &str) -> &str {
+pub(super) fn short(hash: &str) -> &str {
     &hash[..hash.len().min(12)]
 }
 
@@ -238,7 +238,7 @@ async fn await_rollout(
 }
 
 /// `YYYY-MM-DD HH:MM:SS` UTC of Unix milliseconds (civil-from-days, Howard Hinnant's).
-fn utc(ms: i64) -> String {
+pub(super) fn utc(ms: i64) -> String {
     let secs = ms.div_euclid(1000);
     let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
     let z = days + 719_468;

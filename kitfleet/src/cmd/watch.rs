@@ -1,5 +1,6 @@
 //! `kitfleet watch`: a live table of every cell, fed only by Zenoh subscriptions to
-//! `cells/*/status` and `cells/*/events` and by the cells' liveliness tokens.
+//! `cells/*/status` and `cells/*/events` and by the cells' liveliness tokens; its header names
+//! the kit designs the fleet knows (kb-store's ontology, through an `OntologyFeed`).
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -107,6 +108,15 @@ fn table(rows: &BTreeMap<String, Row>) -> String {
     out
 }
 
+/// The kit designs of kb-store's ontology, for the header.
+fn known_designs(catalog: Option<&kb_store::Catalog>) -> String {
+    match catalog {
+        None => "- (no answer from kb-store yet)".into(),
+        Some(c) if c.designs.is_empty() => "none (push a goal: kitfleet ontology push)".into(),
+        Some(c) => c.designs.keys().cloned().collect::<Vec<_>>().join(", "),
+    }
+}
+
 /// Fold one sample into the rows; true when anything shown may have changed.
 fn apply(keys: &FleetKeys, rows: &mut BTreeMap<String, Row>, sample: &Sample) -> bool {
     let Ok(key) = keys.parse(sample.key_expr().as_str()) else {
@@ -148,6 +158,9 @@ async fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
         .history(true)
         .await
         .map_err(zerr(keys.alive_cells()))?;
+    let feed = kb_store::OntologyFeed::start(&session, &keys).await?;
+    let mut catalogs = feed.subscribe();
+    let mut designs = "-".to_string();
     let mut rows: BTreeMap<String, Row> = BTreeMap::new();
     let mut tick = tokio::time::interval(Duration::from_millis(250));
     let mut dirty = true;
@@ -156,6 +169,10 @@ async fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
             s = status.recv_async() => if let Ok(s) = s { dirty |= apply(&keys, &mut rows, &s) },
             s = events.recv_async() => if let Ok(s) = s { dirty |= apply(&keys, &mut rows, &s) },
             s = alive.recv_async() => if let Ok(s) = s { dirty |= apply(&keys, &mut rows, &s) },
+            Ok(()) = catalogs.changed() => {
+                designs = known_designs(catalogs.borrow_and_update().as_deref());
+                dirty = true;
+            }
             _ = tick.tick() => {
                 if dirty {
                     let text = table(&rows);
@@ -164,7 +181,12 @@ async fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
                         // Clear the screen and home the cursor.
                         write!(out, "\x1b[2J\x1b[H")?;
                     }
-                    write!(out, "fleet {}: {} cell(s)\n{text}", keys.fleet(), rows.len())?;
+                    write!(
+                        out,
+                        "fleet {}: {} cell(s); kit designs: {designs}\n{text}",
+                        keys.fleet(),
+                        rows.len()
+                    )?;
                     out.flush()?;
                     dirty = false;
                 }
