@@ -433,3 +433,118 @@ pub fn phase(k: &msg::KitState) -> KitPhase {
 pub fn path(p: &Path) -> String {
     p.display().to_string()
 }
+
+/// Fleets whose ontology comes from kb-store (`kitfleet ontology push`), for
+/// `fleet_ontology.rs`.
+impl Fleet {
+    /// kb-store as the router on an empty store, and nothing else yet.
+    pub async fn start_kb_router() -> Fleet {
+        let port = test_peers::free_port();
+        let endpoint = wire::config::loopback_endpoint(port);
+        let name = format!("onto{port}");
+        let mut fleet = Fleet {
+            children: Vec::new(),
+            dir: tempfile::tempdir().unwrap(),
+            endpoint: endpoint.clone(),
+            keys: wire::FleetKeys::new(&name).unwrap(),
+            name,
+            session: zenoh::open(wire::config::loopback(None, &[]).unwrap())
+                .await
+                .unwrap(),
+        };
+        let db = fleet.db("kb.sqlite");
+        let args = [
+            "kb",
+            "serve",
+            "--db",
+            &db,
+            "--fleet",
+            &fleet.name,
+            "--mode",
+            "router",
+            "--listen",
+            &endpoint,
+        ]
+        .map(String::from)
+        .to_vec();
+        fleet.spawn_owned("kb", args);
+        fleet.wait_for_port("the router", port).await;
+        fleet.session = zenoh::open(
+            wire::ZenohArgs {
+                mode: Some(wire::Mode::Client),
+                connect: vec![endpoint],
+                ..Default::default()
+            }
+            .to_config()
+            .unwrap(),
+        )
+        .await
+        .unwrap();
+        // The router's port opens before kb-store's queryables are declared; its token last.
+        let alive = fleet.keys.alive_kb();
+        fleet
+            .wait_until("kb-store's token", Duration::from_secs(60), async || {
+                let replies = fleet.session.liveliness().get(&alive).await.ok()?;
+                replies.recv_async().await.ok().map(drop)
+            })
+            .await;
+        fleet
+    }
+
+    /// `orchestrator serve` with no `--designs`: every design comes from kb-store.
+    pub fn start_orchestrator_without_designs(&mut self, name: &str) {
+        let mut args: Vec<String> = [
+            "orchestrator",
+            "serve",
+            "--db",
+            &path(&self.orders_db()),
+            "--redispatch-ms",
+            "300",
+        ]
+        .map(String::from)
+        .to_vec();
+        args.extend(self.flags());
+        self.spawn_owned(name, args);
+    }
+
+    /// Sim `i` on NIST's Init1 and its agent `cell-<i>` given only `--cell` and `--crcl`
+    /// (and the fleet flags); its world model goes to `$KITFLEET_DATA`, the fleet's directory.
+    pub fn start_cell_from_ontology(&mut self, i: usize, time_scale: &str) {
+        let cell = format!("cell-{i}");
+        let crcl_port = test_peers::free_port();
+        let init = path(&nist_file("kittingInstancesInit1.xml"));
+        self.spawn_sim(&format!("sim-{i}"), &cell, &init, crcl_port, time_scale);
+        let crcl = format!("127.0.0.1:{crcl_port}");
+        let mut args: Vec<String> = ["cell", "run", "--cell", &cell, "--crcl", &crcl]
+            .map(String::from)
+            .to_vec();
+        args.extend(self.flags());
+        let log = std::fs::File::create(self.dir.path().join(format!("{cell}.log"))).unwrap();
+        let child = Command::new(KITFLEET)
+            .args(&args)
+            .env("KITFLEET_DATA", self.dir.path())
+            .stdout(log.try_clone().unwrap())
+            .stderr(log)
+            .stdin(Stdio::null())
+            .spawn()
+            .unwrap_or_else(|e| panic!("spawning {cell}: {e}"));
+        self.children.push((cell, child));
+    }
+
+    /// Run `kitfleet ARGS... <fleet flags>` to its end, whatever its exit code.
+    pub async fn run(&self, args: &[&str]) -> Output {
+        let mut all: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+        all.extend(self.flags());
+        kitfleet(all).await
+    }
+
+    /// Wait until every kit of the orchestrator is built and verified; there are `n`.
+    pub async fn all_built(&self, n: usize) {
+        for k in self.all_ended(n, Duration::from_secs(240)).await {
+            if phase(&k) != KitPhase::Built || !k.verified {
+                self.dump();
+                panic!("kit not built and verified: {k:?}");
+            }
+        }
+    }
+}
