@@ -241,3 +241,34 @@ async fn pushes_reach_a_late_joiner_live_and_survive_a_restart() {
         s.close().await.unwrap();
     }
 }
+
+/// What `kitfleet demo` and `kb serve --ontology` push: NIST's whole folder, where goals of
+/// two stations share a design.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn nists_whole_folder_pushes_as_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&sqlite_url(dir.path())).await.unwrap();
+    let folder = test_peers::nist("xml/kittingWorkstation/xmlInstanceFiles");
+    let names = kb_store::server::register_dir(&store, &folder)
+        .await
+        .unwrap();
+    assert!(names.len() >= 10, "{names:?}");
+    let catalog = apply::load(&store).await.unwrap();
+    assert_eq!(catalog.designs[DESIGN], "kittingInstancesGoal1");
+    let again = kb_store::server::register_dir(&store, &folder)
+        .await
+        .unwrap();
+    assert_eq!(
+        again.len(),
+        names.len(),
+        "a second start stores nothing new"
+    );
+    assert_eq!(
+        store
+            .ontology_versions("kittingInstancesGoal1")
+            .await
+            .unwrap()
+            .len(),
+        1
+    );
+}

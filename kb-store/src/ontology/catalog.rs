@@ -23,16 +23,6 @@ pub enum CatalogError {
         /// The loader's error.
         reason: String,
     },
-    /// Two documents are the goal of one design.
-    #[error("kit design {design} is defined by both {first} and {second}")]
-    DesignTwice {
-        /// The design.
-        design: String,
-        /// One document.
-        first: String,
-        /// The other.
-        second: String,
-    },
     /// One cell is bound to two documents.
     #[error("cell {cell} is bound to both {first} and {second}")]
     CellTwice {
@@ -52,8 +42,11 @@ pub struct Catalog {
     pub documents: BTreeMap<String, Arc<msg::OntologyDocument>>,
     /// Every document's workstation, by document name.
     pub workstations: BTreeMap<String, Arc<Workstation>>,
-    /// Kit design → the name of its goal document.
+    /// Kit design → the name of its goal document (the first by name when goals of several
+    /// stations define it).
     pub designs: BTreeMap<String, String>,
+    /// Kit design → every goal document defining it, one per station.
+    pub design_goals: BTreeMap<String, Vec<String>>,
     /// Cell id → the name of the workstation document it runs.
     pub cells: BTreeMap<String, String>,
 }
@@ -99,20 +92,20 @@ impl Catalog {
         Ok(catalog)
     }
 
-    /// Add one document, parsed, refusing a design or cell claimed twice.
+    /// Add one document, parsed, refusing a cell bound twice.
     pub fn add(
         &mut self,
         doc: Arc<msg::OntologyDocument>,
         ws: Arc<Workstation>,
     ) -> Result<(), CatalogError> {
+        // Several goals may define one design (NIST's Goal2 and Grasp both hold a3b6c4): the
+        // first by name serves, as the plan library always chose.
         for design in defined_designs(&ws) {
-            if let Some(first) = self.designs.insert(design.clone(), doc.name.clone()) {
-                return Err(CatalogError::DesignTwice {
-                    design,
-                    first,
-                    second: doc.name.clone(),
-                });
-            }
+            let goals = self.design_goals.entry(design.clone()).or_default();
+            goals.push(doc.name.clone());
+            self.designs
+                .entry(design)
+                .or_insert_with(|| doc.name.clone());
         }
         for cell in &doc.cells {
             if let Some(first) = self.cells.insert(cell.clone(), doc.name.clone()) {
@@ -133,11 +126,22 @@ impl Catalog {
         self.workstations.get(self.designs.get(design)?)
     }
 
-    /// Every kit design with its goal workstation (what a cell builds against).
-    pub fn goals(&self) -> BTreeMap<String, Workstation> {
+    /// The goal of `design` at `station` (the workstation's name), else its first goal.
+    pub fn goal_at(&self, design: &str, station: &str) -> Option<&Arc<Workstation>> {
+        self.design_goals
+            .get(design)?
+            .iter()
+            .filter_map(|g| self.workstations.get(g))
+            .find(|w| w.name == station)
+            .or_else(|| self.goal(design))
+    }
+
+    /// Every kit design with its goal workstation at `station` where there is one (what a
+    /// cell of that station builds against).
+    pub fn goals_at(&self, station: &str) -> BTreeMap<String, Workstation> {
         self.designs
             .keys()
-            .filter_map(|d| Some((d.clone(), (**self.goal(d)?).clone())))
+            .filter_map(|d| Some((d.clone(), (**self.goal_at(d, station)?).clone())))
             .collect()
     }
 

@@ -1,5 +1,6 @@
 //! Checking an ontology push: every file is a workstation that loads, named by its file stem,
-//! each name and kit design once, and `--cell` bindings name exactly one workstation model.
+//! each name once, and `--cell` bindings name exactly one workstation model. A kit design may
+//! have several goals (one per station, or NIST's two of a3b6c4): see [`Catalog`].
 //!
 //! The check is pure: it reads the current catalog and returns either what to store or every
 //! problem, located (`file:line:col`), so a rejected push changes nothing anywhere.
@@ -41,19 +42,6 @@ fn error_at(file: &str, line: u32, column: u32, message: String) -> msg::Validat
         column,
         message,
     }
-}
-
-/// The 1-based line and column of the first `needle` in `text` (1:1 when absent), so that a
-/// problem about a name points at where it is written.
-fn position_of(text: &str, needle: &str) -> (u32, u32) {
-    let Some(at) = text.find(needle) else {
-        return (1, 1);
-    };
-    let before = &text[..at];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    let n = |v: usize| u32::try_from(v).unwrap_or(u32::MAX);
-    (n(line), n(col))
 }
 
 /// One pushed file, loaded.
@@ -125,7 +113,6 @@ pub fn check(
             Err(e) => errors.push(e),
         }
     }
-    errors.extend(design_conflicts(current, &loaded));
     let bind = match bindings(push, &loaded) {
         Ok(b) => b,
         Err(e) => {
@@ -137,33 +124,6 @@ pub fn check(
         return Err(errors);
     }
     Ok(changes(current, loaded, bind))
-}
-
-/// A kit design defined by two pushed files, or by a pushed file and a stored document the
-/// push does not replace.
-fn design_conflicts(current: &Catalog, loaded: &[Loaded]) -> Vec<msg::ValidationError> {
-    let mut errors = Vec::new();
-    let mut seen: BTreeMap<&str, &str> = BTreeMap::new();
-    for l in loaded {
-        for design in &l.designs {
-            let stored = current
-                .designs
-                .get(design)
-                .filter(|owner| !loaded.iter().any(|o| &o.name == *owner))
-                .map(String::as_str);
-            let other = seen.insert(design, &l.name).or(stored);
-            if let Some(other) = other {
-                let (line, col) = position_of(&l.source.xml, design);
-                errors.push(error_at(
-                    &l.source.file,
-                    line,
-                    col,
-                    format!("kit design `{design}` is already defined by workstation `{other}`"),
-                ));
-            }
-        }
-    }
-    errors
 }
 
 /// The (cell, name) bindings `--cell` asks for: all to the push's one workstation model.
@@ -233,15 +193,4 @@ fn changes(current: &Catalog, loaded: Vec<Loaded>, bind: Vec<(String, String)>) 
         checked.parsed.insert(l.name, Arc::new(l.ws));
     }
     checked
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn position_of_finds_line_and_column() {
-        assert_eq!(position_of("a\nbc design\n", "design"), (2, 4));
-        assert_eq!(position_of("x", "nope"), (1, 1));
-    }
 }

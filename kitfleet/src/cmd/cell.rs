@@ -169,12 +169,13 @@ fn no_workstation(cell: &str) -> String {
     )
 }
 
-/// kb-store's kit designs with the local goal files' over them.
+/// kb-store's kit designs (their goals at `station`) with the local goal files' over them.
 fn merged_goals(
     catalog: Option<&Catalog>,
+    station: &str,
     local: &BTreeMap<String, Workstation>,
 ) -> BTreeMap<String, Workstation> {
-    let mut goals = catalog.map(Catalog::goals).unwrap_or_default();
+    let mut goals = catalog.map(|c| c.goals_at(station)).unwrap_or_default();
     goals.extend(local.iter().map(|(d, w)| (d.clone(), w.clone())));
     goals
 }
@@ -302,7 +303,7 @@ async fn run_cell(args: RunArgs) -> anyhow::Result<ExitCode> {
         _ => None,
     };
     let model = model(&args, catalog.as_deref())?;
-    let goals = merged_goals(catalog.as_deref(), &local);
+    let goals = merged_goals(catalog.as_deref(), &model.init.name, &local);
     if let Some(kit) = &args.kit
         && !goals.contains_key(kit)
     {
@@ -318,7 +319,7 @@ async fn run_cell(args: RunArgs) -> anyhow::Result<ExitCode> {
             run_one_kit(joined, kit, goal).await
         }
         None => {
-            let follow = feed.map(|f| follow_goals(f, local));
+            let follow = feed.map(|f| follow_goals(f, model.init.name.clone(), local));
             serve(joined, goals, follow, model.xml, &args).await
         }
     }
@@ -327,16 +328,17 @@ async fn run_cell(args: RunArgs) -> anyhow::Result<ExitCode> {
 /// Every goal set the ontology gives from now on, kb-store's designs under the local files'.
 fn follow_goals(
     feed: OntologyFeed,
+    station: String,
     local: BTreeMap<String, Workstation>,
 ) -> tokio::sync::watch::Receiver<BTreeMap<String, Workstation>> {
     let mut catalogs = feed.subscribe();
-    let first = merged_goals(catalogs.borrow_and_update().as_deref(), &local);
+    let first = merged_goals(catalogs.borrow_and_update().as_deref(), &station, &local);
     let (tx, rx) = tokio::sync::watch::channel(first);
     tokio::spawn(async move {
         // The feed lives as long as this task: dropping it stops its subscription.
         let _feed = feed;
         while catalogs.changed().await.is_ok() {
-            let goals = merged_goals(catalogs.borrow_and_update().as_deref(), &local);
+            let goals = merged_goals(catalogs.borrow_and_update().as_deref(), &station, &local);
             if tx.send(goals).is_err() {
                 break;
             }
