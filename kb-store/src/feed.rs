@@ -18,20 +18,13 @@
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
-use std::time::Duration;
 
-use tokio::sync::watch;
-use tokio::task::JoinHandle;
-use wire::{FleetKeys, WireError, msg};
+use wire::{FleetKeys, msg};
 use zenoh::Session;
-use zenoh::sample::SampleKind;
 
-use crate::client::query_all;
 use crate::error::ClientError;
+use crate::follow::{Followed, Follower, follow};
 use crate::skillset::{ParsedDocs, VersionedSet, set_hash};
-
-/// How long the feed waits for kb-store to answer a resync query.
-const RESYNC_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// The latest versions seen, the hash of the last set yielded, and the documents parsed so far.
 #[derive(Default)]
@@ -94,71 +87,35 @@ impl Merged {
 
 /// Yields each new skill set kb-store publishes; see the module doc.
 pub struct SkillFeed {
-    rx: watch::Receiver<Option<Arc<VersionedSet>>>,
-    task: JoinHandle<()>,
+    followed: Followed<VersionedSet>,
 }
 
-impl Drop for SkillFeed {
-    fn drop(&mut self) {
-        self.task.abort();
+impl Follower for Merged {
+    type Doc = msg::SkillDocument;
+    type Out = VersionedSet;
+    const WHAT: &'static str = "skill";
+
+    fn merge(&mut self, doc: msg::SkillDocument) -> bool {
+        Merged::merge(self, doc)
+    }
+
+    fn next(&mut self) -> Option<Arc<VersionedSet>> {
+        self.next_set().map(Arc::new)
     }
 }
 
 impl SkillFeed {
     /// Subscribe; the first set arrives as soon as kb-store answers (see [`Self::changed`]).
     pub async fn start(session: &Session, keys: &FleetKeys) -> Result<SkillFeed, ClientError> {
-        let skills_key = keys.skills_all();
-        let live = session
-            .declare_subscriber(&skills_key)
-            .await
-            .map_err(|e| WireError::zenoh(format!("subscriber on {skills_key}"), e))?;
-        let alive_key = keys.alive_kb();
-        let alive = session
-            .liveliness()
-            .declare_subscriber(&alive_key)
-            .history(true)
-            .await
-            .map_err(|e| WireError::zenoh(format!("liveliness subscriber on {alive_key}"), e))?;
-        let (tx, rx) = watch::channel(None);
-        let session = session.clone();
-        let task = tokio::spawn(async move {
-            let mut merged = Merged::default();
-            loop {
-                let changed = tokio::select! {
-                    sample = live.recv_async() => match sample {
-                        Ok(s) => match msg::decode_payload::<msg::SkillDocument>(s.payload()) {
-                            Ok(doc) => merged.merge(doc),
-                            Err(e) => {
-                                tracing::warn!("skill put on {}: {e}", s.key_expr());
-                                false
-                            }
-                        },
-                        Err(_) => break,
-                    },
-                    token = alive.recv_async() => match token {
-                        Ok(t) if t.kind() == SampleKind::Put => {
-                            resync(&session, &skills_key, &mut merged).await
-                        }
-                        Ok(_) => false,
-                        Err(_) => break,
-                    },
-                };
-                if changed
-                    && let Some(set) = merged.next_set()
-                    && tx.send(Some(Arc::new(set))).is_err()
-                {
-                    break;
-                }
-            }
-        });
-        Ok(SkillFeed { rx, task })
+        let followed = follow(session, keys, keys.skills_all(), Merged::default()).await?;
+        Ok(SkillFeed { followed })
     }
 
     /// The newest set, if one arrived since the last call to this or [`Self::changed`]; never
     /// waits. BuildKit calls it between actions.
     pub fn latest(&mut self) -> Option<Arc<VersionedSet>> {
-        if self.rx.has_changed().unwrap_or(false) {
-            self.rx.borrow_and_update().clone()
+        if self.followed.rx.has_changed().unwrap_or(false) {
+            self.followed.rx.borrow_and_update().clone()
         } else {
             None
         }
@@ -167,8 +124,8 @@ impl SkillFeed {
     /// Wait for a set newer than the last one returned; `None` once the feed has stopped.
     pub async fn changed(&mut self) -> Option<Arc<VersionedSet>> {
         loop {
-            self.rx.changed().await.ok()?;
-            if let Some(set) = self.rx.borrow_and_update().clone() {
+            self.followed.rx.changed().await.ok()?;
+            if let Some(set) = self.followed.rx.borrow_and_update().clone() {
                 return Some(set);
             }
         }
@@ -176,25 +133,7 @@ impl SkillFeed {
 
     /// The newest set received so far, without marking it seen.
     pub fn current(&self) -> Option<Arc<VersionedSet>> {
-        self.rx.borrow().clone()
-    }
-}
-
-/// Query the whole current set and merge it; true when anything newer arrived.
-async fn resync(session: &Session, key: &str, merged: &mut Merged) -> bool {
-    match query_all::<msg::SkillDocument>(session, key, None, RESYNC_TIMEOUT).await {
-        Ok(docs) => {
-            // Every document is merged, so no short-circuiting `any`.
-            let mut newer = false;
-            for doc in docs {
-                newer |= merged.merge(doc);
-            }
-            newer
-        }
-        Err(e) => {
-            tracing::warn!("querying the skill set: {e}");
-            false
-        }
+        self.followed.rx.borrow().clone()
     }
 }
 

@@ -19,6 +19,7 @@
 pub mod client;
 pub mod error;
 pub mod feed;
+mod follow;
 pub mod ontology;
 pub mod plans;
 pub mod publish;

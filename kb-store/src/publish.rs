@@ -43,22 +43,24 @@ pub async fn put_versions(
     Ok(())
 }
 
-/// Which documents a query on `kb/skills/**` asks for.
-enum Wanted {
-    /// The current version of every skill whose key the query matches.
+/// Which documents a query asks for (its `?version=` parameter).
+pub(crate) enum Wanted {
+    /// The current version of every document whose key the query matches.
     Current,
-    /// One version of one skill.
+    /// One version of one document.
     Version(String, u64),
-    /// Every version of one skill.
+    /// Every version of one document.
     All(String),
 }
 
-fn wanted(keys: &FleetKeys, query: &Query) -> Result<Wanted, String> {
+/// What `query` asks for; `name` is the one document its key names, if it names one, and
+/// `one_key` the shape of such a key, for the error.
+pub(crate) fn wanted(query: &Query, name: Option<String>, one_key: &str) -> Result<Wanted, String> {
     let Some(version) = query.parameters().get("version") else {
         return Ok(Wanted::Current);
     };
-    let Ok(FleetKey::Skill(name)) = keys.parse(query.key_expr().as_str()) else {
-        return Err("?version= needs one skill's key, kb/skills/<name>".into());
+    let Some(name) = name else {
+        return Err(format!("?version= needs one document's key, {one_key}"));
     };
     if version == "all" {
         return Ok(Wanted::All(name));
@@ -88,7 +90,11 @@ pub async fn answer(
     store: &Store,
     current: &VersionedSet,
 ) -> Result<(), String> {
-    let docs: Vec<msg::SkillDocument> = match wanted(keys, query)? {
+    let name = match keys.parse(query.key_expr().as_str()) {
+        Ok(FleetKey::Skill(name)) => Some(name),
+        _ => None,
+    };
+    let docs: Vec<msg::SkillDocument> = match wanted(query, name, "kb/skills/<name>")? {
         Wanted::Current => {
             let mut docs = Vec::new();
             for doc in current.documents.values() {

@@ -239,3 +239,32 @@ async fn the_set_served_after_each_push_is_the_one_the_store_reads_back() {
     kb.stop().await;
     kb_session.close().await.unwrap();
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_delete_or_garbage_on_a_skill_key_is_ignored_and_the_feed_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let keys = keys("delete-garbage");
+    let (kb_session, endpoint) = listener().await;
+    let kb = start_kb(&kb_session, &keys, &sqlite_url(dir.path())).await;
+    let cell = connector(&endpoint).await;
+    let mut feed = SkillFeed::start(&cell, &keys).await.unwrap();
+    within("the shipped set", feed.changed()).await.unwrap();
+    // A hostile (or confused) peer deletes a skill key and puts bytes that decode to nothing.
+    let hostile = connector(&endpoint).await;
+    let key = keys.skill("constants").unwrap();
+    hostile.delete(&key).await.unwrap();
+    hostile.put(&key, vec![0xff, 0x01, 0x02]).await.unwrap();
+    let reply = kb
+        .push(&push_of(&[("constants.xml", constants_v2())]))
+        .await;
+    assert_eq!(accepted(&reply)[0].version, 2);
+    let next = within("version 2 after the delete", feed.changed())
+        .await
+        .unwrap();
+    assert_eq!(next.versions()["constants"], 2);
+    assert_eq!(next.hash, kb.current().await.hash);
+    kb.stop().await;
+    hostile.close().await.unwrap();
+    cell.close().await.unwrap();
+    kb_session.close().await.unwrap();
+}

@@ -14,17 +14,12 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use tokio::sync::watch;
-use tokio::task::JoinHandle;
-use wire::{FleetKeys, WireError, msg};
+use wire::{FleetKeys, msg};
 use zenoh::Session;
-use zenoh::sample::SampleKind;
 
 use super::catalog::Catalog;
-use crate::client::query_all;
 use crate::error::ClientError;
-
-/// How long the feed waits for kb-store to answer a resync query.
-const RESYNC_TIMEOUT: Duration = Duration::from_secs(10);
+use crate::follow::{Followed, Follower, follow};
 
 /// The documents seen, and the catalog last yielded.
 #[derive(Default)]
@@ -63,13 +58,24 @@ impl Merged {
 
 /// Yields each new catalog kb-store publishes; see the module doc.
 pub struct OntologyFeed {
-    rx: watch::Receiver<Option<Arc<Catalog>>>,
-    task: JoinHandle<()>,
+    followed: Followed<Catalog>,
 }
 
-impl Drop for OntologyFeed {
-    fn drop(&mut self) {
-        self.task.abort();
+impl Follower for Merged {
+    type Doc = msg::OntologyDocument;
+    type Out = Catalog;
+    const WHAT: &'static str = "ontology";
+
+    fn merge(&mut self, doc: msg::OntologyDocument) -> bool {
+        Merged::merge(self, doc)
+    }
+
+    fn wants_first_answer(&self) -> bool {
+        self.yielded.is_none()
+    }
+
+    fn next(&mut self) -> Option<Arc<Catalog>> {
+        Merged::next(self)
     }
 }
 
@@ -77,60 +83,18 @@ impl OntologyFeed {
     /// Subscribe; the first catalog arrives as soon as kb-store answers.
     pub async fn start(session: &Session, keys: &FleetKeys) -> Result<OntologyFeed, ClientError> {
         let key = keys.ontology_workstations();
-        let live = session
-            .declare_subscriber(&key)
-            .await
-            .map_err(|e| WireError::zenoh(format!("subscriber on {key}"), e))?;
-        let alive_key = keys.alive_kb();
-        let alive = session
-            .liveliness()
-            .declare_subscriber(&alive_key)
-            .history(true)
-            .await
-            .map_err(|e| WireError::zenoh(format!("liveliness subscriber on {alive_key}"), e))?;
-        let (tx, rx) = watch::channel(None);
-        let session = session.clone();
-        let task = tokio::spawn(async move {
-            let mut merged = Merged::default();
-            loop {
-                let changed = tokio::select! {
-                    sample = live.recv_async() => match sample {
-                        Ok(s) => match msg::decode_payload::<msg::OntologyDocument>(s.payload()) {
-                            Ok(doc) => merged.merge(doc),
-                            Err(e) => {
-                                tracing::warn!("ontology put on {}: {e}", s.key_expr());
-                                false
-                            }
-                        },
-                        Err(_) => break,
-                    },
-                    token = alive.recv_async() => match token {
-                        Ok(t) if t.kind() == SampleKind::Put => {
-                            resync(&session, &key, &mut merged).await
-                        }
-                        Ok(_) => false,
-                        Err(_) => break,
-                    },
-                };
-                if changed
-                    && let Some(catalog) = merged.next()
-                    && tx.send(Some(catalog)).is_err()
-                {
-                    break;
-                }
-            }
-        });
-        Ok(OntologyFeed { rx, task })
+        let followed = follow(session, keys, key, Merged::default()).await?;
+        Ok(OntologyFeed { followed })
     }
 
     /// A receiver of every catalog from now on (`None` until kb-store first answers).
     pub fn subscribe(&self) -> watch::Receiver<Option<Arc<Catalog>>> {
-        self.rx.clone()
+        self.followed.rx.clone()
     }
 
     /// The newest catalog received so far.
     pub fn current(&self) -> Option<Arc<Catalog>> {
-        self.rx.borrow().clone()
+        self.followed.rx.borrow().clone()
     }
 
     /// Wait up to `timeout` for a catalog that `ready` accepts; the newest catalog received
@@ -140,30 +104,12 @@ impl OntologyFeed {
         timeout: Duration,
         ready: impl Fn(&Catalog) -> bool,
     ) -> Result<Arc<Catalog>, Option<Arc<Catalog>>> {
-        let mut rx = self.rx.clone();
+        let mut rx = self.followed.rx.clone();
         let found =
             tokio::time::timeout(timeout, rx.wait_for(|c| c.as_deref().is_some_and(&ready))).await;
         match found {
             Ok(Ok(c)) => c.clone().ok_or(None),
             _ => Err(self.current()),
-        }
-    }
-}
-
-/// Query the whole ontology and merge it; true when anything newer arrived, or on the first
-/// answer (so that an empty ontology is yielded too).
-async fn resync(session: &Session, key: &str, merged: &mut Merged) -> bool {
-    match query_all::<msg::OntologyDocument>(session, key, None, RESYNC_TIMEOUT).await {
-        Ok(docs) => {
-            let mut newer = merged.yielded.is_none();
-            for doc in docs {
-                newer |= merged.merge(doc);
-            }
-            newer
-        }
-        Err(e) => {
-            tracing::warn!("querying the ontology: {e}");
-            false
         }
     }
 }

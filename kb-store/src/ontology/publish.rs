@@ -9,6 +9,7 @@ use zenoh::key_expr::KeyExpr;
 use zenoh::query::Query;
 
 use super::catalog::Catalog;
+use crate::publish::{Wanted, wanted};
 use crate::store::{Store, StoredOntology};
 
 /// Put each changed document on its key.
@@ -25,32 +26,6 @@ pub async fn put_documents(
             .map_err(|e| WireError::zenoh(format!("put on {key}"), e))?;
     }
     Ok(())
-}
-
-/// Which documents a query asks for.
-enum Wanted {
-    /// The current version of every document whose key the query matches.
-    Current,
-    /// One version of one document.
-    Version(String, u64),
-    /// Every version of one document.
-    All(String),
-}
-
-fn wanted(keys: &FleetKeys, query: &Query) -> Result<Wanted, String> {
-    let Some(version) = query.parameters().get("version") else {
-        return Ok(Wanted::Current);
-    };
-    let Ok(FleetKey::OntologyWorkstation(name)) = keys.parse(query.key_expr().as_str()) else {
-        return Err("?version= needs one document's key, kb/ontology/workstations/<name>".into());
-    };
-    if version == "all" {
-        return Ok(Wanted::All(name));
-    }
-    version
-        .parse()
-        .map(|v| Wanted::Version(name, v))
-        .map_err(|_| format!("version {version:?} is not a number or `all`"))
 }
 
 /// An older version as served: with the cells bound to its name now.
@@ -70,7 +45,12 @@ pub async fn answer(
     store: &Store,
     catalog: &Catalog,
 ) -> Result<(), String> {
-    let docs: Vec<msg::OntologyDocument> = match wanted(keys, query)? {
+    let name = match keys.parse(query.key_expr().as_str()) {
+        Ok(FleetKey::OntologyWorkstation(name)) => Some(name),
+        _ => None,
+    };
+    let one_key = "kb/ontology/workstations/<name>";
+    let docs: Vec<msg::OntologyDocument> = match wanted(query, name, one_key)? {
         Wanted::Current => {
             let mut docs = Vec::new();
             for doc in catalog.documents.values() {

@@ -1,0 +1,136 @@
+//! The loop every kb-store feed runs ([`crate::SkillFeed`], [`crate::ontology::OntologyFeed`]):
+//! live puts on a key expression, and a query of everything under it whenever kb-store's
+//! liveliness token `alive/kb` appears (at start, after a restart, after a partition heals),
+//! so that a feed never depends on having seen a put (see [`crate::publish`] for why).
+//!
+//! A DELETE sample or a payload that does not decode is logged and skipped: neither may jam
+//! the feed or reach the consumer.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use tokio::sync::watch;
+use tokio::task::JoinHandle;
+use wire::{FleetKeys, WireError, msg};
+use zenoh::Session;
+use zenoh::sample::{Sample, SampleKind};
+
+use crate::client::query_all;
+use crate::error::ClientError;
+
+/// How long a feed waits for kb-store to answer a resync query.
+const RESYNC_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// What a feed keeps of the documents it has seen, and what it yields from them.
+pub(crate) trait Follower: Send + 'static {
+    /// The published document.
+    type Doc: prost::Message + prost::Name + Default + Send;
+    /// What the consumer gets.
+    type Out: Send + Sync + 'static;
+    /// What the documents are, for log lines (e.g. "skill").
+    const WHAT: &'static str;
+
+    /// Keep `doc` if it is newer than what is held of its name; true if kept.
+    fn merge(&mut self, doc: Self::Doc) -> bool;
+
+    /// True when a resync answer must be offered to [`Follower::next`] even with nothing
+    /// newer in it (before anything was yielded, so an empty answer is yielded too).
+    fn wants_first_answer(&self) -> bool {
+        false
+    }
+
+    /// What the merged documents make now, if it is new and complete; `None` holds back.
+    fn next(&mut self) -> Option<Arc<Self::Out>>;
+}
+
+/// A running feed: its receiver and the task that fills it (aborted when dropped).
+pub(crate) struct Followed<O> {
+    /// `None` until kb-store first answers.
+    pub rx: watch::Receiver<Option<Arc<O>>>,
+    task: JoinHandle<()>,
+}
+
+impl<O> Drop for Followed<O> {
+    fn drop(&mut self) {
+        self.task.abort();
+    }
+}
+
+/// Subscribe to `key` and to `alive/kb`, and feed `state`'s yields to the receiver.
+pub(crate) async fn follow<F: Follower>(
+    session: &Session,
+    keys: &FleetKeys,
+    key: String,
+    mut state: F,
+) -> Result<Followed<F::Out>, ClientError> {
+    let live = session
+        .declare_subscriber(&key)
+        .await
+        .map_err(|e| WireError::zenoh(format!("subscriber on {key}"), e))?;
+    let alive_key = keys.alive_kb();
+    let alive = session
+        .liveliness()
+        .declare_subscriber(&alive_key)
+        .history(true)
+        .await
+        .map_err(|e| WireError::zenoh(format!("liveliness subscriber on {alive_key}"), e))?;
+    let (tx, rx) = watch::channel(None);
+    let session = session.clone();
+    let task = tokio::spawn(async move {
+        loop {
+            let changed = tokio::select! {
+                sample = live.recv_async() => match sample {
+                    Ok(s) => on_put(&mut state, &s),
+                    Err(_) => break,
+                },
+                token = alive.recv_async() => match token {
+                    Ok(t) if t.kind() == SampleKind::Put => {
+                        resync(&session, &key, &mut state).await
+                    }
+                    Ok(_) => false,
+                    Err(_) => break,
+                },
+            };
+            if changed
+                && let Some(out) = state.next()
+                && tx.send(Some(out)).is_err()
+            {
+                break;
+            }
+        }
+    });
+    Ok(Followed { rx, task })
+}
+
+/// Merge one live sample; true when it brought something newer.
+fn on_put<F: Follower>(state: &mut F, sample: &Sample) -> bool {
+    if sample.kind() == SampleKind::Delete {
+        tracing::warn!("{} key {} deleted: ignored", F::WHAT, sample.key_expr());
+        return false;
+    }
+    match msg::decode_payload::<F::Doc>(sample.payload()) {
+        Ok(doc) => state.merge(doc),
+        Err(e) => {
+            tracing::warn!("{} put on {}: {e}", F::WHAT, sample.key_expr());
+            false
+        }
+    }
+}
+
+/// Query everything under `key` and merge it; true when anything newer arrived.
+async fn resync<F: Follower>(session: &Session, key: &str, state: &mut F) -> bool {
+    match query_all::<F::Doc>(session, key, None, RESYNC_TIMEOUT).await {
+        Ok(docs) => {
+            // Every document is merged, so no short-circuiting `any`.
+            let mut newer = state.wants_first_answer();
+            for doc in docs {
+                newer |= state.merge(doc);
+            }
+            newer
+        }
+        Err(e) => {
+            tracing::warn!("querying every {} document: {e}", F::WHAT);
+            false
+        }
+    }
+}
