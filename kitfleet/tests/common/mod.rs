@@ -76,23 +76,8 @@ impl Fleet {
     }
 
     async fn start_on(cells: usize, time_scale: &str, router: Router, flagless: bool) -> Fleet {
-        let port = test_peers::free_port();
-        let endpoint = wire::config::loopback_endpoint(port);
-        let name = format!("procs{port}");
-        let keys = wire::FleetKeys::new(&name).unwrap();
-        let dir = tempfile::tempdir().unwrap();
-        let mut fleet = Fleet {
-            children: Vec::new(),
-            dir,
-            endpoint: endpoint.clone(),
-            name,
-            keys,
-            // An isolated peer (no endpoints, no scouting), replaced once the router is up.
-            session: zenoh::open(wire::config::loopback(None, &[]).unwrap())
-                .await
-                .unwrap(),
-            flagless,
-        };
+        let mut fleet = Fleet::empty("procs", flagless).await;
+        let endpoint = fleet.endpoint.clone();
         let router_flags: Vec<String> = if flagless {
             vec!["--fleet".into(), fleet.name.clone()]
         } else {
@@ -122,18 +107,7 @@ impl Fleet {
             }
         }
         // Clients that find no router at start give up, so the router goes first.
-        fleet.wait_for_port("the router", port).await;
-        fleet.session = zenoh::open(
-            wire::ZenohArgs {
-                mode: Some(wire::Mode::Client),
-                connect: vec![endpoint.clone()],
-                ..Default::default()
-            }
-            .to_config()
-            .unwrap(),
-        )
-        .await
-        .unwrap();
+        fleet.attach().await;
         match router {
             Router::KbStore => fleet.start_orchestrator("orchestrator"),
             Router::Orchestrator => fleet.start_kb("kb"),
@@ -142,6 +116,47 @@ impl Fleet {
             fleet.start_cell(i, time_scale);
         }
         fleet
+    }
+
+    /// A fleet named `<prefix><port>` with no process yet; its router is to listen on
+    /// loopback `port`, and its session is isolated until [`Fleet::attach`].
+    async fn empty(prefix: &str, flagless: bool) -> Fleet {
+        let port = test_peers::free_port();
+        let name = format!("{prefix}{port}");
+        Fleet {
+            children: Vec::new(),
+            dir: tempfile::tempdir().unwrap(),
+            endpoint: wire::config::loopback_endpoint(port),
+            keys: wire::FleetKeys::new(&name).unwrap(),
+            name,
+            // An isolated peer (no endpoints, no scouting), replaced once the router is up.
+            session: zenoh::open(wire::config::loopback(None, &[]).unwrap())
+                .await
+                .unwrap(),
+            flagless,
+        }
+    }
+
+    /// Wait for the router's port, then make the test's session its client.
+    async fn attach(&mut self) {
+        let port = self
+            .endpoint
+            .rsplit(':')
+            .next()
+            .and_then(|p| p.parse().ok())
+            .expect("a loopback endpoint has a port");
+        self.wait_for_port("the router", port).await;
+        self.session = zenoh::open(
+            wire::ZenohArgs {
+                mode: Some(wire::Mode::Client),
+                connect: vec![self.endpoint.clone()],
+                ..Default::default()
+            }
+            .to_config()
+            .unwrap(),
+        )
+        .await
+        .unwrap();
     }
 
     /// A SQLite URL in the fleet's directory.
@@ -478,20 +493,8 @@ pub fn path(p: &Path) -> String {
 impl Fleet {
     /// kb-store as the router on an empty store, and nothing else yet.
     pub async fn start_kb_router() -> Fleet {
-        let port = test_peers::free_port();
-        let endpoint = wire::config::loopback_endpoint(port);
-        let name = format!("onto{port}");
-        let mut fleet = Fleet {
-            children: Vec::new(),
-            dir: tempfile::tempdir().unwrap(),
-            endpoint: endpoint.clone(),
-            keys: wire::FleetKeys::new(&name).unwrap(),
-            name,
-            session: zenoh::open(wire::config::loopback(None, &[]).unwrap())
-                .await
-                .unwrap(),
-        };
-        let db = fleet.db("kb.sqlite");
+        let mut fleet = Fleet::empty("onto", false).await;
+        let (db, endpoint) = (fleet.db("kb.sqlite"), fleet.endpoint.clone());
         let args = [
             "kb",
             "serve",
@@ -507,18 +510,7 @@ impl Fleet {
         .map(String::from)
         .to_vec();
         fleet.spawn_owned("kb", args);
-        fleet.wait_for_port("the router", port).await;
-        fleet.session = zenoh::open(
-            wire::ZenohArgs {
-                mode: Some(wire::Mode::Client),
-                connect: vec![endpoint],
-                ..Default::default()
-            }
-            .to_config()
-            .unwrap(),
-        )
-        .await
-        .unwrap();
+        fleet.attach().await;
         // The router's port opens before kb-store's queryables are declared; its token last.
         let alive = fleet.keys.alive_kb();
         fleet
