@@ -62,3 +62,38 @@ fn a_command_that_finds_no_router_says_so_with_the_fix() {
     assert!(stderr.contains("--connect"), "{stderr}");
     assert_eq!(stderr.trim().lines().count(), 1, "one line:\n{stderr}");
 }
+
+#[test]
+fn the_demo_takes_a_free_port_when_the_host_router_port_is_taken() {
+    // Something else holds the host router's port.
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port();
+    let data = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(common::KITFLEET)
+        .args([
+            "demo",
+            "--cells",
+            "1",
+            "--kits",
+            "1",
+            "--time-scale",
+            "instant",
+        ])
+        .args(["--no-kill", "--fleet", &format!("taken{port}"), "--data"])
+        .arg(data.path())
+        .env(
+            wire::config::HOST_ROUTER_ENV,
+            wire::config::loopback_endpoint(port),
+        )
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", common::text(&out));
+    let first = stdout.lines().next().unwrap_or_default();
+    assert!(
+        first.contains("on tcp/127.0.0.1:") && !first.contains(&format!(":{port} ")),
+        "the demo says where it listens instead:\n{first}"
+    );
+    assert!(first.contains("--connect tcp/127.0.0.1:"), "{first}");
+    drop(taken);
+}
