@@ -7,7 +7,7 @@ use std::collections::BTreeSet;
 use std::time::Duration;
 
 use common::{Fleet, phase};
-use wire::msg::KitPhase;
+use wire::msg::{BuildKitEvent, KitPhase};
 
 /// Each kit built and verified, and recorded completed exactly once in the order store.
 async fn every_kit_built_once(fleet: &Fleet, n: usize) -> Vec<wire::msg::KitState> {
@@ -36,13 +36,24 @@ async fn twelve_kits_over_three_cell_processes_survive_a_killed_agent() {
     for _ in 0..3 {
         fleet.submit_accepted(4).await;
     }
+    // Killed early in a kit (by its own events), so that the kill cannot race the kit's end.
+    let events = fleet
+        .collect::<BuildKitEvent>(fleet.keys.cell_events("cell-2").unwrap())
+        .await;
     let victim = fleet
-        .wait_until("cell-2 mid-kit", Duration::from_secs(240), async || {
-            let ks = fleet.kits().await?;
-            let done = ks.iter().filter(|k| phase(k) == KitPhase::Built).count();
-            ks.into_iter()
-                .find(|k| done >= 2 && k.cell == "cell-2" && phase(k) == KitPhase::Building)
-        })
+        .wait_until(
+            "cell-2 early in a kit",
+            Duration::from_secs(240),
+            async || {
+                let last = events.lock().unwrap().last().cloned()?;
+                let ks = fleet.kits().await?;
+                let done = ks.iter().filter(|k| phase(k) == KitPhase::Built).count();
+                let k = ks.into_iter().find(|k| {
+                    (k.order_id.as_str(), k.kit_index) == (last.order_id.as_str(), last.kit_index)
+                })?;
+                (done >= 1 && last.step_index <= 5 && phase(&k) != KitPhase::Built).then_some(k)
+            },
+        )
         .await;
     fleet.kill("cell-2");
     let end = every_kit_built_once(&fleet, 12).await;
