@@ -1,9 +1,16 @@
 //! A small XML element tree that remembers where each element starts, so that every loader
 //! can name the file, line and column of what it rejects.
 
+mod lines;
+
+use lines::LineIndex;
 use quick_xml::Reader;
 use quick_xml::events::{BytesStart, Event};
 use std::fmt;
+
+/// The deepest element nesting a document may have, the root being level 1: NIST's files and
+/// the shipped skills stay under 15, and the limit keeps every recursive walk of a tree small.
+pub const MAX_DEPTH: usize = 256;
 
 /// A position in a source document, 1-based.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -35,14 +42,28 @@ impl fmt::Display for SourceLoc {
     }
 }
 
-/// Malformed XML: the document is not well formed.
+/// A document the tree builder rejects, and where.
 #[derive(Debug, Clone, thiserror::Error)]
-#[error("{loc}: malformed XML: {message}")]
+#[error("{loc}: {problem}")]
 pub struct XmlError {
     /// Where the parser stopped.
     pub loc: SourceLoc,
     /// What the parser found wrong.
-    pub message: String,
+    pub problem: XmlProblem,
+}
+
+/// Why the tree builder rejects a document.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum XmlProblem {
+    /// The document is not well formed (or cannot be read).
+    #[error("malformed XML: {0}")]
+    Malformed(String),
+    /// Elements nest deeper than the limit; the error points at the first one past it.
+    #[error("elements nest deeper than {limit} levels")]
+    TooDeep {
+        /// The limit, [`MAX_DEPTH`].
+        limit: usize,
+    },
 }
 
 /// One element with its attributes, text and children.
@@ -117,42 +138,18 @@ impl Document {
     }
 }
 
-/// Maps byte offsets to line and column.
-struct LineIndex {
-    starts: Vec<usize>,
-}
-
-impl LineIndex {
-    fn new(text: &str) -> Self {
-        let mut starts = vec![0];
-        starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
-        LineIndex { starts }
-    }
-
-    fn pos(&self, text: &str, offset: usize) -> Pos {
-        let offset = offset.min(text.len());
-        let line = self.starts.partition_point(|&s| s <= offset);
-        let start = self.starts[line - 1];
-        let col = text
-            .get(start..offset)
-            .map_or(offset - start, |s| s.chars().count());
-        Pos {
-            line: line as u32,
-            col: col as u32 + 1,
-        }
-    }
-}
-
 /// Parse a whole document. `file` labels every error.
 pub fn parse(file: &str, text: &str) -> Result<Document, XmlError> {
     let index = LineIndex::new(text);
-    let err = |offset: usize, message: String| XmlError {
+    let at = |offset: usize, problem: XmlProblem| XmlError {
         loc: SourceLoc {
             file: file.to_string(),
-            pos: index.pos(text, offset),
+            pos: index.pos(offset),
         },
-        message,
+        problem,
     };
+    let err = |offset: usize, message: String| at(offset, XmlProblem::Malformed(message));
+    let too_deep = |offset: usize| at(offset, XmlProblem::TooDeep { limit: MAX_DEPTH });
     let mut reader = Reader::from_str(text);
     reader.config_mut().check_end_names = true;
     let mut stack: Vec<Element> = Vec::new();
@@ -166,12 +163,16 @@ pub fn parse(file: &str, text: &str) -> Result<Document, XmlError> {
         // skip whitespace so that the position points at `<`.
         let tag_at = before + text[before..].len() - text[before..].trim_start().len();
         match event {
+            // Checked before the element is read, so that no deep tree is ever built.
+            Event::Start(_) | Event::Empty(_) if stack.len() >= MAX_DEPTH => {
+                return Err(too_deep(tag_at));
+            }
             Event::Start(start) => {
-                let el = open(&start, index.pos(text, tag_at)).map_err(|m| err(tag_at, m))?;
+                let el = open(&start, index.pos(tag_at)).map_err(|m| err(tag_at, m))?;
                 stack.push(el);
             }
             Event::Empty(start) => {
-                let el = open(&start, index.pos(text, tag_at)).map_err(|m| err(tag_at, m))?;
+                let el = open(&start, index.pos(tag_at)).map_err(|m| err(tag_at, m))?;
                 close(el, &mut stack, &mut root).map_err(|m| err(tag_at, m))?;
             }
             Event::End(_) => {
@@ -229,7 +230,7 @@ pub fn parse_file(path: &std::path::Path) -> Result<Document, XmlError> {
             file: label.clone(),
             pos: Pos::default(),
         },
-        message: format!("cannot read file: {e}"),
+        problem: XmlProblem::Malformed(format!("cannot read file: {e}")),
     })?;
     parse(&label, &text)
 }
@@ -330,6 +331,39 @@ mod tests {
         assert_eq!(e.loc.file, "bad.xml");
         assert_eq!(e.loc.pos.line, 2, "{e}");
         let e = parse("cut.xml", "<a>\n<b>").unwrap_err();
-        assert!(e.message.contains("ends inside"), "{e}");
+        assert!(e.to_string().contains("ends inside"), "{e}");
+    }
+
+    /// A document `depth` elements deep, each level on a line of its own.
+    fn nested(depth: usize) -> String {
+        let mut text = "<a>\n".repeat(depth);
+        text.push_str(&"</a>".repeat(depth));
+        text
+    }
+
+    #[test]
+    fn nesting_at_the_limit_parses_and_one_more_level_is_too_deep() {
+        let doc = parse("edge.xml", &nested(MAX_DEPTH)).unwrap();
+        assert_eq!(doc.root.name, "a");
+        let e = parse("edge.xml", &nested(MAX_DEPTH + 1)).unwrap_err();
+        assert_eq!(e.problem, XmlProblem::TooDeep { limit: MAX_DEPTH });
+        let line = MAX_DEPTH as u32 + 1;
+        assert_eq!(e.loc.pos, Pos { line, col: 1 });
+        assert!(
+            e.to_string().starts_with(&format!("edge.xml:{line}:1: ")),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn an_empty_element_past_the_limit_is_too_deep() {
+        let text = format!(
+            "{}<b/>{}",
+            "<a>".repeat(MAX_DEPTH),
+            "</a>".repeat(MAX_DEPTH)
+        );
+        let e = parse("empty.xml", &text).unwrap_err();
+        assert_eq!(e.problem, XmlProblem::TooDeep { limit: MAX_DEPTH });
+        assert_eq!(e.loc.pos.col as usize, MAX_DEPTH * 3 + 1, "{e}");
     }
 }

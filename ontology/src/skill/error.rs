@@ -1,6 +1,6 @@
 //! What is wrong with a skill document, and where.
 
-use crate::xml::{SourceLoc, XmlError};
+use crate::xml::{SourceLoc, XmlError, XmlProblem};
 
 /// A rejected skill document: where and what.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -26,7 +26,10 @@ impl From<XmlError> for SkillError {
     fn from(e: XmlError) -> Self {
         SkillError {
             loc: e.loc,
-            problem: SkillProblem::Malformed(e.message),
+            problem: match e.problem {
+                XmlProblem::Malformed(message) => SkillProblem::Malformed(message),
+                XmlProblem::TooDeep { limit } => SkillProblem::TooDeep { limit },
+            },
         }
     }
 }
@@ -37,6 +40,12 @@ pub enum SkillProblem {
     /// Not well-formed XML.
     #[error("malformed XML: {0}")]
     Malformed(String),
+    /// Elements nest deeper than the XML tree builder's limit.
+    #[error("elements nest deeper than {limit} levels")]
+    TooDeep {
+        /// The limit, [`crate::xml::MAX_DEPTH`].
+        limit: usize,
+    },
     /// Well-formed, but not a skill document of this format (missing attribute, stray element).
     #[error("{0}")]
     Structure(String),
