@@ -71,3 +71,37 @@ fn a_one_line_800_kb_document_reports_its_error_at_the_end_quickly() {
         "{e}"
     );
 }
+
+#[test]
+fn a_chain_of_50_000_recursive_isrs_closing_a_cycle_is_reported_without_recursion() {
+    let n = 50_000;
+    let mut text = String::from("<SkillDocument xmlns=\"urn:kitfleet:skills\" name=\"chain\">\n");
+    for i in 0..n {
+        let next = (i + 1) % n;
+        text.push_str(&format!(
+            "<RecursiveRelation name=\"R{i}\" join=\"AND\">\
+             <Parameter name=\"a\" type=\"SolidObject\"/>\
+             <TargetParameter name=\"b\" type=\"SolidObject\"/>\
+             <Relation name=\"In-Contact-With\"><Arg ref=\"a\"/><Arg ref=\"b\"/></Relation>\
+             <Relation name=\"R{next}\"><Arg ref=\"a\"/><Arg ref=\"b\"/></Relation>\
+             </RecursiveRelation>\n"
+        ));
+    }
+    text.push_str("</SkillDocument>\n");
+    let doc = skill::parse_str("chain.xml", &text).unwrap_or_else(|e| panic!("{e}"));
+    let shipped = skill::shipped().unwrap_or_else(|e| panic!("{e:#?}"));
+    let errors = shipped.with(doc).expect_err("the chain is a cycle");
+    let [e] = errors.as_slice() else {
+        panic!("one error: {errors:#?}");
+    };
+    let SkillProblem::Cycle(path) = &e.problem else {
+        panic!("a cycle: {e}");
+    };
+    assert_eq!(path.len(), n + 1);
+    assert_eq!((path[0].as_str(), path[n].as_str()), ("R0", "R0"));
+    assert_eq!(
+        (e.loc.file.as_str(), e.loc.pos.line),
+        ("chain.xml", 2),
+        "{e}"
+    );
+}

@@ -7,6 +7,7 @@
 //! its basis-set names; `SkillSet` merges documents and checks every reference across them.
 
 pub mod basis;
+mod cycles;
 mod error;
 mod model;
 mod parse;

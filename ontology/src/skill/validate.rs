@@ -18,7 +18,7 @@ pub(super) fn check(set: &SkillSet) -> Vec<SkillError> {
     for doc in set.documents() {
         c.document(doc);
     }
-    c.cycles();
+    c.errors.extend(super::cycles::problems(set));
     c.errors.extend(super::tolerance::problems(set));
     c.errors
 }
@@ -485,51 +485,5 @@ impl<'a> Checker<'a> {
                 )),
             );
         }
-    }
-
-    /// Recursive ISRs must bottom out in measurable or observable ones.
-    fn cycles(&mut self) {
-        let mut state: NameMap<&str, bool> = NameMap::default(); // false: on the path, true: done
-        let names: Vec<&str> = self.set.relations().map(|r| r.name.as_str()).collect();
-        for name in names {
-            let mut path = Vec::new();
-            self.visit(name, &mut state, &mut path);
-        }
-    }
-
-    fn visit(
-        &mut self,
-        name: &'a str,
-        state: &mut NameMap<&'a str, bool>,
-        path: &mut Vec<&'a str>,
-    ) {
-        match state.get(name) {
-            Some(true) => return,
-            Some(false) => {
-                let start = path.iter().position(|n| *n == name).unwrap_or(0);
-                let mut cycle: Vec<String> = path[start..].iter().map(|s| s.to_string()).collect();
-                cycle.push(name.to_string());
-                if let Some(r) = self.set.relation(name) {
-                    let loc = r.loc.clone();
-                    self.report(&loc, SkillProblem::Cycle(cycle));
-                }
-                return;
-            }
-            None => {}
-        }
-        let Some(r) = self.set.relation(name) else {
-            return;
-        };
-        state.insert(name, false);
-        path.push(name);
-        if let IsrKind::Recursive { operands, .. } = &r.kind {
-            for op in operands {
-                if let Some(t) = self.set.relation(&op.relation) {
-                    self.visit(&t.name, state, path);
-                }
-            }
-        }
-        path.pop();
-        state.insert(name, true);
     }
 }
