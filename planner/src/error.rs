@@ -17,6 +17,21 @@ pub enum PlanError {
         /// What was wrong and what was expected.
         message: String,
     },
+    /// Lists (or arithmetic) nested deeper than the parser's limit; points at the first
+    /// level past it.
+    #[error("{file}:{line}:{col}: {what} nest deeper than {limit} levels")]
+    TooDeep {
+        /// Label of the text.
+        file: String,
+        /// 1-based line.
+        line: u32,
+        /// 1-based column.
+        col: u32,
+        /// What nests, e.g. "lists".
+        what: &'static str,
+        /// The limit.
+        limit: usize,
+    },
     /// A requirement flag the planner does not implement, and the file needs it.
     #[error("{file}:{line}:{col}: requirement {name} is not supported{detail}")]
     Unsupported {
@@ -65,6 +80,17 @@ impl PlanError {
             line: pos.line,
             col: pos.col,
             message: message.into(),
+        }
+    }
+
+    /// Nesting past `limit` at a position of a labelled text.
+    pub fn too_deep(file: &str, pos: crate::lexer::Pos, what: &'static str, limit: usize) -> Self {
+        PlanError::TooDeep {
+            file: file.to_string(),
+            line: pos.line,
+            col: pos.col,
+            what,
+            limit,
         }
     }
 }

@@ -4,6 +4,10 @@
 
 use crate::error::PlanError;
 
+/// The deepest list nesting a text may have: NIST's and the generated PDDL stay under 20,
+/// and the limit bounds every recursive walk of the formulas parsed from it.
+pub const MAX_DEPTH: usize = 512;
+
 /// A 1-based line and column in a text.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Pos {
@@ -130,46 +134,100 @@ impl Reader<'_> {
         }
     }
 
+    /// One expression, its open lists kept on the heap so that nesting never grows the stack.
     fn expr(&mut self) -> Result<SExpr, PlanError> {
-        let start = self.pos;
-        match self.peek() {
-            Some('(') => {
-                self.bump();
-                let mut items = Vec::new();
-                loop {
-                    self.skip_blank();
-                    match self.peek() {
-                        None => {
-                            return Err(PlanError::syntax(
-                                self.label,
-                                start,
-                                "expected `)` to close this list, found the end of the text",
-                            ));
-                        }
-                        Some(')') => {
-                            self.bump();
-                            return Ok(SExpr::List(items, start));
-                        }
-                        Some(_) => items.push(self.expr()?),
-                    }
+        let mut open: Vec<(Vec<SExpr>, Pos)> = Vec::new();
+        loop {
+            let start = self.pos;
+            let done = match self.peek() {
+                Some('(') if open.len() >= MAX_DEPTH => {
+                    return Err(PlanError::too_deep(self.label, start, "lists", MAX_DEPTH));
                 }
-            }
-            Some(')') => Err(PlanError::syntax(
-                self.label,
-                start,
-                "expected an expression, found an unmatched `)`",
-            )),
-            _ => {
-                let mut s = String::new();
-                while let Some(c) = self.peek() {
-                    if c.is_whitespace() || c == '(' || c == ')' || c == ';' {
-                        break;
-                    }
-                    s.extend(c.to_lowercase());
+                Some('(') => {
                     self.bump();
+                    open.push((Vec::new(), start));
+                    None
                 }
-                Ok(SExpr::Atom(s, start))
+                Some(')') => {
+                    let Some((items, list_start)) = open.pop() else {
+                        return Err(PlanError::syntax(
+                            self.label,
+                            start,
+                            "expected an expression, found an unmatched `)`",
+                        ));
+                    };
+                    self.bump();
+                    Some(SExpr::List(items, list_start))
+                }
+                None => {
+                    let at = open.last().map_or(start, |(_, p)| *p);
+                    return Err(PlanError::syntax(
+                        self.label,
+                        at,
+                        "expected `)` to close this list, found the end of the text",
+                    ));
+                }
+                Some(_) => Some(self.atom(start)),
+            };
+            if let Some(e) = done {
+                match open.last_mut() {
+                    Some((items, _)) => items.push(e),
+                    None => return Ok(e),
+                }
             }
+            self.skip_blank();
         }
+    }
+
+    fn atom(&mut self, start: Pos) -> SExpr {
+        let mut s = String::new();
+        while let Some(c) = self.peek() {
+            if c.is_whitespace() || c == '(' || c == ')' || c == ';' {
+                break;
+            }
+            s.extend(c.to_lowercase());
+            self.bump();
+        }
+        SExpr::Atom(s, start)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn nested(depth: usize) -> String {
+        format!("{}x{}", "(".repeat(depth), ")".repeat(depth))
+    }
+
+    #[test]
+    fn lists_at_the_limit_read_and_one_more_level_is_too_deep() {
+        let top = read_one("edge", &nested(MAX_DEPTH)).unwrap();
+        assert_eq!(top.pos(), Pos { line: 1, col: 1 });
+        match read_one("edge", &nested(MAX_DEPTH + 1)).unwrap_err() {
+            PlanError::TooDeep {
+                line, col, limit, ..
+            } => {
+                assert_eq!((line, col, limit), (1, MAX_DEPTH as u32 + 1, MAX_DEPTH))
+            }
+            other => panic!("expected too deep, got {other}"),
+        }
+    }
+
+    #[test]
+    fn lists_and_atoms_keep_their_positions() {
+        let all = read_all("t", "(a (B c)\n ; note\n d) e").unwrap();
+        let SExpr::List(items, pos) = &all[0] else {
+            panic!("a list first");
+        };
+        assert_eq!(*pos, Pos { line: 1, col: 1 });
+        assert_eq!(items[1].pos(), Pos { line: 1, col: 4 });
+        assert_eq!(items[2].atom(), Some("d"));
+        assert_eq!(items[2].pos(), Pos { line: 3, col: 2 });
+        assert_eq!(all[1].atom(), Some("e"));
+        let SExpr::List(inner, _) = &items[1] else {
+            panic!("a nested list");
+        };
+        assert_eq!(inner[0].atom(), Some("b"));
     }
 }

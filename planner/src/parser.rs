@@ -5,7 +5,7 @@
 
 use crate::ast::*;
 use crate::error::PlanError;
-use crate::lexer::{Pos, SExpr, read_one};
+use crate::lexer::{MAX_DEPTH, Pos, SExpr, read_one};
 
 /// Requirements the planner implements (`:adl` and `:quantified-preconditions` are groups of them).
 const SUPPORTED: &[&str] = &[
@@ -633,8 +633,14 @@ impl<'a> Parser<'a> {
     }
 
     fn expr(&self, e: &SExpr, scope: &Scope) -> Result<Expr, PlanError> {
+        Ok(self.leveled_expr(e, scope)?.0)
+    }
+
+    /// An expression and how deep it nests: `(+ a b c ...)` folds into one level per
+    /// operand, so a flat list can build a deep tree that the list limit alone does not stop.
+    fn leveled_expr(&self, e: &SExpr, scope: &Scope) -> Result<(Expr, usize), PlanError> {
         match e {
-            SExpr::Atom(s, pos) => s.parse::<f64>().map(Expr::Num).map_err(|_| {
+            SExpr::Atom(s, pos) => s.parse::<f64>().map(|n| (Expr::Num(n), 1)).map_err(|_| {
                 self.err(
                     *pos,
                     format!("expected a number or `(function ...)`, found `{s}`"),
@@ -655,19 +661,9 @@ impl<'a> Parser<'a> {
                 if let Some(op) = op {
                     let args = items[1..]
                         .iter()
-                        .map(|a| self.expr(a, scope))
+                        .map(|a| self.leveled_expr(a, scope))
                         .collect::<Result<Vec<_>, _>>()?;
-                    return match (op, args.len()) {
-                        (BinOp::Sub, 1) => Ok(Expr::Neg(Box::new(
-                            args.into_iter().next().unwrap_or(Expr::Num(0.0)),
-                        ))),
-                        (_, n) if n >= 2 => {
-                            let mut it = args.into_iter();
-                            let first = it.next().unwrap_or(Expr::Num(0.0));
-                            Ok(it.fold(first, |acc, x| Expr::Bin(op, Box::new(acc), Box::new(x))))
-                        }
-                        _ => Err(self.err(*pos, format!("`{h}` needs two operands"))),
-                    };
+                    return self.arithmetic(op, h, args, *pos);
                 }
                 let sig = scope.domain.function(h).ok_or_else(|| {
                     self.err(
@@ -681,8 +677,32 @@ impl<'a> Parser<'a> {
                     .collect::<Result<Vec<_>, _>>()?;
                 let arg_pos: Vec<Pos> = items[1..].iter().map(SExpr::pos).collect();
                 self.check_args(sig, &args, &arg_pos, *pos, scope)?;
-                Ok(Expr::Fluent(h.to_string(), args))
+                Ok((Expr::Fluent(h.to_string(), args), 1))
             }
+        }
+    }
+
+    /// Unary minus, or a left fold of two or more operands, at most [`MAX_DEPTH`] deep.
+    fn arithmetic(
+        &self,
+        op: BinOp,
+        h: &str,
+        args: Vec<(Expr, usize)>,
+        pos: Pos,
+    ) -> Result<(Expr, usize), PlanError> {
+        let level = |depth: usize| {
+            (depth <= MAX_DEPTH).then_some(depth).ok_or_else(|| {
+                PlanError::too_deep(self.label, pos, "arithmetic operations", MAX_DEPTH)
+            })
+        };
+        let mut it = args.into_iter();
+        match (op, it.len(), it.next()) {
+            (BinOp::Sub, 1, Some((x, d))) => Ok((Expr::Neg(Box::new(x)), level(d + 1)?)),
+            (_, n, Some(first)) if n >= 2 => it.try_fold(first, |(acc, da), (x, dx)| {
+                let depth = level(da.max(dx) + 1)?;
+                Ok((Expr::Bin(op, Box::new(acc), Box::new(x)), depth))
+            }),
+            _ => Err(self.err(pos, format!("`{h}` needs two operands"))),
         }
     }
 

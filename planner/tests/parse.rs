@@ -191,3 +191,78 @@ fn exhausted_search_is_reported_unsolvable_not_timeout() {
         other => panic!("{other:?}"),
     }
 }
+
+/// A blocks problem whose goal is `(clear a)` under `nots` negations, on line 2.
+fn negated_goal(nots: usize) -> String {
+    format!(
+        "(define (problem p) (:domain d) (:objects a b - block) (:init (clear a) (clear b))\n\
+         (:goal {}(clear a){}))",
+        "(not ".repeat(nots),
+        ")".repeat(nots)
+    )
+}
+
+#[test]
+fn a_goal_with_not_nested_100_000_deep_is_too_deep_at_the_first_list_past_the_limit() {
+    let d = planner::parse_domain("d", DOMAIN).unwrap();
+    let text = negated_goal(100_000);
+    let e = planner::parse_problem("deep.pddl", &text, &d).unwrap_err();
+    // `(define` and `(:goal` are levels 1 and 2, so the first `(not ` past the limit is the
+    // (MAX_DEPTH - 1)th, after `(:goal ` (7 columns), each `(not ` five wide.
+    let col = 7 + (planner::lexer::MAX_DEPTH - 2) * 5 + 1;
+    match &e {
+        PlanError::TooDeep {
+            file, line, limit, ..
+        } => assert_eq!(
+            (file.as_str(), *line, *limit),
+            ("deep.pddl", 2, planner::lexer::MAX_DEPTH)
+        ),
+        other => panic!("expected too deep, got {other}"),
+    }
+    assert!(
+        e.to_string().starts_with(&format!(
+            "deep.pddl:2:{col}: lists nest deeper than 512 levels"
+        )),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_goal_nested_to_the_limit_parses_solves_and_validates() {
+    // Every walk of the formula (grounding, search, validation) recurses once per level.
+    let d = planner::parse_domain("d", DOMAIN).unwrap();
+    let nots = planner::lexer::MAX_DEPTH - 3;
+    let nots = nots - nots % 2;
+    let p = planner::parse_problem("edge.pddl", &negated_goal(nots), &d).unwrap();
+    let planner::Outcome::Plan(plan) =
+        planner::solve(&d, &p, &planner::SearchOptions::default()).unwrap()
+    else {
+        panic!("(clear a) holds at the start");
+    };
+    assert!(planner::validate(&d, &p, &plan).is_valid());
+    let past = negated_goal(planner::lexer::MAX_DEPTH - 1);
+    let e = planner::parse_problem("edge.pddl", &past, &d).unwrap_err();
+    assert!(matches!(e, PlanError::TooDeep { .. }), "{e}");
+}
+
+#[test]
+fn a_flat_sum_of_100_000_terms_is_too_deep_once_folded() {
+    let d = planner::parse_domain("d", DOMAIN).unwrap();
+    let sum = |n: usize| {
+        format!(
+            "(define (problem p) (:domain d) (:objects a b - block) (:init (clear a))\n\
+             (:goal (clear a)) (:metric minimize (+ {})))",
+            "1 ".repeat(n)
+        )
+    };
+    let e = planner::parse_problem("sum.pddl", &sum(100_000), &d).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("sum.pddl:2:37: arithmetic operations nest deeper than 512"),
+        "{e}"
+    );
+    // n operands fold n - 1 levels deep over leaves of depth 1.
+    planner::parse_problem("sum.pddl", &sum(planner::lexer::MAX_DEPTH), &d).unwrap();
+    let e = planner::parse_problem("sum.pddl", &sum(planner::lexer::MAX_DEPTH + 1), &d);
+    assert!(matches!(e, Err(PlanError::TooDeep { .. })), "{e:?}");
+}
