@@ -13,6 +13,14 @@ pub enum DecodeError {
         /// The parser's message.
         message: String,
     },
+    /// Elements nest deeper than [`crate::xml::MAX_DEPTH`]; nothing deeper was built.
+    #[error("elements nest deeper than {limit} levels at byte {position}")]
+    TooDeep {
+        /// The limit.
+        limit: usize,
+        /// Byte offset of the first start tag past it.
+        position: u64,
+    },
     /// The root element is not the expected document type.
     #[error("expected root element <{expected}>, found <{found}>")]
     WrongRoot {

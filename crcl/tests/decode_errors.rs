@@ -82,3 +82,36 @@ fn exponents_and_special_values_read_and_write_without_exponents() {
     let out = encode_command_instance(&i);
     assert!(out.contains("<DwellTime>0.000015</DwellTime>"), "{out}");
 }
+
+#[test]
+fn a_message_nested_100_000_deep_is_framed_then_refused_as_too_deep() {
+    let depth = 100_000;
+    let text = format!(
+        "<CRCLCommandInstance><CRCLCommand xsi:type=\"DwellType\">{}{}</CRCLCommand></CRCLCommandInstance>",
+        "<Name>".repeat(depth),
+        "</Name>".repeat(depth)
+    );
+    let mut frames = FrameDecoder::new();
+    frames.push(text.as_bytes());
+    let framed = frames.next_frame().expect("one whole document").unwrap();
+    let e = decode_document(&framed).unwrap_err();
+    // The root and CRCLCommand are levels 1 and 2: the first Name past the limit is the
+    // (MAX_DEPTH - 1)th.
+    let position = text.find("<Name>").unwrap() + (xml::MAX_DEPTH - 2) * "<Name>".len();
+    assert_eq!(
+        e,
+        DecodeError::TooDeep {
+            limit: xml::MAX_DEPTH,
+            position: position as u64
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        format!("elements nest deeper than 256 levels at byte {position}")
+    );
+    // Every document kind goes through the same tree builder.
+    assert!(matches!(
+        decode_status(&framed),
+        Err(DecodeError::TooDeep { .. })
+    ));
+}

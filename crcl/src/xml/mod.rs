@@ -13,6 +13,7 @@ use decode::{Decode, decode_command};
 use encode::{Writer, encode_command};
 use tree::{Cursor, Node};
 
+pub use tree::MAX_DEPTH;
 pub use value::XmlValue;
 
 use crate::error::{DecodeError, EncodeError};

@@ -6,6 +6,10 @@ use quick_xml::events::{BytesStart, Event};
 use super::value::XmlValue;
 use crate::error::DecodeError;
 
+/// The deepest element nesting a CRCL document may have, the root being level 1: the schemas
+/// nest under 10 levels, and the limit keeps a hostile message from building a deep tree.
+pub const MAX_DEPTH: usize = 256;
+
 /// One element: its name, `xsi:type`, direct text and child elements.
 #[derive(Debug, Default)]
 pub struct Node {
@@ -25,6 +29,7 @@ pub fn parse(text: &str) -> Result<Node, DecodeError> {
     reader.config_mut().check_end_names = true;
     let mut stack: Vec<Node> = Vec::new();
     loop {
+        let before = reader.buffer_position();
         let event = reader.read_event().map_err(|e| DecodeError::Syntax {
             position: reader.error_position(),
             message: e.to_string(),
@@ -34,6 +39,13 @@ pub fn parse(text: &str) -> Result<Node, DecodeError> {
             message,
         };
         match event {
+            // Checked before the element is read, so that no deep tree is ever built.
+            Event::Start(_) | Event::Empty(_) if stack.len() >= MAX_DEPTH => {
+                return Err(DecodeError::TooDeep {
+                    limit: MAX_DEPTH,
+                    position: tag_start(text, before),
+                });
+            }
             Event::Start(start) => stack.push(open(&start)),
             Event::Empty(start) => {
                 let node = open(&start);
@@ -71,6 +83,13 @@ pub fn parse(text: &str) -> Result<Node, DecodeError> {
             Event::Decl(_) | Event::PI(_) | Event::Comment(_) | Event::DocType(_) => {}
         }
     }
+}
+
+/// The byte offset of the `<` of a tag read from `before`: quick-xml's position is before
+/// the whitespace that precedes it.
+fn tag_start(text: &str, before: u64) -> u64 {
+    let rest = text.get(before as usize..).unwrap_or("");
+    before + (rest.len() - rest.trim_start().len()) as u64
 }
 
 /// Resolve `&name;`: the five predefined entities and character references.
@@ -269,5 +288,47 @@ impl<'a> Cursor<'a> {
             value: node.text.clone(),
             kind: T::KIND,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn nested(depth: usize) -> String {
+        format!("{}{}", "<a>".repeat(depth), "</a>".repeat(depth))
+    }
+
+    #[test]
+    fn nesting_at_the_limit_parses_and_one_more_level_is_too_deep() {
+        let root = parse(&nested(MAX_DEPTH)).unwrap();
+        assert_eq!(root.name, "a");
+        let e = parse(&nested(MAX_DEPTH + 1)).unwrap_err();
+        let position = (MAX_DEPTH * 3) as u64;
+        assert_eq!(
+            e,
+            DecodeError::TooDeep {
+                limit: MAX_DEPTH,
+                position
+            }
+        );
+    }
+
+    #[test]
+    fn an_empty_element_past_the_limit_points_at_its_tag() {
+        let text = format!(
+            "{}\n  <b/>{}",
+            "<a>".repeat(MAX_DEPTH),
+            "</a>".repeat(MAX_DEPTH)
+        );
+        let e = parse(&text).unwrap_err();
+        let position = text.find("<b/>").unwrap() as u64;
+        assert_eq!(
+            e,
+            DecodeError::TooDeep {
+                limit: MAX_DEPTH,
+                position
+            }
+        );
     }
 }
