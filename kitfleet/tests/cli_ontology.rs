@@ -123,3 +123,63 @@ fn generated_domain_and_problem_accept_nists_plan_in_val() {
     assert!(out.status.success(), "{}", text(&out));
     assert!(test_peers::val_accepts(&domain, &problem, &plan).is_ok());
 }
+
+#[test]
+fn check_and_plan_refuse_input_nested_100_000_deep_with_file_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let skill = dir.path().join("deep.xml");
+    std::fs::write(
+        &skill,
+        format!(
+            "<SkillDocument xmlns=\"urn:kitfleet:skills\" name=\"deep\">\n\
+             <MeasurableRelation name=\"r\">\n{}<RCC8 relation=\"EC\" plane=\"xy\"/>{}\n\
+             </MeasurableRelation>\n</SkillDocument>\n",
+            "<And>".repeat(100_000),
+            "</And>".repeat(100_000)
+        ),
+    )
+    .unwrap();
+    let out = kitfleet(&["ontology", "check", skill.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    // Levels 1 and 2 are the document and the relation: the 255th <And> is level 257.
+    let col = 254 * "<And>".len() + 1;
+    assert!(
+        text(&out).contains(&format!(
+            "{}:3:{col}: elements nest deeper than 256 levels",
+            skill.display()
+        )),
+        "{}",
+        text(&out)
+    );
+
+    let domain = dir.path().join("domain.pddl");
+    let problem = dir.path().join("problem.pddl");
+    std::fs::write(
+        &domain,
+        "(define (domain d) (:requirements :strips :negative-preconditions)\n\
+         (:predicates (clear ?a)) (:action wipe :parameters (?a) :effect (clear ?a)))",
+    )
+    .unwrap();
+    std::fs::write(
+        &problem,
+        format!(
+            "(define (problem p) (:domain d) (:objects a) (:init)\n(:goal {}(clear a){}))",
+            "(not ".repeat(100_000),
+            ")".repeat(100_000)
+        ),
+    )
+    .unwrap();
+    let out = kitfleet(&["plan", domain.to_str().unwrap(), problem.to_str().unwrap()]);
+    assert!(!out.status.success(), "{}", text(&out));
+    assert!(out.status.code().is_some(), "killed by a signal: {out:?}");
+    // `(define` and `(:goal` are levels 1 and 2: the 511th `(not ` is level 513.
+    let col = "(:goal ".len() + 510 * "(not ".len() + 1;
+    assert!(
+        text(&out).contains(&format!(
+            "{}:2:{col}: lists nest deeper than 512 levels",
+            problem.display()
+        )),
+        "{}",
+        text(&out)
+    );
+}
