@@ -10,6 +10,11 @@
                   description="band on the separation of two sensed boundaries"/>
   <SystemConstant name="ORIENTATION_TOLERANCE" valueType="Real" value="18.5" unit="mrad"
                   description="band on a sensed body's orientation"/>
+  <!-- Cardinal directions compare centres, which a turn does not move: their offset is off by
+       sqrt(2) * 2 mm. DIRECTION_TOLERANCE <= d - 3.48 * sqrt(2) * 2 mm for the smallest offset d
+       a skill reads (an end effector on its holder's 1 mm plate, d = 12 mm): at most 2.2 mm. -->
+  <SystemConstant name="DIRECTION_TOLERANCE" valueType="Real" value="2" unit="mm"
+                  description="band within which two sensed centres count as level along an axis"/>
   <SystemConstant name="SAFE" valueType="Pose" value="0 0 0.5 0 0 0"
                   description="a pose clear of every fixture, where every motion starts and ends"/>
   <SystemConstant name="FOUND_SLOT" valueType="Pose" description="the kit slot located by look-for-slot"/>

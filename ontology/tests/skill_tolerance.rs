@@ -32,19 +32,24 @@ fn problems(tolerances: &str) -> Vec<String> {
     }
 }
 
-const ORIENTATION: &str = "  <SystemConstant name=\"ORIENTATION_TOLERANCE\" valueType=\"Real\" value=\"0.01\" unit=\"rad\"/>\n";
+/// The orientation and direction constants, valid, for tests that vary the position one.
+const OTHER_TOLERANCES: &str = concat!(
+    "  <SystemConstant name=\"ORIENTATION_TOLERANCE\" valueType=\"Real\" value=\"0.01\" unit=\"rad\"/>\n",
+    "  <SystemConstant name=\"DIRECTION_TOLERANCE\" valueType=\"Real\" value=\"3\" unit=\"mm\"/>\n",
+);
 
 #[test]
 fn the_shipped_constants_give_the_band_in_si_units() {
     let t = shipped().sensing_tolerance().expect("shipped tolerance");
     assert!((t.position - 0.0105).abs() < 1e-12, "{t:?}");
     assert!((t.orientation - 0.0185).abs() < 1e-12, "{t:?}");
+    assert!((t.direction - 0.002).abs() < 1e-12, "{t:?}");
 }
 
 #[test]
 fn a_pushed_constants_document_changes_the_band() {
     let text = constants_with(&format!(
-        "  <SystemConstant name=\"POSITION_TOLERANCE\" valueType=\"Real\" value=\"0.004\" unit=\"m\"/>\n{ORIENTATION}"
+        "  <SystemConstant name=\"POSITION_TOLERANCE\" valueType=\"Real\" value=\"0.004\" unit=\"m\"/>\n{OTHER_TOLERANCES}"
     ));
     let doc = skill::parse_str("constants.xml", &text).expect("parses");
     let set = shipped().with(doc).unwrap_or_else(|e| panic!("{e:#?}"));
@@ -52,7 +57,8 @@ fn a_pushed_constants_document_changes_the_band() {
         set.sensing_tolerance().expect("valid"),
         SensingTolerance {
             position: 0.004,
-            orientation: 0.01
+            orientation: 0.01,
+            direction: 0.003,
         }
     );
 }
@@ -60,7 +66,7 @@ fn a_pushed_constants_document_changes_the_band() {
 #[test]
 fn tolerances_must_be_finite_non_negative_reals_with_units_of_their_kind() {
     let position = |attrs: &str| {
-        format!("  <SystemConstant name=\"POSITION_TOLERANCE\" {attrs}/>\n{ORIENTATION}")
+        format!("  <SystemConstant name=\"POSITION_TOLERANCE\" {attrs}/>\n{OTHER_TOLERANCES}")
     };
     for (attrs, says) in [
         (r#"valueType="Real" value="-1" unit="mm""#, "non-negative"),
@@ -89,15 +95,16 @@ fn tolerances_must_be_finite_non_negative_reals_with_units_of_their_kind() {
 #[test]
 fn a_set_with_measurable_isrs_and_no_tolerance_is_rejected() {
     let errors = problems("");
-    assert_eq!(errors.len(), 2, "{errors:#?}");
+    assert_eq!(errors.len(), 3, "{errors:#?}");
     assert!(errors[0].contains("POSITION_TOLERANCE"), "{}", errors[0]);
     assert!(errors[1].contains("ORIENTATION_TOLERANCE"), "{}", errors[1]);
+    assert!(errors[2].contains("DIRECTION_TOLERANCE"), "{}", errors[2]);
 }
 
 #[test]
 fn an_unknown_unit_is_a_parse_error() {
     let text = constants_with(&format!(
-        "  <SystemConstant name=\"POSITION_TOLERANCE\" valueType=\"Real\" value=\"1\" unit=\"inch\"/>\n{ORIENTATION}"
+        "  <SystemConstant name=\"POSITION_TOLERANCE\" valueType=\"Real\" value=\"1\" unit=\"inch\"/>\n{OTHER_TOLERANCES}"
     ));
     let e = skill::parse_str("constants.xml", &text).expect_err("unknown unit");
     assert!(

@@ -17,7 +17,23 @@
 //!   coordinate, 4 leaves room for a worse camera. The shipped constants take `k = 3.7` for
 //!   σp = 2 mm and σθ = 5 mrad: `3.7·√2·2 mm = 10.5 mm` and `3.7·5 mrad = 18.5 mrad`.
 //!
-//! A set with measurable ISRs must declare both: without them there is no band to decide
+//! `DIRECTION_TOLERANCE` (a length) is the band of the cardinal directions (`z +`,
+//! `Greater-Z`), which compare two centres, not two boundaries:
+//!
+//! - A turn about a body's centre does not move it, so a centre-to-centre offset along an
+//!   axis is off by `√2·σp` alone. The band is the dead zone within which two centres count
+//!   as level, and a direction holds when the offset exceeds it.
+//! - A direction a skill asks of a correct world must survive: for the smallest true offset
+//!   `d` a skill reads, `d − DIRECTION_TOLERANCE ≥ z·√2·σp`, with `z` for a one-sided error
+//!   within a quarter of the budget above: `1 − Φ(z) ≤ 0.001 / 4`, `z ≥ 3.48`. NIST's
+//!   smallest is an end effector standing on its holder's 1 mm plate, centres 12.0 mm apart:
+//!   `DIRECTION_TOLERANCE ≤ 12 mm − 3.48·√2·2 mm = 2.2 mm`; the shipped value is 2 mm.
+//! - It cannot be `k·√2·σp` like `POSITION_TOLERANCE`: at 10.5 mm that effector would read
+//!   level in 29 % of sensings. The cost of the narrow band is that two centres truly level
+//!   get a side from noise alone about half the time; no shipped ISR asks for level, and the
+//!   RCC-8 terms beside each direction are what catch a misplaced body.
+//!
+//! A set with measurable ISRs must declare all three: without them there is no band to decide
 //! contact in, and a silent default would be a guess about a camera nobody named.
 
 use super::basis::{Dimension, ValueType};
@@ -32,6 +48,16 @@ pub const POSITION_TOLERANCE: &str = "POSITION_TOLERANCE";
 /// The SystemConstant holding the orientation band (an angle).
 pub const ORIENTATION_TOLERANCE: &str = "ORIENTATION_TOLERANCE";
 
+/// The SystemConstant holding the cardinal directions' band on centre offsets (a length).
+pub const DIRECTION_TOLERANCE: &str = "DIRECTION_TOLERANCE";
+
+/// Every tolerance constant and the dimension its value has.
+const CONSTANTS: [(&str, Dimension); 3] = [
+    (POSITION_TOLERANCE, Dimension::Length),
+    (ORIENTATION_TOLERANCE, Dimension::Angle),
+    (DIRECTION_TOLERANCE, Dimension::Length),
+];
+
 /// The sensing tolerance of a skill set, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensingTolerance {
@@ -39,6 +65,9 @@ pub struct SensingTolerance {
     pub position: f64,
     /// Band on a sensed body's orientation, radians (`k·σθ`).
     pub orientation: f64,
+    /// Band on the offset of two sensed centres along an axis, metres: the dead zone of the
+    /// cardinal directions.
+    pub direction: f64,
 }
 
 impl SensingTolerance {
@@ -46,6 +75,7 @@ impl SensingTolerance {
     pub const EXACT: SensingTolerance = SensingTolerance {
         position: 0.0,
         orientation: 0.0,
+        direction: 0.0,
     };
 
     /// The band (metres) for relating two bodies whose boundaries lie at most `lever_a` and
@@ -62,22 +92,22 @@ impl SensingTolerance {
         Ok(SensingTolerance {
             position: read(set, POSITION_TOLERANCE, Dimension::Length, &needed_at)?,
             orientation: read(set, ORIENTATION_TOLERANCE, Dimension::Angle, &needed_at)?,
+            direction: read(set, DIRECTION_TOLERANCE, Dimension::Length, &needed_at)?,
         })
     }
 }
 
 /// The problems of a set's tolerance constants: each declared one must be valid, and a set
-/// with measurable ISRs must declare both.
+/// with measurable ISRs must declare all of them.
 pub(super) fn problems(set: &SkillSet) -> Vec<SkillError> {
     let needed_at = first_measurable(set);
-    [
-        (POSITION_TOLERANCE, Dimension::Length),
-        (ORIENTATION_TOLERANCE, Dimension::Angle),
-    ]
-    .into_iter()
-    .filter(|(name, _)| needed_at.is_some() || set.constant(name).is_some())
-    .filter_map(|(name, dim)| read(set, name, dim, &needed_at.clone().unwrap_or_default()).err())
-    .collect()
+    CONSTANTS
+        .into_iter()
+        .filter(|(name, _)| needed_at.is_some() || set.constant(name).is_some())
+        .filter_map(|(name, dim)| {
+            read(set, name, dim, &needed_at.clone().unwrap_or_default()).err()
+        })
+        .collect()
 }
 
 /// Where the first measurable ISR is declared: what needs a band.
@@ -140,6 +170,7 @@ mod tests {
         let t = SensingTolerance {
             position: 0.003,
             orientation: 0.004 * 3f64.sqrt(),
+            direction: 0.002,
         };
         // Levers of 0.6 and 0.8 m: a hypotenuse of 1 m, turned by 4 mm.
         assert!((t.band(0.6, 0.8) - 0.005).abs() < 1e-12);
