@@ -1,7 +1,7 @@
 //! Verification under vision noise (issue 13, item 1): with σ = 2 mm and 5 mrad, the sim's
 //! `vision_noise` model, a correct world is judged correct in all but at most 1 of 1,000
-//! checks, and real faults (a part dropped on the table, a tray not in the gripper) fail
-//! every time. The worlds are NIST's Init1 and Goal1 in the configurations take-part,
+//! checks, and real faults (a part dropped on the table, a tray not in the gripper, an end
+//! effector lifted from or lying beside its holder) fail every time. The worlds are NIST's Init1 and Goal1 in the configurations take-part,
 //! place-part, take-kitTray and place-kitTray verify; the checks are their spatial
 //! predicates as the shipped skills define them (In-Contact-With, Contained-In,
 //! Contained-Or-Partially-In, On-Top-Of-With-Contact, RelationMatchSKU), decided within the
@@ -372,22 +372,47 @@ fn a_tray_not_in_the_gripper_is_never_held() {
     assert_eq!(holding(&skills, slipped, check(), 1_000), 0);
 }
 
+/// The holder check attach-endEffector and look-for-endEffector make of the part gripper.
+fn in_holder_check(truth: bool) -> Check {
+    (
+        "endEffector-has-physicalLocation-refObject-endEffectorHolder",
+        vec!["part_gripper", "part_gripper_holder"],
+        truth,
+    )
+}
+
 #[test]
-#[ignore = "not yet: an end effector standing in its holder has its centre about half the cup's 25 mm length from the \
-            holder plate's, and Partially-In-And-In-Contact-With's `z +` needs the centres more \
-            than the band (10.5 mm) apart, so under 2 mm of noise attach-endEffector's \
-            precondition fails in about 29 % of sensings; directions compare centres, which a \
-            turn does not move, and want a band of their own"]
 fn an_effector_in_its_holder_is_judged_in_it_under_2_mm_and_5_mrad() {
     let skills = skills(&[]);
     let mut scene = init1(&skills);
-    scene.checks = vec![(
-        "endEffector-has-physicalLocation-refObject-endEffectorHolder",
-        vec!["part_gripper", "part_gripper_holder"],
-        true,
-    )];
+    scene.checks = vec![in_holder_check(true)];
     let wrong: usize = disagreements(&skills, &scene, &NOISE, TRIALS, 5)
         .values()
         .sum();
+    eprintln!(
+        "effector in its holder judged out: {wrong} of {TRIALS} ({:.3} %)",
+        wrong as f64 * 100.0 / TRIALS as f64
+    );
     assert!(wrong * 1000 <= TRIALS, "{wrong} of {TRIALS}");
+}
+
+#[test]
+fn an_effector_lifted_5_cm_from_its_holder_is_never_in_it() {
+    let skills = skills(&[]);
+    let mut state = init1(&skills).state;
+    shift(&mut state, &["part_gripper"], Vector3::new(0.0, 0.0, 0.05));
+    assert_eq!(holding(&skills, state, in_holder_check(false), 1_000), 0);
+}
+
+#[test]
+fn an_effector_lying_beside_its_holder_is_never_in_it() {
+    let skills = skills(&[]);
+    let mut state = init1(&skills).state;
+    // Fallen on its side onto the station top, its cup 5 cm clear of the 80 mm plate: its
+    // centre is still 20 mm above the plate's, so only the footprint tells it is out.
+    let plate = state.poses["part_gripper_holder"].translation.vector;
+    let tip = plate + Vector3::new(-0.04 - 0.05, 0.0, 0.02);
+    let cup_along_x = Vector3::y() * std::f64::consts::FRAC_PI_2;
+    *state.poses.get_mut("part_gripper").expect("posed") = Isometry3::new(tip, cup_along_x);
+    assert_eq!(holding(&skills, state, in_holder_check(false), 1_000), 0);
 }

@@ -20,7 +20,7 @@ use wire::msg::{self, PredicateResult, RelationValue, VisionQuery, vision_query:
 
 use ontology::workstation::ObjectClass;
 
-use crate::spatial::{Relation, SpatialIndex, holds};
+use crate::spatial::{Bands, Relation, SpatialIndex, holds};
 use crate::state::{ConstantValue, Ground, WorldState};
 use crate::vision::{VisionSource, checked};
 
@@ -88,8 +88,9 @@ impl<'a> PredicateEvaluation<'a> {
         })
     }
 
-    /// The band for relating `a` to `b`: the sensing tolerance at their levers.
-    pub fn band(&self, a: &str, b: &str) -> Result<f64, String> {
+    /// The bands for relating `a` to `b`: the sensing tolerance at their levers for
+    /// boundaries, and the direction band for centres.
+    pub fn bands(&self, a: &str, b: &str) -> Result<Bands, String> {
         let t = self.tolerance.as_ref().map_err(String::clone)?;
         let lever = |n: &str| {
             self.index
@@ -97,19 +98,25 @@ impl<'a> PredicateEvaluation<'a> {
                 .map(|b| b.lever())
                 .map_err(|e| e.to_string())
         };
-        Ok(t.band(lever(a)?, lever(b)?))
+        Ok(Bands {
+            boundary: t.band(lever(a)?, lever(b)?),
+            direction: t.direction,
+        })
     }
 
-    /// The band for relating `reference` to whichever body is widest: the bound that a
+    /// The bands for relating `reference` to whichever body is widest: the bound that a
     /// one-argument ISR's search uses for every target.
-    fn band_for_any(&self, reference: &str) -> Result<f64, String> {
+    fn bands_for_any(&self, reference: &str) -> Result<Bands, String> {
         let t = self.tolerance.as_ref().map_err(String::clone)?;
         let lever = self
             .index
             .body(reference)
             .map_err(|e| e.to_string())?
             .lever();
-        Ok(t.band(lever, self.widest))
+        Ok(Bands {
+            boundary: t.band(lever, self.widest),
+            direction: t.direction,
+        })
     }
 
     /// The spatial index of the sensed bodies.
@@ -477,12 +484,12 @@ impl<'a> PredicateEvaluation<'a> {
             Some(a) => resolve(a, env),
             None => env.get("").cloned().unwrap_or_default(),
         };
-        let band = self
-            .band_for_any(&reference)
+        let bands = self
+            .bands_for_any(&reference)
             .map_err(|e| format!("{}({reference}): {e}", call.relation))?;
         let found = self
             .index
-            .targets_of(&reference, expr, band)
+            .targets_of(&reference, expr, bands)
             .map_err(|e| format!("{}({reference}): {e}", call.relation))?;
         // The robot's body is the flange CRCL reports, not something vision detected.
         Ok(found
@@ -498,8 +505,8 @@ impl<'a> PredicateEvaluation<'a> {
             return Verdict::no(format!("{name} applied to {} objects", args.len()));
         };
         let related = self
-            .band(a, b)
-            .and_then(|band| self.index.relate(a, b, band).map_err(|e| e.to_string()));
+            .bands(a, b)
+            .and_then(|bands| self.index.relate(a, b, bands).map_err(|e| e.to_string()));
         let r = match related {
             Ok(r) => r,
             Err(e) => return Verdict::no(format!("{name}({a}, {b}): {e}")),

@@ -5,6 +5,7 @@
 use ontology::skill::SpatialExpr;
 use ontology::skill::basis;
 
+use super::band::Bands;
 use super::rcc8::{Axis, CardinalDirection, Plane, Rcc8};
 use super::relation::Relation;
 
@@ -36,7 +37,7 @@ impl CardinalDirection {
 }
 
 /// Whether a skill's spatial expression holds of the reference and target whose relation
-/// (`relate(reference, target, tol)`) is `r`.
+/// (`relate(reference, target, bands)`) is `r`.
 pub fn holds(expr: &SpatialExpr, r: &Relation) -> bool {
     match expr {
         SpatialExpr::Rcc8 {
@@ -91,17 +92,17 @@ impl Reach {
 /// Where a target can be for `expr` to hold of it and a reference with world extents
 /// `reference`.
 ///
-/// Any relation but DC on a plane puts the target within `tol` of the reference along both
-/// of the plane's axes; a direction bounds the target's centre, hence its near end, to one
-/// side of the reference's centre. Negations are pushed inwards (`Not DC` bounds, `Not EC`
+/// Any relation but DC on a plane puts the target within the boundary band of the reference
+/// along both of the plane's axes; a direction bounds the target's centre, hence its near end,
+/// to one side of the reference's centre, beyond the direction band. Negations are pushed inwards (`Not DC` bounds, `Not EC`
 /// does not), `And` intersects and `Or` takes the hull. So soap.owl's literal
 /// `EC xy ∨ EC xz ∨ EC yz` reaches everywhere, and only the guarded form can be pruned.
-pub fn reach(expr: &SpatialExpr, reference: &[[f64; 2]; 3], tol: f64) -> Reach {
-    reach_signed(expr, true, reference, tol)
+pub fn reach(expr: &SpatialExpr, reference: &[[f64; 2]; 3], bands: impl Into<Bands>) -> Reach {
+    reach_signed(expr, true, reference, bands.into())
 }
 
 /// `reach` of `expr` if `positive`, else of its negation.
-fn reach_signed(expr: &SpatialExpr, positive: bool, e: &[[f64; 2]; 3], tol: f64) -> Reach {
+fn reach_signed(expr: &SpatialExpr, positive: bool, e: &[[f64; 2]; 3], bands: Bands) -> Reach {
     match expr {
         SpatialExpr::Rcc8 {
             relation, plane, ..
@@ -114,7 +115,7 @@ fn reach_signed(expr: &SpatialExpr, positive: bool, e: &[[f64; 2]; 3], tol: f64)
             }
             let mut r = Reach::EVERYWHERE;
             for i in Plane::from(*plane).axes() {
-                r.0[i] = [e[i][0] - tol, e[i][1] + tol];
+                r.0[i] = [e[i][0] - bands.boundary, e[i][1] + bands.boundary];
             }
             r
         }
@@ -124,15 +125,15 @@ fn reach_signed(expr: &SpatialExpr, positive: bool, e: &[[f64; 2]; 3], tol: f64)
             let mut r = Reach::EVERYWHERE;
             // The reference on the + side: the target's centre, so its lower end, is below.
             r.0[i] = match sign {
-                basis::Sign::Plus => [f64::NEG_INFINITY, centre - tol],
-                basis::Sign::Minus => [centre + tol, f64::INFINITY],
+                basis::Sign::Plus => [f64::NEG_INFINITY, centre - bands.direction],
+                basis::Sign::Minus => [centre + bands.direction, f64::INFINITY],
             };
             r
         }
         SpatialExpr::Direction { .. } => Reach::EVERYWHERE,
-        SpatialExpr::And(all) => combine(all, positive, e, tol, positive),
-        SpatialExpr::Or(any) => combine(any, positive, e, tol, !positive),
-        SpatialExpr::Not(inner) => reach_signed(inner, !positive, e, tol),
+        SpatialExpr::And(all) => combine(all, positive, e, bands, positive),
+        SpatialExpr::Or(any) => combine(any, positive, e, bands, !positive),
+        SpatialExpr::Not(inner) => reach_signed(inner, !positive, e, bands),
     }
 }
 
@@ -142,10 +143,10 @@ fn combine(
     parts: &[SpatialExpr],
     positive: bool,
     e: &[[f64; 2]; 3],
-    tol: f64,
+    bands: Bands,
     meet: bool,
 ) -> Reach {
-    let mut reaches = parts.iter().map(|p| reach_signed(p, positive, e, tol));
+    let mut reaches = parts.iter().map(|p| reach_signed(p, positive, e, bands));
     let Some(first) = reaches.next() else {
         // An empty And holds everywhere; an empty Or nowhere, but a hull of nothing is
         // safest read as everywhere too.

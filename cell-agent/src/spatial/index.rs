@@ -14,6 +14,7 @@ use parry3d::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
 
 use ontology::skill::SpatialExpr;
 
+use super::band::Bands;
 use super::body::Body;
 use super::error::SpatialError;
 use super::expr::{self, Reach};
@@ -126,25 +127,43 @@ impl SpatialIndex {
     }
 
     /// Relates two bodies by name.
-    pub fn relate(&self, a: &str, b: &str, tol: f64) -> Result<Relation, SpatialError> {
-        Ok(relate(self.body(a)?, self.body(b)?, tol))
+    pub fn relate(
+        &self,
+        a: &str,
+        b: &str,
+        bands: impl Into<Bands>,
+    ) -> Result<Relation, SpatialError> {
+        Ok(relate(self.body(a)?, self.body(b)?, bands))
     }
 
     /// Every body in contact with `name` (the paper's one-argument `In-Contact-With`), by name.
-    pub fn in_contact_with(&self, name: &str, tol: f64) -> Result<Vec<&str>, SpatialError> {
-        self.related(name, Isr::InContactWith, tol)
+    pub fn in_contact_with(
+        &self,
+        name: &str,
+        bands: impl Into<Bands>,
+    ) -> Result<Vec<&str>, SpatialError> {
+        self.related(name, Isr::InContactWith, bands)
     }
 
     /// Every body `c` for which `isr(c, name)` holds, sorted by name: e.g. with
     /// `Isr::OnTopOf`, everything on top of `name`.
-    pub fn related(&self, name: &str, isr: Isr, tol: f64) -> Result<Vec<&str>, SpatialError> {
-        self.matching(name, isr, tol, |r| isr.holds(r))
+    pub fn related(
+        &self,
+        name: &str,
+        isr: Isr,
+        bands: impl Into<Bands>,
+    ) -> Result<Vec<&str>, SpatialError> {
+        self.matching(name, isr, bands.into(), |r| isr.holds(r))
     }
 
     /// Every body above `name` whose footprint lies within `name`'s: what rests in or on a
     /// tray, seen from above.
-    pub fn above_within_footprint(&self, name: &str, tol: f64) -> Result<Vec<&str>, SpatialError> {
-        self.matching(name, Isr::OnTopOf, tol, |r| {
+    pub fn above_within_footprint(
+        &self,
+        name: &str,
+        bands: impl Into<Bands>,
+    ) -> Result<Vec<&str>, SpatialError> {
+        self.matching(name, Isr::OnTopOf, bands.into(), |r| {
             isr::wholly_above(r) && isr::within_footprint(r)
         })
     }
@@ -156,15 +175,16 @@ impl SpatialIndex {
         &self,
         reference: &str,
         expr: &SpatialExpr,
-        tol: f64,
+        bands: impl Into<Bands>,
     ) -> Result<Vec<&str>, SpatialError> {
+        let bands = bands.into();
         let id = self.id(reference)?;
         let body = &self.bodies[id as usize];
-        let reach = expr::reach(expr, &body.extents(), tol);
+        let reach = expr::reach(expr, &body.extents(), bands);
         let region = reach.is_bounded().then(|| reach_box(&reach));
         let seen = Projection::of(body);
         Ok(self.select(id, region, |t| {
-            expr::holds(expr, &relate_projections(&seen, &Projection::of(t), tol))
+            expr::holds(expr, &relate_projections(&seen, &Projection::of(t), bands))
         }))
     }
 
@@ -174,15 +194,15 @@ impl SpatialIndex {
         &self,
         name: &str,
         isr: Isr,
-        tol: f64,
+        bands: Bands,
         keep: impl Fn(&Relation) -> bool,
     ) -> Result<Vec<&str>, SpatialError> {
         let id = self.id(name)?;
         let target = &self.bodies[id as usize];
-        let region = search_region(target, isr, tol);
+        let region = search_region(target, isr, bands.boundary);
         let seen = Projection::of(target);
         Ok(self.select(id, region, |c| {
-            keep(&relate_projections(&Projection::of(c), &seen, tol))
+            keep(&relate_projections(&Projection::of(c), &seen, bands))
         }))
     }
 

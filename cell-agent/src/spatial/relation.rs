@@ -5,6 +5,7 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use parry3d::query;
 use parry3d::shape::{Cuboid, Cylinder, Shape};
 
+use super::band::Bands;
 use super::body::{Body, Solid};
 use super::rcc8::{Axis, CardinalDirection, Measures, Plane, Rcc8};
 use super::region::ConvexRegion;
@@ -22,7 +23,7 @@ pub struct Relation {
     pub per_axis: [(Axis, Rcc8); 3],
     /// The cardinal directions in which `a` lies from `b`.
     pub cardinal: Vec<CardinalDirection>,
-    /// Whether the solids touch in 3D: `|distance| <= tol`.
+    /// Whether the solids touch in 3D: `|distance|` within the boundary band.
     pub contact: bool,
     /// Signed 3D distance between the solids: the gap, or minus the penetration depth.
     pub distance: f64,
@@ -45,14 +46,16 @@ impl Relation {
     }
 }
 
-/// Relates body `a` to body `b` with contact tolerance `tol` (metres).
+/// Relates body `a` to body `b` within `bands` (metres; a single `f64` is one band for both).
 ///
 /// Planes: each body is projected exactly onto the plane (its convex hull) and the two
 /// regions are classified by `ConvexRegion::classify`. Axes: the bodies' exact extents along
-/// each world axis are classified as intervals. Cardinal directions: which side of `b`'s
-/// centre `a`'s centre lies on, along each axis (`cardinal_directions`). Contact: parry3d's
-/// distance (or penetration depth) between the true solids.
-pub fn relate(a: &Body, b: &Body, tol: f64) -> Relation {
+/// each world axis are classified as intervals. Both, and contact, within the boundary band.
+/// Cardinal directions: which side of `b`'s centre `a`'s centre lies on, along each axis,
+/// beyond the direction band (`cardinal_directions`). Contact: parry3d's distance (or
+/// penetration depth) between the true solids.
+pub fn relate(a: &Body, b: &Body, bands: impl Into<Bands>) -> Relation {
+    let bands = bands.into();
     let (pa, pb) = (Projection::of(a), Projection::of(b));
     let distance = if a.is_world_aligned_box() && b.is_world_aligned_box() {
         aligned_box_distance(&pa.extents, &pb.extents)
@@ -60,9 +63,9 @@ pub fn relate(a: &Body, b: &Body, tol: f64) -> Relation {
         signed_distance(a, b).unwrap_or_else(|| extent_separation(&pa.extents, &pb.extents))
     };
     Relation {
-        contact: distance.abs() <= tol,
+        contact: distance.abs() <= bands.boundary,
         distance,
-        ..relate_projections(&pa, &pb, tol)
+        ..relate_projections(&pa, &pb, bands)
     }
 }
 
@@ -91,7 +94,8 @@ impl Projection {
 
 /// The relation of two projected bodies without the 3D measurement: `contact` is false and
 /// `distance` NaN. Only the index uses it, for ISRs, which are built from the rest alone.
-pub(crate) fn relate_projections(a: &Projection, b: &Projection, tol: f64) -> Relation {
+pub(crate) fn relate_projections(a: &Projection, b: &Projection, bands: Bands) -> Relation {
+    let tol = bands.boundary;
     let (ea, eb) = (&a.extents, &b.extents);
     let measures: [Measures; 3] = std::array::from_fn(|i| Measures::of_intervals(ea[i], eb[i]));
     let per_axis = Axis::ALL.map(|axis| (axis, measures[axis.index()].classify(tol)));
@@ -112,26 +116,31 @@ pub(crate) fn relate_projections(a: &Projection, b: &Projection, tol: f64) -> Re
     Relation {
         per_plane,
         per_axis,
-        cardinal: cardinal_directions(ea, eb, tol),
+        cardinal: cardinal_directions(ea, eb, bands.direction),
         contact: false,
         distance: f64::NAN,
     }
 }
 
 /// The directions `a` lies in from `b`: along each axis, the side of `b`'s centre that `a`'s
-/// centre is on, when they are more than `tol` apart.
+/// centre is on, when they are more than `band` apart (the direction band: centres, which a
+/// turn does not move, are off by less than boundaries are).
 ///
 /// Centres, not whole extents, because skill documents combine a direction with overlap:
 /// `Partially-In` is `z+` with the x-z shadows partially overlapping, which no pair wholly
 /// above one another satisfies. Extent midpoints are the solids' centres (boxes and
 /// cylinders are symmetric).
-fn cardinal_directions(ea: &[[f64; 2]; 3], eb: &[[f64; 2]; 3], tol: f64) -> Vec<CardinalDirection> {
+fn cardinal_directions(
+    ea: &[[f64; 2]; 3],
+    eb: &[[f64; 2]; 3],
+    band: f64,
+) -> Vec<CardinalDirection> {
     Axis::ALL
         .into_iter()
         .filter_map(|axis| {
             let i = axis.index();
             let offset = (ea[i][0] + ea[i][1] - eb[i][0] - eb[i][1]) / 2.0;
-            (offset.abs() > tol).then(|| CardinalDirection::along(axis, offset > 0.0))
+            (offset.abs() > band).then(|| CardinalDirection::along(axis, offset > 0.0))
         })
         .collect()
 }
@@ -218,6 +227,48 @@ fn extent_separation(ea: &[[f64; 2]; 3], eb: &[[f64; 2]; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A band and a step exact in binary, so that "exactly at the edge" is exact.
+    const E: f64 = 0.25;
+    const D: f64 = 1.0 / 1024.0;
+
+    /// The unit cube's extents raised by `dz`.
+    fn raised(dz: f64) -> [[f64; 2]; 3] {
+        [[0.0, 1.0], [0.0, 1.0], [dz, 1.0 + dz]]
+    }
+
+    #[test]
+    fn a_direction_needs_the_centres_more_than_its_band_apart() {
+        let level = raised(0.0);
+        let above = vec![CardinalDirection::GreaterZ];
+        let below = vec![CardinalDirection::SmallerZ];
+        assert_eq!(cardinal_directions(&raised(E + D), &level, E), above);
+        assert!(cardinal_directions(&raised(E), &level, E).is_empty());
+        assert!(cardinal_directions(&raised(-E), &level, E).is_empty());
+        assert_eq!(cardinal_directions(&raised(-E - D), &level, E), below);
+    }
+
+    #[test]
+    fn directions_and_boundaries_are_decided_in_their_own_bands() {
+        // A cup standing on a plate it is sunk into, centres 7/32 apart: within a boundary
+        // band of 1/4, beyond a direction band of 1/8.
+        let cuboid = |x: f64, y: f64, z: f64| Solid::Cuboid {
+            half_extents: Vector3::new(x, y, z),
+        };
+        let at = |z: f64| Isometry3::translation(0.0, 0.0, z);
+        let cup = Body::new("cup", at(0.0), cuboid(E, E, E)).expect("cup");
+        let plate = Body::new("plate", at(0.0), cuboid(1.0, 1.0, E / 8.0)).expect("plate");
+        let bands = Bands {
+            boundary: E,
+            direction: E / 2.0,
+        };
+        assert!(relate(&cup, &plate, bands).is(CardinalDirection::GreaterZ));
+        assert!(!relate(&cup, &plate, E).is(CardinalDirection::GreaterZ));
+        assert_eq!(
+            relate(&cup, &plate, bands).per_plane,
+            relate(&cup, &plate, E).per_plane
+        );
+    }
 
     /// The rectangle shortcut must give what the general polygon test gives.
     #[test]
