@@ -181,6 +181,32 @@ enum StepFailure {
     Fault(String),
 }
 
+impl StepFailure {
+    /// What failed, in a line.
+    fn cause(&self) -> String {
+        match self {
+            StepFailure::Predicate {
+                predicate, reason, ..
+            } => format!("{predicate}: {reason}"),
+            StepFailure::Fault(why) => why.clone(),
+        }
+    }
+}
+
+/// A late-binding rebind: the step whose Bound precondition failed, and its binder.
+struct Rebind<'a> {
+    /// The kit.
+    job: &'a KitJob,
+    /// The failed step's index in the kit.
+    index: u32,
+    /// The failed step.
+    step: &'a PlanStep,
+    /// The precondition that failed.
+    predicate: &'a str,
+    /// The vision action to run again.
+    again: &'a PlanStep,
+}
+
 /// A Bound precondition that failed, and its failure event, held back: a rebind is late
 /// binding at work, not a failure, so the event is emitted only if no rebind repairs it.
 struct Unbound {
@@ -382,30 +408,28 @@ impl CellAgent {
                         Some(u) => (Some(u.fact), Some(u.event)),
                         None => (None, None),
                     };
+                    let mut reason = reason;
                     if let Some(fact) = fact.filter(|_| rebound_at != Some(i))
                         && let Some(again) = binder_of(&skills, &done, &fact)
                     {
                         rebound_at = Some(i);
-                        let at = done.len() as u32;
-                        let ok = self
-                            .step(&skills, &mut state, job, at, &again)
-                            .await
-                            .is_ok();
-                        let mut ev = self.event(job, index, &step, EventPhase::Rebind, &skills);
-                        ev.recovery = Some(RecoveryInfo {
-                            attempted: true,
-                            strategy: "rebind".into(),
-                            attempt: 0,
-                            succeeded: ok,
-                            detail: format!(
-                                "{predicate}: ran {again} again to bind its SystemConstant \
-                                 for this action"
-                            ),
-                        });
-                        self.sink.emit(ev);
-                        if ok {
-                            done.push(again);
-                            continue;
+                        let rebound = Rebind {
+                            job,
+                            index,
+                            step: &step,
+                            predicate: &predicate,
+                            again: &again,
+                        };
+                        match self.rebind(&skills, &mut state, rebound, done.len()).await {
+                            Ok(()) => {
+                                done.push(again);
+                                continue;
+                            }
+                            // The binder's own failure is what went wrong in the world; the
+                            // stale buffer is only how it showed.
+                            Err(cause) => {
+                                reason = format!("{reason}; running {again} again failed: {cause}")
+                            }
                         }
                     }
                     // No rebind repaired it: the precondition failed after all.
@@ -574,6 +598,38 @@ impl CellAgent {
     }
 
     /// One action: preconditions, execution, effects.
+    /// Runs the vision action that binds a failed Bound precondition's constant again (late
+    /// binding) and reports it as a REBIND event; `Err` says why the binder failed.
+    async fn rebind(
+        &mut self,
+        skills: &SkillSet,
+        state: &mut WorldState,
+        r: Rebind<'_>,
+        at: usize,
+    ) -> Result<(), String> {
+        let outcome = self
+            .step(skills, state, r.job, at as u32, r.again)
+            .await
+            .map_err(|f| f.cause());
+        let mut ev = self.event(r.job, r.index, r.step, EventPhase::Rebind, skills);
+        let mut detail = format!(
+            "{}: ran {} again to bind its SystemConstant for this action",
+            r.predicate, r.again
+        );
+        if let Err(cause) = &outcome {
+            detail = format!("{detail}, which failed: {cause}");
+        }
+        ev.recovery = Some(RecoveryInfo {
+            attempted: true,
+            strategy: "rebind".into(),
+            attempt: 0,
+            succeeded: outcome.is_ok(),
+            detail,
+        });
+        self.sink.emit(ev);
+        outcome
+    }
+
     async fn step(
         &mut self,
         skills: &SkillSet,
