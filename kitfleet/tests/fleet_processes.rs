@@ -7,7 +7,7 @@ use std::collections::BTreeSet;
 use std::time::Duration;
 
 use common::{Fleet, phase};
-use wire::msg::{BuildKitEvent, KitPhase};
+use wire::msg::{BuildKitEvent, KitPhase, KitState};
 
 /// Each kit built and verified, and recorded completed exactly once in the order store.
 async fn every_kit_built_once(fleet: &Fleet, n: usize) -> Vec<wire::msg::KitState> {
@@ -36,32 +36,37 @@ async fn twelve_kits_over_three_cell_processes_survive_a_killed_agent() {
     for _ in 0..3 {
         fleet.submit_accepted(4).await;
     }
-    // Killed early in a kit (by its own events), so that the kill cannot race the kit's end.
+    // Killed early in a kit, as soon as its own events say so (at most step 5; checked every
+    // 20 ms on what the test's subscribers hold), so that the kill cannot race the kit's end.
     let events = fleet
         .collect::<BuildKitEvent>(fleet.keys.cell_events("cell-2").unwrap())
         .await;
-    let victim = fleet
-        .wait_until(
-            "cell-2 early in a kit",
-            Duration::from_secs(240),
-            async || {
-                let last = events.lock().unwrap().last().cloned()?;
-                let ks = fleet.kits().await?;
-                let done = ks.iter().filter(|k| phase(k) == KitPhase::Built).count();
-                let k = ks.into_iter().find(|k| {
-                    (k.order_id.as_str(), k.kit_index) == (last.order_id.as_str(), last.kit_index)
-                })?;
-                (done >= 1 && last.step_index <= 5 && phase(&k) != KitPhase::Built).then_some(k)
-            },
-        )
-        .await;
+    let states = fleet.collect::<KitState>(fleet.keys.cells_kits()).await;
+    let victim = common::within("cell-2 early in a kit", async {
+        loop {
+            let built: BTreeSet<(String, u32)> = states
+                .lock()
+                .unwrap()
+                .iter()
+                .filter(|k| phase(k) == KitPhase::Built)
+                .map(|k| (k.order_id.clone(), k.kit_index))
+                .collect();
+            let last = events.lock().unwrap().last().cloned();
+            if let Some(e) = last {
+                let kit = (e.order_id.clone(), e.kit_index);
+                if !built.is_empty() && e.step_index <= 5 && !built.contains(&kit) {
+                    break kit;
+                }
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    })
+    .await;
     fleet.kill("cell-2");
     let end = every_kit_built_once(&fleet, 12).await;
     let moved = end
         .iter()
-        .find(|k| {
-            (k.order_id.as_str(), k.kit_index) == (victim.order_id.as_str(), victim.kit_index)
-        })
+        .find(|k| (k.order_id.as_str(), k.kit_index) == (victim.0.as_str(), victim.1))
         .expect("the killed cell's kit is listed");
     assert_ne!(
         moved.cell, "cell-2",
