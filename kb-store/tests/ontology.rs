@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use common::*;
 use kb_store::ontology::apply::{self, Refused};
-use kb_store::{Catalog, KbClient, KbServer, OntologyFeed, ServeOptions, Store};
+use kb_store::{Catalog, KbClient, OntologyFeed, Store};
 use wire::msg;
 
 const DESIGN: &str = "kit_design_a2b1c1";
@@ -137,18 +137,6 @@ async fn ontology_store_cycle_on_sqlite() {
 async fn ontology_store_cycle_on_postgres() {
     let pg = test_peers::postgres::PgServer::start();
     store_cycle(&pg.url()).await;
-}
-
-async fn serve(session: &zenoh::Session, keys: &wire::FleetKeys, url: &str) -> KbServer {
-    let store = Store::open(url).await.unwrap();
-    KbServer::start(
-        session.clone(),
-        keys.clone(),
-        store,
-        ServeOptions::default(),
-    )
-    .await
-    .unwrap()
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -60,17 +60,6 @@ async fn batch(fleet: &Fleet, puts: &Puts, count: u32, total: usize) -> Vec<Plan
         .collect()
 }
 
-/// Wait until kb-store's liveliness token is on the fleet.
-async fn kb_alive(fleet: &Fleet) {
-    let alive = fleet.keys.alive_kb();
-    fleet
-        .wait_until("kb-store's token", Duration::from_secs(60), async || {
-            let replies = fleet.session.liveliness().get(&alive).await.ok()?;
-            replies.recv_async().await.ok().map(drop)
-        })
-        .await;
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn cells_plan_for_themselves_while_kb_store_is_down_and_pull_again_once_it_is_back() {
     let mut fleet = Fleet::start_with(2, "100", Router::Orchestrator).await;
@@ -78,7 +67,7 @@ async fn cells_plan_for_themselves_while_kb_store_is_down_and_pull_again_once_it
         .collect::<msg::KitState>(fleet.keys.cells_kits())
         .await;
 
-    kb_alive(&fleet).await;
+    fleet.wait_for_kb().await;
     let up = batch(&fleet, &puts, 2, 2).await;
     assert!(
         up.iter()
@@ -95,7 +84,7 @@ async fn cells_plan_for_themselves_while_kb_store_is_down_and_pull_again_once_it
     );
 
     fleet.start_kb("kb-2");
-    kb_alive(&fleet).await;
+    fleet.wait_for_kb().await;
     let back = batch(&fleet, &puts, 2, 6).await;
     assert_eq!(
         back,

@@ -1,4 +1,4 @@
-//! A fresh clone with nothing beside it: no `../shared`, no `$KITFLEET_SHARED`. The repository
+//! A fresh clone with nothing beside it (no reference data of the workplace). The repository
 //! is cloned into a temporary directory and the README's commands run from there (with the
 //! binary built from the tree under test): the demo builds and verifies its kits, and the PDDL
 //! walk-through reads only files the clone has.
@@ -27,13 +27,12 @@ fn clone_into(into: &Path) -> PathBuf {
     clone
 }
 
-/// `kitfleet ARGS...` run in `clone` as a new user would: no shared data, its own router port
-/// and data directory.
+/// `kitfleet ARGS...` run in `clone` as a new user would: its own router port and data
+/// directory.
 fn run_in(clone: &Path, home: &Path, args: &[&str]) -> Output {
     Command::new(KITFLEET)
         .args(args)
         .current_dir(clone)
-        .env_remove("KITFLEET_SHARED")
         .env("KITFLEET_DATA", home)
         .env(
             wire::config::HOST_ROUTER_ENV,

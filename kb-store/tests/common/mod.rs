@@ -45,6 +45,15 @@ pub async fn start_kb(session: &Session, keys: &FleetKeys, url: &str) -> KbServe
     kb_store::server::register_dir(&store, &workstations_dir())
         .await
         .unwrap();
+    serve_store(session, keys, store).await
+}
+
+/// A kb-store on `url` over `session`, its ontology as the store holds it.
+pub async fn serve(session: &Session, keys: &FleetKeys, url: &str) -> KbServer {
+    serve_store(session, keys, Store::open(url).await.unwrap()).await
+}
+
+async fn serve_store(session: &Session, keys: &FleetKeys, store: Store) -> KbServer {
     KbServer::start(
         session.clone(),
         keys.clone(),

@@ -77,21 +77,7 @@ impl Fleet {
 
     async fn start_on(cells: usize, time_scale: &str, router: Router, flagless: bool) -> Fleet {
         let mut fleet = Fleet::empty("procs", flagless).await;
-        let endpoint = fleet.endpoint.clone();
-        let router_flags: Vec<String> = if flagless {
-            vec!["--fleet".into(), fleet.name.clone()]
-        } else {
-            [
-                "--fleet",
-                &fleet.name,
-                "--mode",
-                "router",
-                "--listen",
-                &endpoint,
-            ]
-            .map(String::from)
-            .to_vec()
-        };
+        let router_flags = fleet.router_flags();
         match router {
             Router::KbStore => {
                 let mut args: Vec<String> = ["kb", "serve", "--db", &fleet.db("kb.sqlite")]
@@ -135,6 +121,34 @@ impl Fleet {
                 .unwrap(),
             flagless,
         }
+    }
+
+    /// The router's flags: `--fleet F --mode router --listen E`, or only `--fleet F` when
+    /// [`Fleet::flagless`] (the host default makes it the router).
+    fn router_flags(&self) -> Vec<String> {
+        if self.flagless {
+            return vec!["--fleet".into(), self.name.clone()];
+        }
+        [
+            "--fleet",
+            &self.name,
+            "--mode",
+            "router",
+            "--listen",
+            &self.endpoint,
+        ]
+        .map(String::from)
+        .to_vec()
+    }
+
+    /// Wait until kb-store's liveliness token is on the fleet.
+    pub async fn wait_for_kb(&self) {
+        let alive = self.keys.alive_kb();
+        self.wait_until("kb-store's token", Duration::from_secs(60), async || {
+            let replies = self.session.liveliness().get(&alive).await.ok()?;
+            replies.recv_async().await.ok().map(drop)
+        })
+        .await;
     }
 
     /// Wait for the router's port, then make the test's session its client.
@@ -494,31 +508,17 @@ impl Fleet {
     /// kb-store as the router on an empty store, and nothing else yet.
     pub async fn start_kb_router() -> Fleet {
         let mut fleet = Fleet::empty("onto", false).await;
-        let (db, endpoint) = (fleet.db("kb.sqlite"), fleet.endpoint.clone());
-        let args = [
-            "kb",
-            "serve",
-            "--db",
-            &db,
-            "--fleet",
-            &fleet.name,
-            "--mode",
-            "router",
-            "--listen",
-            &endpoint,
-        ]
-        .map(String::from)
-        .to_vec();
+        let mut args = vec![
+            "kb".into(),
+            "serve".into(),
+            "--db".into(),
+            fleet.db("kb.sqlite"),
+        ];
+        args.extend(fleet.router_flags());
         fleet.spawn_owned("kb", args);
         fleet.attach().await;
         // The router's port opens before kb-store's queryables are declared; its token last.
-        let alive = fleet.keys.alive_kb();
-        fleet
-            .wait_until("kb-store's token", Duration::from_secs(60), async || {
-                let replies = fleet.session.liveliness().get(&alive).await.ok()?;
-                replies.recv_async().await.ok().map(drop)
-            })
-            .await;
+        fleet.wait_for_kb().await;
         fleet
     }
 
