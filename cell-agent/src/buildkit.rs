@@ -13,16 +13,17 @@ use ontology::skill::{ActionSignature, Definition, Operand, SkillSet, Statement}
 use ontology::workstation::{ObjectClass, Workstation};
 use wire::msg::{
     self, ActionTimings, BuildKitEvent, CrclCommandRecord, EventPhase, PredicateResult,
-    RecoveryInfo, VisionQuery, locate::Target, vision_query::Query,
+    RecoveryInfo, SlotIssue, VisionQuery, locate::Target, vision_query::Query,
 };
 
 use crate::evaluate::PredicateEvaluation;
 use crate::events::EventSink;
 use crate::execute::{self, Binding, CellIo, ExecError};
 use crate::plan::{self, PlanError, PlanStep};
+use crate::recovery::{self, Before, Cause, Diagnosis};
 use crate::robot::Robot;
 use crate::state::{ConstantValue, Ground, Observation, Sighting, WorldState};
-use crate::vision::{VisionSource, checked, isometry_of};
+use crate::vision::{VisionError, VisionSource, checked, isometry_of};
 use crate::world_model::WorldModel;
 
 /// How BuildKit verifies and recovers. The band RCC-8 relations are decided within is not
@@ -32,8 +33,13 @@ use crate::world_model::WorldModel;
 pub struct BuildKitConfig {
     /// How many times one kit may recover (re-sense and replan) before it is reported failed.
     pub max_recoveries: u32,
-    /// Where a held part that fails an observable is put down; `None` leaves it held.
-    pub reject_pose: Option<Isometry3<f64>>,
+    /// How long a blacked-out camera is waited for, in all, before the cell reports a fault,
+    /// seconds on the controller's clock (the waits are CRCL Dwells).
+    pub blackout_bound: f64,
+    /// The first wait for a blacked-out camera, seconds; each next wait doubles.
+    pub blackout_first_wait: f64,
+    /// The longest single wait for a blacked-out camera, seconds.
+    pub blackout_longest_wait: f64,
     /// How long the planner may search.
     pub planner_timeout: Duration,
     /// How close a built part must lie to its slot, metres.
@@ -44,7 +50,9 @@ impl Default for BuildKitConfig {
     fn default() -> Self {
         BuildKitConfig {
             max_recoveries: 3,
-            reject_pose: None,
+            blackout_bound: 60.0,
+            blackout_first_wait: 0.5,
+            blackout_longest_wait: 8.0,
             planner_timeout: Duration::from_secs(60),
             slot_tolerance: 0.01,
         }
@@ -82,6 +90,9 @@ pub enum KitOutcome {
         missing: BTreeMap<String, usize>,
         /// Why.
         reason: String,
+        /// Whether the cell had started the kit: what it did so far is scrapped, and the cell
+        /// must be cleared (shipped out and restocked) before its next kit.
+        scrapped: bool,
     },
     /// The arm failed; the CRCL StateDescription says how.
     Faulted {
@@ -97,6 +108,23 @@ pub enum KitOutcome {
         /// Why.
         reason: String,
     },
+}
+
+impl KitOutcome {
+    /// The outcome of a kit that ended after `run`: a block once the cell has moved
+    /// anything scraps what it built.
+    fn after(self, run: &Run) -> KitOutcome {
+        match self {
+            KitOutcome::Blocked {
+                missing, reason, ..
+            } => KitOutcome::Blocked {
+                missing,
+                reason,
+                scrapped: !run.done.is_empty(),
+            },
+            other => other,
+        }
+    }
 }
 
 /// A finished kit checked against its KitDesign.
@@ -117,20 +145,42 @@ pub struct SlotCheck {
     pub slot: String,
     /// The SKU it wants.
     pub sku: String,
-    /// The part found there, if any.
+    /// The part found there, if any (of another SKU when `issue` is a wrong type).
     pub part: Option<String>,
-    /// Its distance from the slot pose, metres.
+    /// Its distance from the slot pose (or the nearest part of the SKU's), metres.
     pub offset: f64,
+    /// What ARIAC's quality check finds wrong with it; `None` for a good slot.
+    pub issue: SlotIssue,
+}
+
+/// Whether a slot's part must come out before the slot can be filled right.
+pub fn takes_out(issue: SlotIssue) -> bool {
+    matches!(
+        issue,
+        SlotIssue::FlippedPart | SlotIssue::FaultyPart | SlotIssue::WrongType
+    )
+}
+
+/// ARIAC's name of a slot issue, as reports print it.
+pub fn issue_name(issue: SlotIssue) -> &'static str {
+    match issue {
+        SlotIssue::None => "ok",
+        SlotIssue::MissingPart => "missing part",
+        SlotIssue::FlippedPart => "flipped part",
+        SlotIssue::FaultyPart => "faulty part",
+        SlotIssue::WrongType => "wrong part type",
+    }
 }
 
 impl KitReport {
-    /// Whether every slot holds a part of the right SKU; a report with no slots (no kit tray
-    /// was found) is not a complete kit.
+    /// Whether every slot holds a good part of the right SKU, each a different one; a report
+    /// with no slots (no kit tray was found) is not a complete kit.
     pub fn complete(&self) -> bool {
         let parts: BTreeSet<&String> = self.slots.iter().filter_map(|s| s.part.as_ref()).collect();
         !self.tray.is_empty()
             && !self.design.is_empty()
             && !self.slots.is_empty()
+            && self.slots.iter().all(|s| s.issue == SlotIssue::None)
             && parts.len() == self.slots.len()
     }
 
@@ -145,23 +195,46 @@ impl KitReport {
         let mut why = Vec::new();
         let mut seen = BTreeSet::new();
         for s in &self.slots {
-            match &s.part {
-                None if s.offset.is_finite() => why.push(format!(
+            let part = s.part.as_deref().unwrap_or("");
+            match s.issue {
+                SlotIssue::MissingPart if s.offset.is_finite() => why.push(format!(
                     "slot {} ({}) is empty: the nearest part of its SKU is {:.4} m away",
                     s.slot, s.sku, s.offset
                 )),
-                None => why.push(format!(
+                SlotIssue::MissingPart => why.push(format!(
                     "slot {} ({}) is empty: no part of its SKU is seen",
                     s.slot, s.sku
                 )),
-                Some(p) if !seen.insert(p) => why.push(format!(
-                    "slot {} counts {p}, which fills another slot",
+                SlotIssue::None if !part.is_empty() && !seen.insert(part) => why.push(format!(
+                    "slot {} counts {part}, which fills another slot",
                     s.slot
                 )),
-                Some(_) => {}
+                SlotIssue::None => {}
+                issue => why.push(format!(
+                    "slot {} ({}): {} {part}",
+                    s.slot,
+                    s.sku,
+                    issue_name(issue)
+                )),
             }
         }
         why.join("; ")
+    }
+}
+
+impl KitReport {
+    /// The report slot by slot, as `KitState.slots` carries it.
+    pub fn to_wire(&self) -> Vec<msg::SlotQuality> {
+        self.slots
+            .iter()
+            .map(|s| msg::SlotQuality {
+                slot: s.slot.clone(),
+                sku: s.sku.clone(),
+                part: s.part.clone().unwrap_or_default(),
+                issue: s.issue as i32,
+                offset_m: if s.offset.is_finite() { s.offset } else { -1.0 },
+            })
+            .collect()
     }
 }
 
@@ -171,7 +244,6 @@ enum StepFailure {
     Predicate {
         predicate: String,
         reason: String,
-        held: Option<String>,
         /// A precondition defined as Bound that failed: the SystemConstant it reads was
         /// bound again since (for another object) or consumed, which a re-run of the vision
         /// action that bound it may repair.
@@ -189,6 +261,45 @@ impl StepFailure {
                 predicate, reason, ..
             } => format!("{predicate}: {reason}"),
             StepFailure::Fault(why) => why.clone(),
+        }
+    }
+}
+
+/// Why the cell could not be sensed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SenseError {
+    /// Vision stayed blacked out through every wait.
+    #[error("vision blacked out for {waited:.1} s, past the cell's bound: {why}")]
+    Blackout {
+        /// Seconds waited in all.
+        waited: f64,
+        /// The camera's own word.
+        why: String,
+    },
+    /// The robot, vision or the world model failed otherwise.
+    #[error("{0}")]
+    Other(String),
+}
+
+impl From<SenseError> for String {
+    fn from(e: SenseError) -> String {
+        e.to_string()
+    }
+}
+
+impl SenseError {
+    /// How a kit ends on it: a camera that stays dark is a cell fault (its kits go
+    /// elsewhere); anything else fails the kit.
+    fn outcome(self, what: &str) -> KitOutcome {
+        match self {
+            SenseError::Blackout { .. } => KitOutcome::Faulted {
+                state_description: self.to_string(),
+            },
+            SenseError::Other(reason) => KitOutcome::Failed {
+                action: what.to_string(),
+                predicate: String::new(),
+                reason,
+            },
         }
     }
 }
@@ -231,6 +342,10 @@ pub struct CellAgent {
     config: BuildKitConfig,
     state: Option<WorldState>,
     init: Workstation,
+    /// The kit being built (order id, kit index), for events outside a step.
+    kit: Option<(String, u32)>,
+    /// The last kit's final check, whatever its outcome.
+    last_report: Option<KitReport>,
 }
 
 /// Milliseconds since the Unix epoch.
@@ -278,6 +393,8 @@ impl CellAgent {
             config,
             state: None,
             init,
+            kit: None,
+            last_report: None,
         }
     }
 
@@ -322,6 +439,12 @@ impl CellAgent {
         self.state.as_ref()
     }
 
+    /// The last kit's final check against its design (ARIAC's quality check), if it got
+    /// that far; a reworked kit's is its last.
+    pub fn last_report(&self) -> Option<&KitReport> {
+        self.last_report.as_ref()
+    }
+
     /// The world model.
     pub fn world_model(&self) -> &WorldModel {
         &self.model
@@ -329,6 +452,14 @@ impl CellAgent {
 
     /// Build one kit (Figure 6).
     pub async fn build_kit(&mut self, job: &KitJob) -> KitOutcome {
+        self.kit = Some((job.order_id.clone(), job.kit_index));
+        self.last_report = None;
+        let outcome = self.build(job).await;
+        self.kit = None;
+        outcome
+    }
+
+    async fn build(&mut self, job: &KitJob) -> KitOutcome {
         let skills = self.skills();
         let mut problem = match plan::problem(&skills, &self.init, &job.goal) {
             Ok(p) => p,
@@ -343,7 +474,8 @@ impl CellAgent {
             Some(p) => p.clone(),
             None => {
                 if let Err(e) = self.sense(&mut state).await {
-                    return self.failed_outright("sensing", e);
+                    self.state = Some(state);
+                    return e.outcome("sensing");
                 }
                 match self.replan(&skills, &mut state, &mut problem).await {
                     Ok(p) => p,
@@ -354,147 +486,253 @@ impl CellAgent {
                 }
             }
         };
-        // An empty plan says the sensed state already satisfies the goal; that cannot be so
-        // while the goal names objects the cell does not start with (the kit to build).
-        if steps.is_empty() {
-            let absent: Vec<String> = plan::goal_objects(&problem)
-                .into_iter()
-                .filter(|o| !self.init.objects.contains_key(o))
-                .collect();
-            if !absent.is_empty() {
+        if let Some(failed) = self.empty_plan(&problem, &steps) {
+            self.state = Some(state);
+            return failed;
+        }
+        let mut run = Run::default();
+        loop {
+            if let Err(outcome) = self
+                .run_steps(&mut state, &mut problem, job, &mut steps, &mut run)
+                .await
+            {
                 self.state = Some(state);
-                return KitOutcome::Failed {
-                    action: "plan".into(),
-                    predicate: plan::goal_text(&problem),
-                    reason: format!(
-                        "the plan is empty, as if the goal already held, but it names {} that \
-                         the initial workstation does not have",
-                        absent.join(", ")
-                    ),
+                return outcome.after(&run);
+            }
+            // The final check against the kit design (ARIAC's quality check, slot by slot).
+            if let Err(e) = self.sense(&mut state).await {
+                self.state = Some(state);
+                return e.outcome("final check");
+            }
+            let report = self.inspect_kit(&state, &job.goal).await;
+            self.last_report = Some(report.clone());
+            if report.complete() {
+                self.state = Some(state);
+                return KitOutcome::Built {
+                    steps: run.done,
+                    report,
+                    recoveries: run.recoveries,
                 };
             }
+            match self
+                .rework(&mut state, &mut problem, job, &mut run, &report)
+                .await
+            {
+                Ok(new) => steps = new,
+                Err(outcome) => {
+                    self.state = Some(state);
+                    return outcome.after(&run);
+                }
+            }
         }
-        let mut done = Vec::new();
-        let mut recoveries = 0u32;
+    }
+
+    /// An empty plan says the sensed state already satisfies the goal; that cannot be so
+    /// while the goal names objects the cell does not start with (the kit to build).
+    fn empty_plan(&self, problem: &Problem, steps: &[PlanStep]) -> Option<KitOutcome> {
+        if !steps.is_empty() {
+            return None;
+        }
+        let absent: Vec<String> = plan::goal_objects(problem)
+            .into_iter()
+            .filter(|o| !self.init.objects.contains_key(o))
+            .collect();
+        (!absent.is_empty()).then(|| KitOutcome::Failed {
+            action: "plan".into(),
+            predicate: plan::goal_text(problem),
+            reason: format!(
+                "the plan is empty, as if the goal already held, but it names {} that the \
+                 initial workstation does not have",
+                absent.join(", ")
+            ),
+        })
+    }
+
+    /// Lines 2-15 of Figure 6 over `steps`, recovering within the kit's bound; `Err` is how
+    /// the kit ends when a step cannot be recovered from.
+    async fn run_steps(
+        &mut self,
+        state: &mut WorldState,
+        problem: &mut Problem,
+        job: &KitJob,
+        steps: &mut Vec<PlanStep>,
+        run: &mut Run,
+    ) -> Result<(), KitOutcome> {
         let mut i = 0usize;
         let mut rebound_at: Option<usize> = None;
         while i < steps.len() {
             let skills = self.skills();
             let step = steps[i].clone();
-            let index = done.len() as u32;
-            match self.step(&skills, &mut state, job, index, &step).await {
-                Ok(()) => {
-                    done.push(step);
-                    i += 1;
+            let index = run.done.len() as u32;
+            let before = Before::of(state);
+            let (predicate, reason, unbound) =
+                match self.step(&skills, state, job, index, &step).await {
+                    Ok(()) => {
+                        run.done.push(step);
+                        i += 1;
+                        continue;
+                    }
+                    Err(StepFailure::Fault(why)) => {
+                        return Err(KitOutcome::Faulted {
+                            state_description: why,
+                        });
+                    }
+                    Err(StepFailure::Predicate {
+                        predicate,
+                        reason,
+                        unbound,
+                        ..
+                    }) => (predicate, reason, unbound),
+                };
+            // Late binding: the vision action that bound the constant ran earlier in the kit,
+            // and the single buffer it fills was bound again since (the planner treats
+            // found-ness per object, the cell has one FOUND_* buffer per kind). Binding it
+            // again just before the action that needs it is no failure of the world, so it
+            // costs no recovery; once per step.
+            let (fact, held_back) = match unbound {
+                Some(u) => (Some(u.fact), Some(u.event)),
+                None => (None, None),
+            };
+            let mut reason = reason;
+            if let Some(fact) = fact.filter(|_| rebound_at != Some(i))
+                && let Some(again) = binder_of(&skills, &run.done, &fact)
+            {
+                rebound_at = Some(i);
+                let rebound = Rebind {
+                    job,
+                    index,
+                    step: &step,
+                    predicate: &predicate,
+                    again: &again,
+                };
+                match self.rebind(&skills, state, rebound, run.done.len()).await {
+                    Ok(()) => {
+                        run.done.push(again);
+                        continue;
+                    }
+                    // The binder's own failure is what went wrong in the world; the stale
+                    // buffer is only how it showed.
+                    Err(cause) => {
+                        reason = format!("{reason}; running {again} again failed: {cause}")
+                    }
                 }
-                Err(StepFailure::Fault(why)) => {
-                    self.state = Some(state);
-                    return KitOutcome::Faulted {
-                        state_description: why,
-                    };
+            }
+            // No rebind repaired it: the precondition failed after all.
+            if let Some(ev) = held_back {
+                self.sink.emit(*ev);
+            }
+            let failure = (step.to_string(), predicate.clone(), reason.clone());
+            let first = run.first_failure.get_or_insert(failure).clone();
+            if run.recoveries >= self.config.max_recoveries {
+                return Err(ran_out(first, run.recoveries, &step, &predicate, &reason));
+            }
+            run.recoveries += 1;
+            let diagnosis = recovery::diagnose(self.vision.as_ref(), state, &step, &before).await;
+            let attempt = Attempt {
+                job,
+                index,
+                number: run.recoveries,
+            };
+            match self
+                .recover(&skills, state, problem, attempt, diagnosis, &mut run.done)
+                .await
+            {
+                Ok(new) => {
+                    *steps = new;
+                    i = 0;
+                    rebound_at = None;
                 }
-                Err(StepFailure::Predicate {
-                    predicate,
-                    reason,
-                    held,
-                    unbound,
-                }) => {
-                    // Late binding: the vision action that bound the constant ran earlier in
-                    // the kit, and the single buffer it fills was bound again since (the
-                    // planner treats found-ness per object, the cell has one FOUND_* buffer
-                    // per kind). Binding it again just before the action that needs it is
-                    // no failure of the world, so it costs no recovery; once per step.
-                    let (fact, held_back) = match unbound {
-                        Some(u) => (Some(u.fact), Some(u.event)),
-                        None => (None, None),
-                    };
-                    let mut reason = reason;
-                    if let Some(fact) = fact.filter(|_| rebound_at != Some(i))
-                        && let Some(again) = binder_of(&skills, &done, &fact)
-                    {
-                        rebound_at = Some(i);
-                        let rebound = Rebind {
-                            job,
-                            index,
-                            step: &step,
-                            predicate: &predicate,
-                            again: &again,
-                        };
-                        match self.rebind(&skills, &mut state, rebound, done.len()).await {
-                            Ok(()) => {
-                                done.push(again);
-                                continue;
-                            }
-                            // The binder's own failure is what went wrong in the world; the
-                            // stale buffer is only how it showed.
-                            Err(cause) => {
-                                reason = format!("{reason}; running {again} again failed: {cause}")
-                            }
-                        }
-                    }
-                    // No rebind repaired it: the precondition failed after all.
-                    if let Some(ev) = held_back {
-                        self.sink.emit(*ev);
-                    }
-                    if recoveries >= self.config.max_recoveries {
-                        self.state = Some(state);
-                        return KitOutcome::Failed {
-                            action: step.to_string(),
-                            predicate,
-                            reason,
-                        };
-                    }
-                    recoveries += 1;
-                    let r = self
-                        .recover(
-                            &skills,
-                            &mut state,
-                            &mut problem,
-                            job,
-                            index,
-                            recoveries,
-                            held,
-                        )
-                        .await;
-                    match r {
-                        Ok(new) => {
-                            steps = new;
-                            i = 0;
-                            rebound_at = None;
-                        }
-                        Err(outcome) => {
-                            self.state = Some(state);
-                            return after_failed_recovery(&step, predicate, reason, outcome);
-                        }
-                    }
+                Err(outcome) => {
+                    return Err(after_failed_recovery(&step, predicate, reason, outcome));
                 }
             }
         }
-        let report = match self.sense(&mut state).await {
-            Ok(()) => kit_report(&state, &job.goal, self.config.slot_tolerance),
-            Err(e) => {
-                self.state = Some(state);
-                return self.failed_outright("final check", e);
-            }
+        Ok(())
+    }
+
+    /// A kit that failed its final check: the bad parts in its slots set aside, and a plan
+    /// from the sensed state that fills what is missing; `Err` scraps the kit.
+    async fn rework(
+        &mut self,
+        state: &mut WorldState,
+        problem: &mut Problem,
+        job: &KitJob,
+        run: &mut Run,
+        report: &KitReport,
+    ) -> Result<Vec<PlanStep>, KitOutcome> {
+        let scrapped = |why: String| KitOutcome::Failed {
+            action: "kit check".into(),
+            predicate: format!(
+                "kit tray {:?} against design {:?}",
+                report.tray, report.design
+            ),
+            reason: format!("scrapped: {why}"),
         };
-        self.state = Some(state);
-        // Every action verified is not yet a kit: Built means the kit checks against its
-        // design, so a run that verified nothing useful cannot pass.
-        if !report.complete() {
-            return KitOutcome::Failed {
+        if run.recoveries >= self.config.max_recoveries {
+            return Err(scrapped(report.shortfall()));
+        }
+        run.recoveries += 1;
+        let skills = self.skills();
+        let index = run.done.len() as u32;
+        let bad: Vec<&SlotCheck> = report.slots.iter().filter(|s| takes_out(s.issue)).collect();
+        let mut detail = format!("the kit failed its check: {}; ", report.shortfall());
+        for s in bad {
+            if let Some(part) = &s.part {
+                let said = self
+                    .set_aside(&skills, state, job, part, &mut run.done)
+                    .await?;
+                detail.push_str(&format!("{part} from slot {}: {said}; ", s.slot));
+            }
+        }
+        let diagnosis = Diagnosis {
+            cause: Cause::KitCheck,
+            part: None,
+            detail,
+        };
+        let attempt = Attempt {
+            job,
+            index,
+            number: run.recoveries,
+        };
+        let steps = self
+            .recover(&skills, state, problem, attempt, diagnosis, &mut run.done)
+            .await
+            .map_err(|o| match o {
+                KitOutcome::Blocked {
+                    missing, reason, ..
+                } if missing.is_empty() => scrapped(reason),
+                other => other,
+            })?;
+        if steps.is_empty() {
+            // The goal holds as sensed, yet the kit does not check: no plan can fix it.
+            return Err(scrapped(report.shortfall()));
+        }
+        Ok(steps)
+    }
+
+    /// The final check: the kit design's slots as sensed, then vision's orientation and
+    /// quality checks of every part in a slot.
+    async fn inspect_kit(&self, state: &WorldState, goal: &Workstation) -> KitReport {
+        let mut report = kit_report(state, goal, self.config.slot_tolerance);
+        for s in report
+            .slots
+            .iter_mut()
+            .filter(|s| s.issue == SlotIssue::None)
+        {
+            let Some(part) = s.part.clone() else { continue };
+            let step = PlanStep {
                 action: "kit check".into(),
-                predicate: format!(
-                    "kit tray {:?} against design {:?}",
-                    report.tray, report.design
-                ),
-                reason: report.shortfall(),
+                args: vec![part],
+            };
+            let d =
+                recovery::diagnose(self.vision.as_ref(), state, &step, &Before::default()).await;
+            s.issue = match d.cause {
+                Cause::FlippedPart => SlotIssue::FlippedPart,
+                Cause::FaultyPart => SlotIssue::FaultyPart,
+                _ => SlotIssue::None,
             };
         }
-        KitOutcome::Built {
-            steps: done,
-            report,
-            recoveries,
-        }
+        report
     }
 
     fn failed_outright(&self, what: &str, e: impl std::fmt::Display) -> KitOutcome {
@@ -506,19 +744,13 @@ impl CellAgent {
     }
 
     /// Sense the whole cell: the robot from CRCL, every object from vision.
-    async fn sense(&mut self, state: &mut WorldState) -> Result<(), String> {
-        let robot = self.robot.report().await.map_err(|e| e.to_string())?;
-        let reply = self
-            .vision
-            .query(VisionQuery {
-                query: Some(Query::Locate(msg::Locate {
-                    target: None,
-                    region: None,
-                })),
-            })
+    async fn sense(&mut self, state: &mut WorldState) -> Result<(), SenseError> {
+        let robot = self
+            .robot
+            .report()
             .await
-            .and_then(checked)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| SenseError::Other(e.to_string()))?;
+        let reply = self.locate_everything().await?;
         let at = reply.timestamp_ms as f64 / 1000.0;
         let sightings: BTreeMap<String, Sighting> = reply
             .objects
@@ -546,7 +778,7 @@ impl CellAgent {
                 self.model
                     .late_bind(name, &root, &s.pose, at)
                     .await
-                    .map_err(|e| e.to_string())?;
+                    .map_err(|e| SenseError::Other(e.to_string()))?;
             }
         }
         state.observe(&Observation {
@@ -555,6 +787,91 @@ impl CellAgent {
             at,
         });
         Ok(())
+    }
+
+    /// Every object from vision, waiting out a blackout with doubling CRCL Dwells up to
+    /// `blackout_bound`; each wait is reported as a recovery.
+    async fn locate_everything(&mut self) -> Result<msg::VisionReply, SenseError> {
+        let c = &self.config;
+        let mut waits = recovery::blackout_waits(
+            c.blackout_first_wait,
+            c.blackout_longest_wait,
+            c.blackout_bound,
+        )
+        .into_iter();
+        let mut waited = 0.0;
+        for attempt in 1u32.. {
+            let reply = self
+                .vision
+                .query(VisionQuery {
+                    query: Some(Query::Locate(msg::Locate {
+                        target: None,
+                        region: None,
+                    })),
+                })
+                .await
+                .and_then(checked);
+            let why = match reply {
+                Ok(r) => return Ok(r),
+                Err(VisionError::Blackout(why)) => why,
+                Err(e) => return Err(SenseError::Other(e.to_string())),
+            };
+            let Some(wait) = waits.next() else {
+                self.report_blackout(attempt, waited, false, &why);
+                return Err(SenseError::Blackout { waited, why });
+            };
+            self.report_blackout(attempt, waited + wait, true, &why);
+            self.dwell(wait).await?;
+            waited += wait;
+        }
+        Err(SenseError::Other("vision attempts overflowed".into()))
+    }
+
+    /// Wait `seconds` on the controller's clock (a CRCL Dwell), which is also the sim's. A
+    /// controller that takes nothing before InitCanon (a kit's start) is initialised first;
+    /// that changes no fact (robot-is-initialized is the world model's record of init-robot).
+    async fn dwell(&mut self, seconds: f64) -> Result<(), SenseError> {
+        let dwell = || crcl::CrclCommand::Dwell {
+            dwell_time: seconds,
+        };
+        if self.robot.run(dwell()).await.1.is_ok() {
+            return Ok(());
+        }
+        let _ = self.robot.run(crcl::CrclCommand::InitCanon).await;
+        let (_, r) = self.robot.run(dwell()).await;
+        r.map_err(|e| SenseError::Other(format!("waiting out a blackout: {}", e.description)))
+    }
+
+    /// A recovery event for a vision blackout: waiting `waited` s in all, or giving up.
+    fn report_blackout(&self, attempt: u32, waited: f64, waiting: bool, why: &str) {
+        let Some((order_id, kit_index)) = self.kit.clone() else {
+            return;
+        };
+        let detail = if waiting {
+            format!("vision blacked out ({why}): waiting, {waited:.1} s so far")
+        } else {
+            format!("vision still blacked out after {waited:.1} s ({why}): giving up")
+        };
+        self.sink.emit(BuildKitEvent {
+            cell: self.cell.clone(),
+            order_id,
+            kit_index,
+            action: "vision".into(),
+            phase: EventPhase::Failed as i32,
+            skill_set_hash: skill_hash(&self.skills()),
+            at_ms: now_ms(),
+            failure_reason: detail.clone(),
+            recovery: Some(RecoveryInfo {
+                attempted: true,
+                strategy: "wait".into(),
+                attempt,
+                succeeded: waiting,
+                detail,
+                cause: Cause::VisionBlackout as i32,
+                part: String::new(),
+            }),
+            ..BuildKitEvent::default()
+        });
     }
 
     fn event(
@@ -625,6 +942,8 @@ impl CellAgent {
             attempt: 0,
             succeeded: outcome.is_ok(),
             detail,
+            cause: Cause::LateBinding as i32,
+            part: String::new(),
         });
         self.sink.emit(ev);
         outcome
@@ -648,7 +967,6 @@ impl CellAgent {
             return Err(StepFailure::Predicate {
                 predicate: step.action.clone(),
                 reason: why,
-                held: None,
                 unbound: None,
             });
         };
@@ -666,7 +984,7 @@ impl CellAgent {
         let mut ev = self.event(job, index, step, EventPhase::Precondition, skills);
         let pre = match pre {
             Ok(p) => p,
-            Err(e) => return Err(self.fail(ev, "sensing", &e, state)),
+            Err(e) => return Err(self.fail(ev, "sensing", &e)),
         };
         ev.predicates = pre.clone();
         self.sink.emit(ev);
@@ -677,7 +995,6 @@ impl CellAgent {
                 ev,
                 &format!("precondition {} {}", bad.predicate, bad.args.join(" ")),
                 &bad.reason,
-                state,
             );
             // `check` evaluates the preconditions in order, so result k is statement k.
             if let (
@@ -725,7 +1042,7 @@ impl CellAgent {
                     self.sink.emit(ev);
                     StepFailure::Fault(c.description)
                 }
-                other => self.fail(ev, "execution", &other.to_string(), state),
+                other => self.fail(ev, "execution", &other.to_string()),
             });
         }
         // Line 9-12: every effect, after the world model records the bookkeeping ones.
@@ -739,7 +1056,7 @@ impl CellAgent {
             Ok(p) => p,
             Err(e) => {
                 before.restore(state);
-                return Err(self.fail(ev, "sensing", &e, state));
+                return Err(self.fail(ev, "sensing", &e));
             }
         };
         ev.predicates = post.clone();
@@ -754,7 +1071,6 @@ impl CellAgent {
                 ev,
                 &format!("effect {} {}", bad.predicate, bad.args.join(" ")),
                 &bad.reason,
-                state,
             ));
         }
         // Line 14: action success.
@@ -770,15 +1086,9 @@ impl CellAgent {
         Ok(())
     }
 
-    /// Report a failed step; remember what the gripper held, for recovery.
-    fn fail(
-        &self,
-        ev: BuildKitEvent,
-        predicate: &str,
-        reason: &str,
-        state: &WorldState,
-    ) -> StepFailure {
-        let (failure, ev) = self.failure(ev, predicate, reason, state);
+    /// Report a failed step.
+    fn fail(&self, ev: BuildKitEvent, predicate: &str, reason: &str) -> StepFailure {
+        let (failure, ev) = self.failure(ev, predicate, reason);
         self.sink.emit(ev);
         failure
     }
@@ -789,14 +1099,12 @@ impl CellAgent {
         mut ev: BuildKitEvent,
         predicate: &str,
         reason: &str,
-        state: &WorldState,
     ) -> (StepFailure, BuildKitEvent) {
         ev.phase = EventPhase::Failed as i32;
         ev.failure_reason = format!("{predicate}: {reason}");
         let failure = StepFailure::Predicate {
             predicate: predicate.to_string(),
             reason: reason.to_string(),
-            held: execute::held_object(state),
             unbound: None,
         };
         (failure, ev)
@@ -824,26 +1132,27 @@ impl CellAgent {
         }
     }
 
-    /// Recovery: set aside a held part that failed (put it at the reject pose), re-sense,
-    /// replan from the sensed state with another part of the same SKU where one was set
-    /// aside or is gone, and continue; a kit that cannot be planned is blocked.
-    #[allow(clippy::too_many_arguments)]
+    /// Recovery (Figure 6's failure branch): what the diagnosis says the world needs first (a
+    /// flipped or faulty part set aside), then re-sense and replan from the sensed state, with
+    /// another part of the same SKU where one was set aside or is gone; a kit that cannot be
+    /// planned is blocked. The recovery is reported as an event with its cause.
     async fn recover(
         &mut self,
         skills: &SkillSet,
         state: &mut WorldState,
         problem: &mut Problem,
-        job: &KitJob,
-        index: u32,
-        attempt: u32,
-        held: Option<String>,
+        attempt: Attempt<'_>,
+        diagnosis: Diagnosis,
+        done: &mut Vec<PlanStep>,
     ) -> Result<Vec<PlanStep>, KitOutcome> {
-        let mut detail = String::new();
-        if let (Some(part), Some(reject)) = (held, self.config.reject_pose)
-            && state.class_of(&part) == Some(&ObjectClass::Part)
+        let mut detail = diagnosis.detail.clone();
+        if diagnosis.rejects_part()
+            && let Some(part) = &diagnosis.part
         {
-            detail = format!("set {part} aside at the reject location; ");
-            self.reject(state, &part, reject).await?;
+            let said = self
+                .set_aside(skills, state, attempt.job, part, done)
+                .await?;
+            detail = format!("{detail}; {said}");
         }
         // Nothing vision found before the failure is trusted: the SystemConstants (the FOUND_*
         // buffers and the flags that guard them, such as NIST's part-found-flag) return to
@@ -851,16 +1160,12 @@ impl CellAgent {
         // dropped or rejected part consumed would make the goal unreachable.
         reset_constants(skills, state);
         if let Err(e) = self.sense(state).await {
-            return Err(KitOutcome::Failed {
-                action: "recovery".into(),
-                predicate: String::new(),
-                reason: e,
-            });
+            return Err(e.outcome("recovery"));
         }
         let outcome = self.replan(skills, state, problem).await;
         let mut ev = self.event(
-            job,
-            index,
+            attempt.job,
+            attempt.index,
             &PlanStep {
                 action: "recovery".into(),
                 args: vec![],
@@ -868,10 +1173,14 @@ impl CellAgent {
             EventPhase::Failed,
             skills,
         );
+        if !detail.is_empty() {
+            detail.push_str("; ");
+        }
+        ev.failure_reason = detail.clone();
         ev.recovery = Some(RecoveryInfo {
             attempted: true,
             strategy: "replan".into(),
-            attempt,
+            attempt: attempt.number,
             succeeded: outcome.is_ok(),
             detail: match &outcome {
                 Ok(p) => format!(
@@ -880,40 +1189,49 @@ impl CellAgent {
                 ),
                 Err(e) => format!("{detail}{e:?}"),
             },
+            cause: diagnosis.cause as i32,
+            part: diagnosis.part.clone().unwrap_or_default(),
         });
         self.sink.emit(ev);
         outcome
     }
 
-    /// Put a held part down at the reject pose and never plan with it again.
-    async fn reject(
+    /// Put `part` at the reject location with the skill set's set-aside action, verified like
+    /// any action, and never plan with it again; says what happened. Only an arm fault is an
+    /// `Err`: a part that cannot be moved stays where it is, still never planned with.
+    async fn set_aside(
         &mut self,
+        skills: &SkillSet,
         state: &mut WorldState,
+        job: &KitJob,
         part: &str,
-        at: Isometry3<f64>,
-    ) -> Result<(), KitOutcome> {
-        let release = if state.robot.as_ref().is_some_and(|r| r.vacuum) {
-            0.0
-        } else {
-            1.0
-        };
-        let commands = [
-            crcl::CrclCommand::MoveTo {
-                move_straight: false,
-                end_position: crate::vision::crcl_pose(&at),
-            },
-            crcl::CrclCommand::SetEndEffector { setting: release },
-        ];
-        for c in commands {
-            let (_, r) = self.robot.run(c).await;
-            if let Err(e) = r {
-                return Err(KitOutcome::Faulted {
-                    state_description: e.description,
-                });
+        done: &mut Vec<PlanStep>,
+    ) -> Result<String, KitOutcome> {
+        let step = match set_aside_step(skills, state, part) {
+            Ok(step) => step,
+            Err(why) => {
+                state.rejected.insert(part.to_string());
+                return Ok(format!("{part} left where it lies ({why})"));
             }
-        }
+        };
+        let outcome = self
+            .step(skills, state, job, done.len() as u32, &step)
+            .await;
         state.rejected.insert(part.to_string());
-        Ok(())
+        match outcome {
+            Ok(()) => {
+                let said = format!("{part} set aside at REJECT_LOCATION by {step}");
+                done.push(step);
+                Ok(said)
+            }
+            Err(StepFailure::Fault(why)) => Err(KitOutcome::Faulted {
+                state_description: why,
+            }),
+            Err(f) => Ok(format!(
+                "setting {part} aside failed ({}); left there",
+                f.cause()
+            )),
+        }
     }
 
     /// A new plan from the sensed state; `Blocked` with the missing SKUs if there is none.
@@ -923,6 +1241,7 @@ impl CellAgent {
         state: &mut WorldState,
         problem: &mut Problem,
     ) -> Result<Vec<PlanStep>, KitOutcome> {
+        self.reject_unfit_parts(state).await;
         substitute_missing_parts(state, problem);
         let sensed = match self.sensed_problem(skills, state, problem).await {
             Ok(p) => p,
@@ -939,6 +1258,7 @@ impl CellAgent {
             return Err(KitOutcome::Blocked {
                 reason: format!("not enough parts: {short:?}"),
                 missing: short,
+                scrapped: false,
             });
         }
         match plan::solve(skills, &sensed, self.config.planner_timeout) {
@@ -946,12 +1266,38 @@ impl CellAgent {
             Err(PlanError::Unsolvable(why)) => Err(KitOutcome::Blocked {
                 missing: missing_skus(state, problem),
                 reason: why,
+                scrapped: false,
             }),
             Err(e) => Err(KitOutcome::Failed {
                 action: "replan".into(),
                 predicate: String::new(),
                 reason: e.to_string(),
             }),
+        }
+    }
+
+    /// Parts vision finds flipped or faulty are never planned with: a goal that names one
+    /// gives way to another part of its SKU, and a kit short of good parts is blocked rather
+    /// than planned in vain. They stay where they lie unless a step that needs them fails
+    /// (then recovery sets them aside).
+    async fn reject_unfit_parts(&self, state: &mut WorldState) {
+        let candidates: Vec<String> = state
+            .detected
+            .iter()
+            .filter(|o| state.class_of(o) == Some(&ObjectClass::Part))
+            .filter(|o| !state.rejected.contains(*o) && !execute::in_a_slot(state, o))
+            .cloned()
+            .collect();
+        for part in candidates {
+            let one = PlanStep {
+                action: "replan".into(),
+                args: vec![part.clone()],
+            };
+            let d = recovery::diagnose(self.vision.as_ref(), state, &one, &Before::default()).await;
+            if d.rejects_part() {
+                tracing::info!(cell = %self.cell, %part, "not planning with it: {}", d.detail);
+                state.rejected.insert(part);
+            }
         }
     }
 
@@ -1064,6 +1410,80 @@ fn binder_of(skills: &SkillSet, done: &[PlanStep], fact: &Ground) -> Option<Plan
     })
 }
 
+/// What one kit's run has done so far.
+#[derive(Debug, Default)]
+struct Run {
+    /// The actions executed and verified, recoveries included.
+    done: Vec<PlanStep>,
+    /// Recoveries made.
+    recoveries: u32,
+    /// The first failure (action, predicate, reason): usually the root cause.
+    first_failure: Option<(String, String, String)>,
+}
+
+/// How a kit ends when its recoveries run out: on its first failure, with the last one.
+fn ran_out(
+    first: (String, String, String),
+    recoveries: u32,
+    step: &PlanStep,
+    predicate: &str,
+    reason: &str,
+) -> KitOutcome {
+    let (action, first_predicate, first_reason) = first;
+    let last = step.to_string();
+    let reason = if recoveries == 0 || (action == last && first_predicate == predicate) {
+        first_reason
+    } else {
+        format!(
+            "{first_reason}; {recoveries} recoveries did not repair it, the last failing at \
+             {last}: {predicate}: {reason}"
+        )
+    };
+    KitOutcome::Failed {
+        action,
+        predicate: first_predicate,
+        reason,
+    }
+}
+
+/// One recovery of a kit: the kit, the step index it happens at, and its number.
+#[derive(Clone, Copy)]
+struct Attempt<'a> {
+    job: &'a KitJob,
+    index: u32,
+    number: u32,
+}
+
+/// The set-aside action ground for `part`: the robot, the effector on it and the part's SKU;
+/// `Err` says why it cannot be.
+fn set_aside_step(skills: &SkillSet, state: &WorldState, part: &str) -> Result<PlanStep, String> {
+    let sig = skills
+        .action(recovery::SET_ASIDE_ACTION)
+        .ok_or_else(|| format!("the skill set has no {}", recovery::SET_ASIDE_ACTION))?;
+    let is_a = |t: &str, ty: &str| skills.types().is_a(t, ty);
+    let of_type = |ty: &str| -> Option<String> {
+        if is_a("Part", ty) {
+            return Some(part.to_string());
+        }
+        if is_a("EndEffector", ty) {
+            return state.robot.as_ref()?.effector.clone();
+        }
+        if is_a("StockKeepingUnit", ty) {
+            return state.seen_skus.get(part).cloned();
+        }
+        state.objects_of(ty, &is_a).next().map(str::to_string)
+    };
+    let args = sig
+        .params
+        .iter()
+        .map(|p| of_type(&p.ty).ok_or_else(|| format!("nothing to bind ?{} ({}) to", p.name, p.ty)))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(PlanStep {
+        action: recovery::SET_ASIDE_ACTION.to_string(),
+        args,
+    })
+}
+
 /// How a kit ends when recovery from a failed predicate finds no way on. A real shortage
 /// (SKUs missing) stays Blocked; otherwise the predicate that failed is what the kit failed
 /// on, with why the replan found nothing, rather than a Blocked that names no SKU.
@@ -1074,7 +1494,9 @@ fn after_failed_recovery(
     outcome: KitOutcome,
 ) -> KitOutcome {
     let why = match outcome {
-        KitOutcome::Blocked { missing, reason } if missing.is_empty() => reason,
+        KitOutcome::Blocked {
+            missing, reason, ..
+        } if missing.is_empty() => reason,
         KitOutcome::Failed {
             action, reason: r, ..
         } if action == "replan" => r,
@@ -1297,7 +1719,9 @@ pub fn skill_hash(skills: &SkillSet) -> String {
 }
 
 /// Check the sensed kit trays against the goal's kit design: every slot should hold a
-/// detected part of its SKU within `tol` of the slot pose.
+/// detected part of its SKU within `tol` of the slot pose. A slot holding a part of another
+/// SKU instead is a wrong type; orientation and quality are vision's to say
+/// ([`CellAgent`]'s final check adds them).
 pub fn kit_report(state: &WorldState, goal: &Workstation, tol: f64) -> KitReport {
     let tray = goal
         .objects
@@ -1305,38 +1729,38 @@ pub fn kit_report(state: &WorldState, goal: &Workstation, tol: f64) -> KitReport
         .find(|o| o.class == ObjectClass::KitTray && state.detected.contains(&o.name))
         .map(|o| o.name.clone())
         .unwrap_or_default();
+    let nearest = |at: &Isometry3<f64>, of_sku: &dyn Fn(&str) -> bool| {
+        state
+            .detected
+            .iter()
+            .filter(|n| state.class_of(n) == Some(&ObjectClass::Part))
+            .filter(|n| state.seen_skus.get(*n).is_some_and(|s| of_sku(s)))
+            .filter_map(|n| {
+                let d = (state.poses.get(n)?.translation.vector - at.translation.vector).norm();
+                Some((d, n.clone()))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+    };
     let slots = execute::slots(state)
         .into_iter()
         .filter(|(t, ..)| *t == tray)
         .map(|(_, slot, sku, at)| {
-            let best = state
-                .detected
-                .iter()
-                .filter(|n| state.seen_skus.get(*n) == Some(&sku))
-                .filter_map(|n| {
-                    let d = (state.poses.get(n)?.translation.vector - at.translation.vector).norm();
-                    Some((d, n.clone()))
-                })
-                .min_by(|a, b| a.0.total_cmp(&b.0));
-            match best {
-                Some((d, n)) if d <= tol => SlotCheck {
-                    slot,
-                    sku,
-                    part: Some(n),
-                    offset: d,
-                },
-                Some((d, _)) => SlotCheck {
-                    slot,
-                    sku,
-                    part: None,
-                    offset: d,
-                },
-                None => SlotCheck {
-                    slot,
-                    sku,
-                    part: None,
-                    offset: f64::INFINITY,
-                },
+            let check = |part, offset, issue| SlotCheck {
+                slot: slot.clone(),
+                sku: sku.clone(),
+                part,
+                offset,
+                issue,
+            };
+            match nearest(&at, &|s| s == sku) {
+                Some((d, n)) if d <= tol => check(Some(n), d, SlotIssue::None),
+                found => {
+                    let offset = found.map_or(f64::INFINITY, |(d, _)| d);
+                    match nearest(&at, &|s| s != sku) {
+                        Some((d, n)) if d <= tol => check(Some(n), d, SlotIssue::WrongType),
+                        _ => check(None, offset, SlotIssue::MissingPart),
+                    }
+                }
             }
         })
         .collect();

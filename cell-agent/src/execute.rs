@@ -321,7 +321,7 @@ async fn locate(
 }
 
 /// Whether a part already fills a kit slot (it is not there to be taken).
-fn in_a_slot(state: &WorldState, part: &str) -> bool {
+pub fn in_a_slot(state: &WorldState, part: &str) -> bool {
     let Some(p) = state.poses.get(part) else {
         return false;
     };

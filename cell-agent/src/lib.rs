@@ -7,6 +7,7 @@ pub mod execute;
 pub mod fleet;
 pub mod join;
 pub mod plan;
+pub mod recovery;
 pub mod robot;
 pub mod service;
 pub mod spatial;

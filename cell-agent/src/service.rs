@@ -41,7 +41,7 @@ use zenoh::Session;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
 
-use crate::buildkit::{CellAgent, KitJob, KitOutcome, skill_hash};
+use crate::buildkit::{CellAgent, KitJob, KitOutcome, KitReport, skill_hash};
 use crate::events::EventSink;
 use crate::fleet::{FleetError, FleetLink};
 use crate::plan::PlanStep;
@@ -422,7 +422,11 @@ impl CellService {
                 .await;
                 self.restock().await;
             }
-            KitOutcome::Blocked { missing, reason } => {
+            KitOutcome::Blocked {
+                missing,
+                reason,
+                scrapped,
+            } => {
                 self.summary.kits_not_built += 1;
                 self.finish(current, KitPhase::Blocked, reason, |k| {
                     k.missing = missing
@@ -431,7 +435,11 @@ impl CellService {
                         .collect();
                 })
                 .await;
-                if let Some(stock) = self.supply(false).await {
+                // A kit given up half way leaves its tray and parts in the cell: they go out
+                // (scrapped) and the cell is restocked, or its next kit finds no free table.
+                if scrapped {
+                    self.restock().await;
+                } else if let Some(stock) = self.supply(false).await {
                     self.stock = stock;
                 }
             }
@@ -475,6 +483,11 @@ impl CellService {
         let mut state = self.kit_state(current, phase);
         state.current_action.clear();
         state.reason = reason;
+        state.slots = self
+            .agent
+            .last_report()
+            .map(KitReport::to_wire)
+            .unwrap_or_default();
         fill(&mut state);
         self.put_kit(&state).await;
         self.inbox.recent.push_back(state);

@@ -135,6 +135,10 @@ async fn a_failed_effect_names_what_was_measured() {
     else {
         panic!("expected the out-of-tray slots to fail: {outcome:#?}");
     };
+    eprintln!("{outcome:#?}");
+    let KitOutcome::Failed { .. } = &outcome else {
+        unreachable!();
+    };
     assert!(
         predicate.contains("part-has-physicalLocation-refObject-kit"),
         "{predicate}"

@@ -17,6 +17,10 @@
                   description="band within which two sensed centres count as level along an axis"/>
   <SystemConstant name="SAFE" valueType="Pose" value="0 0 0.5 0 0 0"
                   description="a pose clear of every fixture, where every motion starts and ends"/>
+  <!-- Where recovery sets aside a part that must not go into a kit (flipped, faulty): a
+       clear patch of floor beside the cell, in reach, under nothing. -->
+  <SystemConstant name="REJECT_LOCATION" valueType="Pose" value="0.5 -0.5 0.3 0 0 0"
+                  description="where a rejected part is put down"/>
   <SystemConstant name="FOUND_SLOT" valueType="Pose" description="the kit slot located by look-for-slot"/>
   <SystemConstant name="FOUND_PART" valueType="Pose" description="the part located by look-for-part"/>
   <SystemConstant name="FOUND_END_EFFECTOR" valueType="Pose" description="the end effector located by look-for-endEffector"/>

@@ -99,6 +99,24 @@
     <Parameter name="robot" type="Robot"/>
     <Definition><Relation name="In-Contact-With"><Arg ref="endeffector"/><Arg ref="robot"/></Relation></Definition>
   </Predicate>
+  <!-- ARIAC's flipped-part rule: only an upright part goes into a kit. A workstation file
+       states nominal poses, so in a file every placed part is upright; a cell asks vision. -->
+  <Predicate name="part-is-upright" description="?part rests the right way up">
+    <Parameter name="part" type="Part"/>
+    <Definition><Not><Relation name="Is-Flipped"><Arg ref="part"/></Relation></Not></Definition>
+  </Predicate>
+  <!-- A part ARIAC's rules keep out of a kit. No file states it, so only a plan from the
+       sensed state (a recovery) can set a part aside. -->
+  <Predicate name="part-is-unfit" description="?part is upside down or failed its quality check">
+    <Parameter name="part" type="Part"/>
+    <Definition><Or><Relation name="Is-Flipped"><Arg ref="part"/></Relation><Not><Relation name="Quality-Ok"><Arg ref="part"/></Relation></Not></Or></Definition>
+  </Predicate>
+  <!-- A part that fell: in no parts tray, no kit tray and no gripper. No file states it (a
+       dropped part exists only in a sensed world), so only a replan from sensing uses it. -->
+  <Predicate name="part-is-loose" description="?part lies outside every tray and gripper">
+    <Parameter name="part" type="Part"/>
+    <Definition><And><Not><Relation name="Contained-Or-Partially-In"><Arg ref="part"/><Arg any="PartsTray"/></Relation></Not><Not><Relation name="Contained-Or-Partially-In"><Arg ref="part"/><Arg any="KitTray"/></Relation></Not><Not><Relation name="In-Contact-With"><Arg ref="part"/><Arg any="EndEffector"/></Relation></Not></And></Definition>
+  </Predicate>
   <Predicate name="part-is-found" description="?part is found">
     <Parameter name="part" type="Part"/>
     <Definition><Bound constant="FOUND_PART" ref="part"/></Definition>

@@ -134,6 +134,7 @@
     <Precondition predicate="kit-exists"><Arg ref="kit"/></Precondition>
     <Precondition predicate="robot-has-endEffector"><Arg ref="robot"/><Arg ref="endeffector"/></Precondition>
     <Precondition predicate="part-has-physicalLocation-refObject-partsTray"><Arg ref="part"/><Arg ref="partstray"/></Precondition>
+    <Precondition predicate="part-is-upright"><Arg ref="part"/></Precondition>
     <Precondition predicate="partsVessel-has-part"><Arg ref="partstray"/><Arg ref="part"/></Precondition>
     <Precondition predicate="part-has-skuObject-sku"><Arg ref="part"/><Arg ref="stockkeepingunit"/></Precondition>
     <Precondition predicate="endEffector-has-physicalLocation-refObject-robot"><Arg ref="endeffector"/><Arg ref="robot"/></Precondition>
@@ -147,6 +148,57 @@
     <CrclCommand command="MoveTo"><Arg constant="SAFE"/></CrclCommand>
     <CrclCommand command="MoveTo"><Arg constant="FOUND_PART"/></CrclCommand>
     <CrclCommand command="SetEndEffector"><Arg value="0"/></CrclCommand>
+    <CrclCommand command="MoveTo"><Arg constant="SAFE"/></CrclCommand>
+  </RobotAction>
+  <!-- Recovery as a skill: a part the gripper dropped is picked where it fell, and the plan
+       goes on from there (look-for-part binds it, look-for-slot and place-part put it in). -->
+  <RobotAction name="retrieve-part" description="pick up a part that fell outside every tray">
+    <Parameter name="robot" type="Robot"/>
+    <Parameter name="part" type="Part"/>
+    <Parameter name="stockkeepingunit" type="StockKeepingUnit"/>
+    <Parameter name="endeffector" type="EndEffector"/>
+    <Parameter name="kit" type="Kit"/>
+    <Precondition predicate="robot-is-initialized"><Arg ref="robot"/></Precondition>
+    <Precondition predicate="endEffector-is-for-partSKU"><Arg ref="endeffector"/><Arg ref="stockkeepingunit"/></Precondition>
+    <Precondition predicate="endEffector-has-no-heldObject"><Arg ref="endeffector"/></Precondition>
+    <Precondition predicate="part-is-found"><Arg ref="part"/></Precondition>
+    <Precondition predicate="kit-exists"><Arg ref="kit"/></Precondition>
+    <Precondition predicate="robot-has-endEffector"><Arg ref="robot"/><Arg ref="endeffector"/></Precondition>
+    <Precondition predicate="part-is-loose"><Arg ref="part"/></Precondition>
+    <Precondition predicate="part-is-upright"><Arg ref="part"/></Precondition>
+    <Precondition predicate="part-has-skuObject-sku"><Arg ref="part"/><Arg ref="stockkeepingunit"/></Precondition>
+    <Precondition predicate="endEffector-has-physicalLocation-refObject-robot"><Arg ref="endeffector"/><Arg ref="robot"/></Precondition>
+    <Effect predicate="endEffector-has-no-heldObject" assert="false"><Arg ref="endeffector"/></Effect>
+    <Effect predicate="part-is-loose" assert="false"><Arg ref="part"/></Effect>
+    <Effect predicate="part-has-physicalLocation-refObject-endEffector"><Arg ref="part"/><Arg ref="endeffector"/></Effect>
+    <Effect predicate="endEffector-has-heldObject-part"><Arg ref="endeffector"/><Arg ref="part"/></Effect>
+    <Effect predicate="endEffector-has-heldObject"><Arg ref="endeffector"/><Arg ref="stockkeepingunit"/></Effect>
+    <CrclCommand command="MoveTo"><Arg constant="SAFE"/></CrclCommand>
+    <CrclCommand command="MoveTo"><Arg constant="FOUND_PART"/></CrclCommand>
+    <CrclCommand command="SetEndEffector"><Arg value="0"/></CrclCommand>
+    <CrclCommand command="MoveTo"><Arg constant="SAFE"/></CrclCommand>
+  </RobotAction>
+  <!-- Recovery as a skill: the part BuildKit found flipped or faulty (held, or still in its
+       tray or kit slot) goes to REJECT_LOCATION, and no plan uses it again. -->
+  <RobotAction name="set-aside-part" description="put a part that must not go into a kit at the reject location">
+    <Parameter name="robot" type="Robot"/>
+    <Parameter name="part" type="Part"/>
+    <Parameter name="stockkeepingunit" type="StockKeepingUnit"/>
+    <Parameter name="endeffector" type="EndEffector"/>
+    <Precondition predicate="robot-is-initialized"><Arg ref="robot"/></Precondition>
+    <Precondition predicate="robot-has-endEffector"><Arg ref="robot"/><Arg ref="endeffector"/></Precondition>
+    <Precondition predicate="endEffector-is-for-partSKU"><Arg ref="endeffector"/><Arg ref="stockkeepingunit"/></Precondition>
+    <Precondition predicate="part-has-skuObject-sku"><Arg ref="part"/><Arg ref="stockkeepingunit"/></Precondition>
+    <Precondition predicate="part-is-unfit"><Arg ref="part"/></Precondition>
+    <Effect predicate="part-is-loose"><Arg ref="part"/></Effect>
+    <Effect predicate="endEffector-has-heldObject-part" assert="false"><Arg ref="endeffector"/><Arg ref="part"/></Effect>
+    <Effect predicate="endEffector-has-no-heldObject"><Arg ref="endeffector"/></Effect>
+    <CrclCommand command="MoveTo"><Arg constant="SAFE"/></CrclCommand>
+    <CrclCommand command="MoveTo"><Arg ref="part"/></CrclCommand>
+    <CrclCommand command="SetEndEffector"><Arg value="0"/></CrclCommand>
+    <CrclCommand command="MoveTo"><Arg constant="SAFE"/></CrclCommand>
+    <CrclCommand command="MoveTo"><Arg constant="REJECT_LOCATION"/></CrclCommand>
+    <CrclCommand command="SetEndEffector"><Arg value="1"/></CrclCommand>
     <CrclCommand command="MoveTo"><Arg constant="SAFE"/></CrclCommand>
   </RobotAction>
   <!-- Figures 8 and 9: NIST's place-part with the paper's slot-found-flag test and reset, decomposed into MoveTo SAFE, MoveTo FOUND_SLOT, open the gripper (CRCL SetEndEffector 1), MoveTo SAFE. -->

@@ -553,7 +553,9 @@ fn print_outcome(outcome: &KitOutcome) -> ExitCode {
                 ExitCode::FAILURE
             }
         }
-        KitOutcome::Blocked { missing, reason } => {
+        KitOutcome::Blocked {
+            missing, reason, ..
+        } => {
             println!("blocked: {reason}");
             for (sku, n) in missing {
                 println!("  short {n} of {sku}");

@@ -24,6 +24,9 @@ enum Rule {
     Empty,
     /// `x-exists (x)`: x is in the workstation.
     Exists,
+    /// `x-is-upright (x)`: x is placed; a file states nominal poses, in which nothing is
+    /// flipped (only a sensed world has a flipped part).
+    Upright,
     /// Any other binary `a-has-... (a, b)`: b is located in a.
     Contains,
     /// Nothing a file says makes it true.
@@ -42,6 +45,7 @@ fn rule(sig: &Signature) -> Rule {
         1 if n == "endEffector-has-no-heldObject" => Rule::HoldsNothing,
         1 if n.contains("-has-no-") || n.ends_with("-is-empty") => Rule::Empty,
         1 if n.ends_with("-exists") => Rule::Exists,
+        1 if n.ends_with("-is-upright") => Rule::Upright,
         2 if n.contains("-has-") => Rule::Contains,
         _ => Rule::Never,
     }
@@ -134,7 +138,7 @@ fn holds(domain: &Domain, world: &World, sig: &Signature) -> Vec<Vec<String>> {
             .filter(|o| world.contents(&o.name).next().is_none())
             .map(|o| vec![o.name.clone()])
             .collect(),
-        Rule::Exists => typed(domain, world, ty(0))
+        Rule::Exists | Rule::Upright => typed(domain, world, ty(0))
             .filter(|o| o.located_in.is_some())
             .map(|o| vec![o.name.clone()])
             .collect(),

@@ -42,9 +42,13 @@ pub struct DemoArgs {
     /// Simulated seconds per wall second, or `instant` (a kit is about 6 simulated minutes).
     #[arg(long, default_value = "100")]
     time_scale: TimeScale,
-    /// A fault plan (JSON, see sim-cell's `faults` module) for the first cell's sim.
+    /// A fault plan (JSON, see sim-cell's `faults` module) for one cell's sim.
     #[arg(long, value_name = "FILE")]
     faults: Option<PathBuf>,
+    /// Which cell the fault plan is for, 1-based (cell-1 has an endless stock room, cell-2
+    /// stock for half the kits, cell-3 for one).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    fault_cell: usize,
     /// Where the SQLite files go (default: a new directory under the system temp dir).
     #[arg(long, value_name = "DIR")]
     data: Option<PathBuf>,
@@ -125,7 +129,13 @@ fn free_loopback_port() -> anyhow::Result<u16> {
 
 /// The varied cells: a stock room that never runs out, one for half the kits, one with a
 /// single restock and no part c beyond what the cell holds; then again.
-fn cell_plans(n: usize, kits: u32, design: &KitDesign, faults: FaultPlan) -> Vec<CellPlan> {
+fn cell_plans(
+    n: usize,
+    kits: u32,
+    design: &KitDesign,
+    faults: FaultPlan,
+    fault_cell: usize,
+) -> Vec<CellPlan> {
     let times = |k: u32, skip: Option<&str>| -> BTreeMap<String, u32> {
         design
             .needs()
@@ -146,7 +156,7 @@ fn cell_plans(n: usize, kits: u32, design: &KitDesign, faults: FaultPlan) -> Vec
                 name: format!("cell-{}", i + 1),
                 supply,
                 speed,
-                faults: if i == 0 {
+                faults: if i + 1 == fault_cell {
                     faults.clone()
                 } else {
                     FaultPlan::default()
@@ -245,7 +255,14 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
     )
     .await?;
 
-    let plans = cell_plans(args.cells, args.kits, &design, faults);
+    if args.fault_cell == 0 || args.fault_cell > args.cells {
+        bail!(
+            "--fault-cell {}: the demo has cells 1 to {}",
+            args.fault_cell,
+            args.cells
+        );
+    }
+    let plans = cell_plans(args.cells, args.kits, &design, faults, args.fault_cell);
     let names: Vec<String> = plans.iter().map(|p| p.name.clone()).collect();
     let watcher = wire::session::open(peer()?).await?;
     let view = View::start(&watcher, &keys, &names, u64::from(args.kits)).await?;
@@ -494,6 +511,14 @@ fn print_summary(
         with_inspection,
         wall.as_secs_f64()
     );
+    if !seen.causes.is_empty() {
+        let causes: Vec<String> = seen
+            .causes
+            .iter()
+            .map(|(c, n)| format!("{c} {n}"))
+            .collect();
+        println!("recoveries by cause: {}", causes.join(", "));
+    }
 }
 
 /// Every kit's end; true when each was built and verified, or blocked with a reason.
