@@ -42,6 +42,10 @@ pub struct BuildKitConfig {
     pub blackout_longest_wait: f64,
     /// How long the planner may search.
     pub planner_timeout: Duration,
+    /// Whether preconditions and effects are checked against the sensed world. Off is the
+    /// blind baseline of `kitfleet bench faults` (a cell program that never looks): every
+    /// check passes unsensed, so nothing is recovered, and only the final kit check sees.
+    pub verify: bool,
     /// How close a built part must lie to its slot, metres.
     pub slot_tolerance: f64,
 }
@@ -54,6 +58,7 @@ impl Default for BuildKitConfig {
             blackout_first_wait: 0.5,
             blackout_longest_wait: 8.0,
             planner_timeout: Duration::from_secs(60),
+            verify: true,
             slot_tolerance: 0.01,
         }
     }
@@ -904,6 +909,14 @@ impl CellAgent {
         statements: &[Statement],
         binding: &Binding,
     ) -> Result<Vec<PredicateResult>, String> {
+        if !self.config.verify {
+            let unchecked = PredicateResult {
+                holds: true,
+                reason: "not verified: verification is off".into(),
+                ..PredicateResult::default()
+            };
+            return Ok(vec![unchecked; statements.len()]);
+        }
         self.sense(state).await?;
         let eval = PredicateEvaluation::new(skills, state, self.vision.as_ref())
             .map_err(|e| e.to_string())?;
