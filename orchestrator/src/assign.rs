@@ -13,7 +13,14 @@
 //! - A lost or faulted cell's unfinished kits are placed again; a kit the cell reported blocked
 //!   goes to another cell, or stays blocked and is retried only when a cell's report changes,
 //!   never in a loop.
+//! - A kit a cell reported failed is placed again the same way, preferably on a cell that has
+//!   not failed it, until [`FailurePolicy::max_attempts`] attempts failed; then it is failed
+//!   with every attempt in its reason. Each cell's [`Breaker`] counts its failed kits: a
+//!   quarantined cell is given none until its cool-down is over ([`Schedule::tick`]), then one
+//!   probe at a time.
 
+use crate::attempt::{self, Attempt, FailurePolicy, Outcome};
+use crate::breaker::{Breaker, Health};
 use crate::cell::CellReport;
 use crate::cost::{self, Ineligible};
 use crate::design::KitDesign;
@@ -50,6 +57,13 @@ pub enum Change {
         kit: KitId,
         /// The cell that must stop.
         cell: CellId,
+    },
+    /// The kit's attempts are used up: it is failed for good.
+    Failed {
+        /// The kit.
+        kit: KitId,
+        /// Every attempt, numbered.
+        reason: String,
     },
 }
 
@@ -166,6 +180,7 @@ struct CellSlot {
     dispatched_secs: f64,
     high_secs: f64,
     normal_secs: f64,
+    breaker: Breaker,
 }
 
 impl CellSlot {
@@ -184,7 +199,19 @@ impl CellSlot {
             dispatched_secs: 0.0,
             high_secs: 0.0,
             normal_secs: 0.0,
+            breaker: Breaker::default(),
         }
+    }
+
+    /// Whether a kit may be placed on the cell now: alive, and not quarantined; on probation,
+    /// only while it holds no kit (its one probe).
+    fn takes_kits(&self) -> bool {
+        self.alive
+            && match self.breaker.health() {
+                Health::Healthy { .. } => true,
+                Health::Probation => self.queue.is_empty(),
+                Health::Quarantined { .. } => false,
+            }
     }
 
     /// Estimated work the cell runs before a new kit of `priority` (the cost's `ahead`).
@@ -215,6 +242,8 @@ struct KitSlot {
     reserved: bool,
     /// Cells that reported it blocked, with their revision at the time.
     blocked_at: Vec<(usize, u64)>,
+    /// Each cell's try at it that ended, oldest first.
+    attempts: Vec<Attempt>,
 }
 
 impl KitSlot {
@@ -224,6 +253,20 @@ impl KitSlot {
         self.blocked_at
             .iter()
             .any(|&(b, rev)| b == ci && rev == revision)
+    }
+
+    /// Whether `cell` has failed this kit before: it goes elsewhere when it can.
+    fn failed_on(&self, cell: &CellId) -> bool {
+        self.attempts
+            .iter()
+            .any(|a| a.outcome == Outcome::Failed && &a.cell == cell)
+    }
+
+    fn failures(&self) -> usize {
+        self.attempts
+            .iter()
+            .filter(|a| a.outcome == Outcome::Failed)
+            .count()
     }
 }
 
@@ -238,6 +281,9 @@ pub struct Schedule {
     kits: HashMap<KitId, KitSlot>,
     /// Kits queued or blocked, awaiting placement.
     pending: BTreeSet<Rank>,
+    policy: FailurePolicy,
+    /// A probe was built since the last [`Schedule::tick`]: waiting kits may go to its cell.
+    probe_built: bool,
 }
 
 impl Schedule {
@@ -248,6 +294,15 @@ impl Schedule {
             schedule.add_design(design);
         }
         schedule
+    }
+
+    /// Set how failed kits are retried and when a cell is quarantined (default: 3 attempts, a
+    /// breaker at 2 consecutive failures).
+    pub fn set_policy(&mut self, policy: FailurePolicy) {
+        self.policy = FailurePolicy {
+            max_attempts: policy.max_attempts.max(1),
+            ..policy
+        };
     }
 
     /// Learn a kit design, or replace one of the same name (queued kits keep their estimates).
@@ -368,6 +423,7 @@ impl Schedule {
             secs: 0.0,
             reserved: false,
             blocked_at: Vec::new(),
+            attempts: Vec::new(),
         };
         if matches!(slot.kit.state, KitState::Queued | KitState::Blocked { .. }) {
             self.pending.insert(rank(&slot.kit));
@@ -400,6 +456,15 @@ impl Schedule {
                 let c = &mut self.cells[ci];
                 c.queue.insert(c.dispatched, id);
                 c.dispatched += 1;
+            }
+        }
+    }
+
+    /// Give restored kits their recorded attempts, in order; kits not held are skipped.
+    pub fn restore_attempts(&mut self, attempts: Vec<(KitId, Attempt)>) {
+        for (kit, attempt) in attempts {
+            if let Some(slot) = self.kits.get_mut(&kit) {
+                slot.attempts.push(attempt);
             }
         }
     }
@@ -537,24 +602,26 @@ impl Schedule {
             return;
         };
         let needs = &self.designs[slot.design].needs;
-        let mut best: Option<(usize, f64, f64)> = None;
+        // (cell, failed it before, finish, secs): a cell that failed the kit only if none other can.
+        let mut best: Option<(usize, bool, f64, f64)> = None;
         for (ci, cell) in self.cells.iter().enumerate() {
             let Some(secs) = cell.secs[slot.design] else {
                 continue;
             };
-            if !cell.alive || !cell.has_free(needs) {
+            if !cell.takes_kits() || !cell.has_free(needs) {
                 continue;
             }
             if slot.blocked_on(ci, cell.revision) {
                 continue;
             }
+            let avoided = slot.failed_on(&cell.id);
             let finish = cell.ahead(slot.kit.priority) + secs;
-            if best.is_none_or(|(_, f, _)| finish < f) {
-                best = Some((ci, finish, secs));
+            if best.is_none_or(|(_, a, f, _)| (avoided, finish) < (a, f)) {
+                best = Some((ci, avoided, finish, secs));
             }
         }
         match best {
-            Some((ci, _, secs)) => self.enqueue(id, ci, secs, changes),
+            Some((ci, _, _, secs)) => self.enqueue(id, ci, secs, changes),
             None if !self.cells.iter().any(|c| c.alive) => {
                 let was_queued = matches!(slot.kit.state, KitState::Queued);
                 self.set_state(id, KitState::Queued);
@@ -599,7 +666,13 @@ impl Schedule {
                     {
                         Err(why) => why,
                         Ok(()) if blocked => Ineligible::BlockedHere,
-                        Ok(()) => continue,
+                        Ok(()) => match cell.breaker.health() {
+                            Health::Quarantined { until_ms } => {
+                                Ineligible::Quarantined { until_ms }
+                            }
+                            Health::Probation if !cell.queue.is_empty() => Ineligible::Probing,
+                            _ => continue,
+                        },
                     }
                 }
                 _ => Ineligible::Lost,
@@ -730,7 +803,7 @@ impl Schedule {
             }
             let needs = &self.designs[slot.design].needs;
             for (to, target) in self.cells.iter().enumerate() {
-                if to == from || !target.alive {
+                if to == from || !target.takes_kits() {
                     continue;
                 }
                 let Some(secs) = target.secs[slot.design] else {
@@ -797,7 +870,7 @@ impl Schedule {
                 continue;
             }
             for (to, target) in self.cells.iter().enumerate() {
-                if to == from || !target.alive || refused(ks, to) {
+                if to == from || !target.takes_kits() || refused(ks, to) {
                     continue;
                 }
                 let Some(k_there) = target.secs[ks.design] else {
@@ -918,14 +991,16 @@ impl Schedule {
         Ok(())
     }
 
-    /// A cell finished a kit. Counted once: a stale completion from a cell that had lost the kit
-    /// is reconciled (the kit is done, whoever holds it now drops it); a repeat is a duplicate.
+    /// A cell finished a kit at `now_ms`. Counted once: a stale completion from a cell that had
+    /// lost the kit is reconciled (the kit is done, whoever holds it now drops it); a repeat is a
+    /// duplicate. The build is the kit's last attempt, and makes the cell healthy.
     pub fn kit_done(
         &mut self,
         kit: KitId,
         cell: &CellId,
         epoch: u32,
         verified: bool,
+        now_ms: i64,
     ) -> Completion {
         let Some(slot) = self.kits.get(&kit) else {
             return Completion::Unknown;
@@ -942,6 +1017,22 @@ impl Schedule {
                 cell: cell.clone(),
                 verified,
             };
+            slot.attempts.push(Attempt {
+                cell: cell.clone(),
+                epoch,
+                outcome: Outcome::Built,
+                reason: if verified {
+                    String::new()
+                } else {
+                    "not verified".into()
+                },
+                at_ms: now_ms,
+            });
+        }
+        if let Some(&ci) = self.cell_index.get(cell) {
+            let breaker = &mut self.cells[ci].breaker;
+            self.probe_built |= breaker.health() == Health::Probation;
+            breaker.built();
         }
         if current {
             return Completion::Recorded;
@@ -992,23 +1083,94 @@ impl Schedule {
         Ok(changes)
     }
 
-    /// The cell gave up on a kit (BuildKit failed past recovery): the kit is failed.
+    /// The cell gave up on a kit at `now_ms` (BuildKit failed past recovery): the attempt is
+    /// recorded and the kit placed again like a lost cell's, unless its attempts are used up.
+    /// The failure counts on the cell's breaker; a cell it quarantines sheds its queued kits.
     pub fn kit_failed(
         &mut self,
         kit: KitId,
         cell: &CellId,
         epoch: u32,
         reason: &str,
-    ) -> Result<(), Stale> {
+        now_ms: i64,
+    ) -> Result<Vec<Change>, Stale> {
         self.current(kit, cell, epoch)?;
+        let ci = self.cell_index[cell];
         self.dequeue(kit);
-        self.set_state(
-            kit,
-            KitState::Failed {
-                reason: format!("{cell}: {reason}"),
-            },
-        );
-        Ok(())
+        let Some(slot) = self.kits.get_mut(&kit) else {
+            return Err(Stale::UnknownKit(kit));
+        };
+        slot.attempts.push(Attempt {
+            cell: cell.clone(),
+            epoch,
+            outcome: Outcome::Failed,
+            reason: reason.to_string(),
+            at_ms: now_ms,
+        });
+        let exhausted = slot.failures() >= self.policy.max_attempts as usize;
+        let mut changes = Vec::new();
+        let mut again = Vec::new();
+        if exhausted {
+            let reason = attempt::exhausted(&slot.attempts);
+            slot.kit.state = KitState::Failed {
+                reason: reason.clone(),
+            };
+            changes.push(Change::Failed { kit, reason });
+        } else {
+            again.push(kit);
+        }
+        if self.cells[ci].breaker.failed(&self.policy.breaker, now_ms) {
+            again.extend(self.release_queued(ci));
+        }
+        self.replace(again, &mut changes);
+        Ok(changes)
+    }
+
+    /// Take a cell's undispatched kits off it, for placing elsewhere.
+    fn release_queued(&mut self, ci: usize) -> Vec<KitId> {
+        let start = self.cells[ci].dispatched;
+        let queued = self.cells[ci].queue[start..].to_vec();
+        for &id in &queued {
+            self.dequeue(id);
+        }
+        queued
+    }
+
+    /// Let the time pass (call it regularly): cells whose quarantine ended at `now_ms` go on
+    /// probation, and, when one did or a probe was built since, waiting kits are placed again.
+    pub fn tick(&mut self, now_ms: i64) -> Vec<Change> {
+        let mut ended = std::mem::take(&mut self.probe_built);
+        for cell in &mut self.cells {
+            ended |= cell.breaker.tick(now_ms);
+        }
+        let mut changes = Vec::new();
+        if ended {
+            self.place_pending(&mut changes);
+        }
+        changes
+    }
+
+    /// An operator's reset of a cell's breaker: healthy at once, and waiting kits are placed
+    /// again. `None` for a cell the schedule does not know.
+    pub fn reset_cell(&mut self, cell: &CellId) -> Option<Vec<Change>> {
+        let &ci = self.cell_index.get(cell)?;
+        self.cells[ci].breaker.reset();
+        let mut changes = Vec::new();
+        self.place_pending(&mut changes);
+        Some(changes)
+    }
+
+    /// Every cell's standing with its breaker, and whether it is alive.
+    pub fn health(&self) -> Vec<(CellId, bool, Health)> {
+        self.cells
+            .iter()
+            .map(|c| (c.id.clone(), c.alive, c.breaker.health()))
+            .collect()
+    }
+
+    /// A kit's attempts that ended, oldest first (empty for an unknown kit).
+    pub fn attempts(&self, kit: KitId) -> &[Attempt] {
+        self.kits.get(&kit).map_or(&[], |s| &s.attempts)
     }
 
     /// A kit as the schedule holds it.

@@ -351,7 +351,8 @@ fn execute(schedule: &mut Schedule, fleet: &[CellReport]) -> (f64, f64, f64) {
     let mut finish = [(0.0, 0usize); 2];
     while let Some(Reverse((At(now), ci, kit, epoch))) = events.pop() {
         let priority = schedule.kit(kit).map(|k| k.priority);
-        schedule.kit_done(kit, &fleet[ci].cell, epoch, true);
+        // Simulated seconds as milliseconds: attempts need a time, the bench reads none.
+        schedule.kit_done(kit, &fleet[ci].cell, epoch, true, (now * 1000.0) as i64);
         let class = usize::from(priority == Some(Priority::Normal));
         finish[class].0 += now;
         finish[class].1 += 1;

@@ -1,5 +1,7 @@
 //! The client side of the orchestrator's queryables: submitting an order
-//! (`orchestrator/orders`) and listing orders with their kits (`orchestrator/kits`).
+//! (`orchestrator/orders`), listing orders with their kits (`orchestrator/kits`), listing the
+//! cells' circuit breakers (`orchestrator/cells`) and resetting one
+//! (`orchestrator/cells/<cell>/reset`).
 
 use std::time::Duration;
 
@@ -174,4 +176,43 @@ pub async fn list(
         });
     }
     Ok(listing)
+}
+
+/// Every cell the orchestrator knows, with its circuit breaker.
+pub async fn cells(
+    session: &Session,
+    keys: &FleetKeys,
+    timeout: Duration,
+) -> Result<msg::CellHealthListing, ClientError> {
+    let key = keys.orchestrator_cells();
+    let bytes = ask(session, keys, &key, Vec::new(), timeout).await?;
+    let listing: msg::CellHealthListing = msg::decode(&bytes)?;
+    if !listing.error.is_empty() {
+        return Err(ClientError::Refused {
+            reason: listing.error,
+        });
+    }
+    Ok(listing)
+}
+
+/// Close `cell`'s circuit breaker at once (an operator's reset); an unknown cell is
+/// [`ClientError::Refused`].
+pub async fn reset_cell(
+    session: &Session,
+    keys: &FleetKeys,
+    cell: &str,
+    timeout: Duration,
+) -> Result<(), ClientError> {
+    let key = keys
+        .orchestrator_cell_reset(cell)
+        .map_err(WireError::from)?;
+    let bytes = ask(session, keys, &key, Vec::new(), timeout).await?;
+    let reply: msg::CellResetReply = msg::decode(&bytes)?;
+    if reply.reset {
+        Ok(())
+    } else {
+        Err(ClientError::Refused {
+            reason: reply.error,
+        })
+    }
 }

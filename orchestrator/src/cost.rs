@@ -70,6 +70,15 @@ pub enum Ineligible {
     /// The cell reported this very kit blocked and its stock has not changed since.
     #[error("reported this kit blocked")]
     BlockedHere,
+    /// Its kits kept failing: its circuit breaker keeps it out of assignment for a while.
+    #[error("quarantined until {}", crate::breaker::clock(*.until_ms))]
+    Quarantined {
+        /// When the quarantine ends, Unix milliseconds.
+        until_ms: i64,
+    },
+    /// On probation after a quarantine, and building its one probe kit.
+    #[error("quarantined (probe)")]
+    Probing,
 }
 
 /// Whether `cell` has the effectors and skills for `design`, stock aside.

@@ -4,6 +4,7 @@
 //! - [`design`], [`cell`]: what a kit design needs and what a cell reports it has.
 //! - [`cost`]: eligibility and the quickest-finish cost function.
 //! - [`assign`]: the pure, synchronous assignment core ([`Schedule`]).
+//! - [`attempt`], [`breaker`]: a kit's attempts and a cell's circuit breaker, for the core.
 //! - [`store`]: durable orders and kit states in SQL (SQLite or PostgreSQL).
 //! - [`bench`]: `kitfleet bench orchestrate` in simulated time, against round-robin.
 //! - [`service`]: the orchestrator on Zenoh: the orders and kits queryables, cell status and
@@ -11,7 +12,9 @@
 //! - [`client`]: submitting and listing orders from another process.
 
 pub mod assign;
+pub mod attempt;
 pub mod bench;
+pub mod breaker;
 pub mod cell;
 pub mod client;
 pub mod cost;
@@ -21,6 +24,8 @@ pub mod service;
 pub mod store;
 
 pub use assign::{Change, Completion, Dispatch, Refusal, Schedule, Stale};
+pub use attempt::{Attempt, FailurePolicy, Outcome};
+pub use breaker::{BreakerConfig, Health};
 pub use cell::{CellReport, EndEffector};
 pub use design::{DesignError, KitDesign, PlanStep};
 pub use order::{CellId, Kit, KitId, KitState, Order, OrderId, OrderRequest, Priority};

@@ -2,15 +2,19 @@
 //!
 //! - `orchestrator/orders` (queryable): `OrderSubmit` → `OrderSubmitReply` with the order id, or
 //!   the reason it is refused (unknown design, no cell can build it, quantity 0).
-//! - `orchestrator/kits` (queryable): `OrderQuery` → `OrderListing`, each kit's state.
+//! - `orchestrator/kits` (queryable): `OrderQuery` → `OrderListing`, each kit's state and
+//!   attempts.
+//! - `orchestrator/cells` (queryable): → `CellHealthListing`, each cell's circuit breaker;
+//!   `orchestrator/cells/<cell>/reset` (queryable): → `CellResetReply`, an operator's reset.
 //! - `cells/*/status`: each cell's stock, capabilities and health become a [`CellReport`];
 //!   `alive/cell/*` (with history): a lost token is [`Schedule::cell_lost`].
 //! - `cells/<cell>/orders`: one [`msg::KitAssignment`] at a time per cell, re-put every
 //!   [`OrchestratorConfig::redispatch`] until the cell reports the kit building or finished;
 //!   a kit taken back is put again with `revoked: true`.
 //! - `cells/*/kits`: the cells' `KitState` reports: building, built (completed once in SQL),
-//!   blocked, failed. Reports of an older epoch are ignored, except a built one, which is
-//!   reconciled.
+//!   blocked, failed (the kit is built again elsewhere, up to
+//!   [`FailurePolicy::max_attempts`]; each end is an attempt, recorded in SQL). Reports of an
+//!   older epoch are ignored, except a built one, which is reconciled.
 //! - `alive/orchestrator`: declared once everything above is up, so that cells re-publishing
 //!   their recent kits' final states on seeing it are heard.
 //!
@@ -33,6 +37,8 @@ use zenoh::query::Query;
 use zenoh::sample::{Sample, SampleKind};
 
 use crate::assign::{Change, Completion, Schedule};
+use crate::attempt::{Attempt, FailurePolicy, Outcome};
+use crate::breaker::Health;
 use crate::cell::{CellReport, EndEffector};
 use crate::design::KitDesign;
 use crate::order::{CellId, Kit, KitId, KitState, OrderId, OrderRequest, Priority};
@@ -49,6 +55,8 @@ pub struct OrchestratorConfig {
     /// After a restart, how long a cell holding a restored building kit has to show its
     /// liveliness token before its kits are placed elsewhere.
     pub restore_grace: Duration,
+    /// Attempts per kit, and when a cell whose kits keep failing is quarantined.
+    pub failures: FailurePolicy,
 }
 
 impl Default for OrchestratorConfig {
@@ -57,6 +65,7 @@ impl Default for OrchestratorConfig {
             redispatch: Duration::from_millis(500),
             default_tool_change_secs: 8.0,
             restore_grace: Duration::from_secs(3),
+            failures: FailurePolicy::default(),
         }
     }
 }
@@ -122,6 +131,8 @@ pub struct ServiceStats {
     pub duplicates: u64,
     /// BLOCKED reports taken.
     pub blocked: u64,
+    /// FAILED reports taken (each an attempt; the kit is built again until its attempts run out).
+    pub failed: u64,
 }
 
 struct Inner {
@@ -214,13 +225,51 @@ pub fn report_of(
     }
 }
 
-/// A kit's state as the wire shows it.
-pub fn kit_message(kit: &Kit) -> msg::KitState {
+/// An attempt as the wire shows it.
+fn attempt_message(attempt: &Attempt) -> msg::KitAttempt {
+    let outcome = match attempt.outcome {
+        Outcome::Built => msg::KitPhase::Built,
+        Outcome::Failed => msg::KitPhase::Failed,
+    };
+    msg::KitAttempt {
+        cell: attempt.cell.0.clone(),
+        epoch: u64::from(attempt.epoch),
+        outcome: outcome as i32,
+        reason: attempt.reason.clone(),
+        at_ms: attempt.at_ms,
+    }
+}
+
+/// A cell's breaker as the wire shows it.
+fn health_message(cell: &CellId, alive: bool, health: Health) -> msg::CellHealth {
+    let mut out = msg::CellHealth {
+        cell: cell.0.clone(),
+        alive,
+        ..Default::default()
+    };
+    let breaker = match health {
+        Health::Healthy { failures } => {
+            out.consecutive_failures = failures;
+            msg::CellBreaker::Closed
+        }
+        Health::Quarantined { until_ms } => {
+            out.quarantined_until_ms = until_ms;
+            msg::CellBreaker::Open
+        }
+        Health::Probation => msg::CellBreaker::HalfOpen,
+    };
+    out.breaker = breaker as i32;
+    out
+}
+
+/// A kit's state and attempts as the wire shows them.
+pub fn kit_message(kit: &Kit, attempts: &[Attempt]) -> msg::KitState {
     let mut out = msg::KitState {
         order_id: kit.id.order.to_string(),
         kit_index: kit.id.index,
         epoch: u64::from(kit.epoch),
         kit_design: kit.design.clone(),
+        attempts: attempts.iter().map(attempt_message).collect(),
         ..Default::default()
     };
     let phase = match &kit.state {
@@ -289,9 +338,11 @@ impl Orchestrator {
             }
         }
         let mut schedule = Schedule::new(designs);
+        schedule.set_policy(config.failures);
         let kits = store.kits().await?;
         let restored = kits.len();
         schedule.restore(kits);
+        schedule.restore_attempts(store.attempts().await?);
         // A kit restored building stays on its cell: it is that cell's outstanding kit, so the
         // cell gets no second one before it reports. It is put again until the cell reports
         // it (cells deduplicate by kit and epoch): a cell whose agent restarted meanwhile
@@ -378,6 +429,8 @@ impl Orchestrator {
         for (key, kind) in [
             (keys.orchestrator_orders(), Ask::Submit),
             (keys.orchestrator_kits(), Ask::List),
+            (keys.orchestrator_cells(), Ask::Cells),
+            (keys.orchestrator_cell_resets(), Ask::Reset),
         ] {
             let queryable = session
                 .declare_queryable(&key)
@@ -391,6 +444,8 @@ impl Orchestrator {
                         match kind {
                             Ask::Submit => me.on_submit(query).await,
                             Ask::List => me.on_list(query).await,
+                            Ask::Cells => me.on_cells(query).await,
+                            Ask::Reset => me.on_reset(query).await,
                         }
                     });
                 }
@@ -488,6 +543,8 @@ enum Feed {
 enum Ask {
     Submit,
     List,
+    Cells,
+    Reset,
 }
 
 impl Inner {
@@ -530,6 +587,7 @@ impl Inner {
                     tracing::debug!(%kit, %cell, epoch, "assigned")
                 }
                 Change::Blocked { kit, reason } => tracing::info!(%kit, "blocked: {reason}"),
+                Change::Failed { kit, reason } => tracing::warn!(%kit, "failed: {reason}"),
                 Change::Queued { kit } => tracing::debug!(%kit, "queued"),
                 Change::Revoked { kit, cell } => {
                     if st.outstanding.get(cell).is_some_and(|o| o.kit == *kit)
@@ -760,11 +818,17 @@ impl Inner {
                     }
                 }
                 finished_here(&mut st);
-                match st.schedule.kit_done(kit, &cell, epoch, report.verified) {
+                let now = sql_store::now_ms();
+                match st
+                    .schedule
+                    .kit_done(kit, &cell, epoch, report.verified, now)
+                {
                     Completion::Reconciled { revoked } => {
-                        tracing::info!(%kit, %cell, ?revoked, "stale completion reconciled")
+                        tracing::info!(%kit, %cell, ?revoked, "stale completion reconciled");
+                        self.record_last_attempt(&st, kit).await;
                     }
-                    Completion::Recorded | Completion::Duplicate | Completion::Unknown => {}
+                    Completion::Recorded => self.record_last_attempt(&st, kit).await,
+                    Completion::Duplicate | Completion::Unknown => {}
                 }
                 self.settle(&mut st).await;
             }
@@ -817,15 +881,14 @@ impl Inner {
                 } else {
                     report.reason.clone()
                 };
-                match st.schedule.kit_failed(kit, &cell, epoch, &reason) {
-                    Ok(()) => {
-                        if let Some(now) = st.schedule.kit(kit).cloned()
-                            && let Err(e) = self.store.save_kit(&now).await
-                        {
-                            tracing::error!(%kit, "persisting a failure: {e}");
-                        }
+                let now = sql_store::now_ms();
+                match st.schedule.kit_failed(kit, &cell, epoch, &reason, now) {
+                    Ok(changes) => {
+                        st.stats.failed += 1;
+                        tracing::warn!(%kit, %cell, epoch, "kit failed: {reason}");
+                        self.record_last_attempt(&st, kit).await;
                         finished_here(&mut st);
-                        self.settle(&mut st).await;
+                        self.commit(&mut st, changes).await;
                     }
                     Err(stale) => tracing::debug!(%cell, "ignoring a failed report: {stale}"),
                 }
@@ -834,9 +897,24 @@ impl Inner {
         }
     }
 
+    /// Persist the attempt the schedule just recorded for `kit`; a lost write leaves the attempt
+    /// in memory only (listed until a restart), never the kit's state behind.
+    async fn record_last_attempt(&self, st: &State, kit: KitId) {
+        let attempts = st.schedule.attempts(kit);
+        let Some(last) = attempts.last() else { return };
+        let number = u32::try_from(attempts.len()).unwrap_or(u32::MAX);
+        if let Err(e) = self.store.add_attempt(kit, number, last).await {
+            tracing::error!(%kit, "recording attempt {number}: {e}");
+        }
+    }
+
     async fn on_tick(&self) {
         let mut guard = self.state.lock().await;
         let st = &mut *guard;
+        let probation = st.schedule.tick(sql_store::now_ms());
+        if !probation.is_empty() {
+            self.commit(st, probation).await;
+        }
         if !st.grace_done && self.started.elapsed() >= self.config.restore_grace {
             st.grace_done = true;
             let absent: Vec<CellId> = st
@@ -960,6 +1038,50 @@ impl Inner {
         }
     }
 
+    async fn on_cells(&self, query: Query) {
+        let st = self.state.lock().await;
+        let listing = msg::CellHealthListing {
+            cells: st
+                .schedule
+                .health()
+                .into_iter()
+                .map(|(cell, alive, health)| health_message(&cell, alive, health))
+                .collect(),
+            error: String::new(),
+        };
+        drop(st);
+        self.reply(&query, msg::encode(&listing)).await;
+    }
+
+    async fn on_reset(&self, query: Query) {
+        let reply = match self.keys.parse(query.key_expr().as_str()) {
+            Ok(FleetKey::OrchestratorCellReset(name)) => self.reset(CellId(name)).await,
+            _ => msg::CellResetReply {
+                reset: false,
+                error: format!("{} is not a cell's reset key", query.key_expr()),
+            },
+        };
+        self.reply(&query, msg::encode(&reply)).await;
+    }
+
+    async fn reset(&self, cell: CellId) -> msg::CellResetReply {
+        let mut st = self.state.lock().await;
+        match st.schedule.reset_cell(&cell) {
+            Some(changes) => {
+                tracing::info!(%cell, "circuit breaker reset by an operator");
+                self.commit(&mut st, changes).await;
+                msg::CellResetReply {
+                    reset: true,
+                    error: String::new(),
+                }
+            }
+            None => msg::CellResetReply {
+                reset: false,
+                error: format!("unknown cell {cell}"),
+            },
+        }
+    }
+
     async fn on_list(&self, query: Query) {
         let wanted = match query.payload() {
             None => Ok(msg::OrderQuery::default()),
@@ -1006,7 +1128,7 @@ impl Inner {
                         order: order.id,
                         index,
                     }) {
-                        Some(kit) => kits.push(kit_message(kit)),
+                        Some(kit) => kits.push(kit_message(kit, st.schedule.attempts(kit.id))),
                         None => {
                             missing.push(i);
                             break;
@@ -1022,7 +1144,7 @@ impl Inner {
         // Kits the schedule does not hold (a design no longer served): as stored.
         for i in missing {
             match self.store.kits_of(orders[i].id).await {
-                Ok(kits) => summaries[i].kits = kits.iter().map(kit_message).collect(),
+                Ok(kits) => summaries[i].kits = kits.iter().map(|k| kit_message(k, &[])).collect(),
                 Err(e) => return failed(format!("reading kits of order {}: {e}", orders[i].id)),
             }
         }

@@ -4,7 +4,8 @@
 //! parameters, `RETURNING`, `ON CONFLICT .. DO NOTHING`, integers as `BIGINT`, booleans as 0/1).
 //! The dialects differ only in the migration's id column (`AUTOINCREMENT` against an identity
 //! column), so the migrations are embedded twice, under `migrations/sqlite` and
-//! `migrations/postgres`, and chosen by the URL's scheme.
+//! `migrations/postgres`, and chosen by the URL's scheme; later migrations are the same text in
+//! both, kept twice so that each directory is a dialect's whole schema.
 //!
 //! **Nothing lost, nothing duplicated.**
 //! - An order is submitted with a client-chosen request id; submitting it again returns the first
@@ -12,8 +13,10 @@
 //! - A kit's state row is never rewritten once done, and never by a write of an older epoch.
 //! - A kit is completed by one row of `completions`, keyed by the kit: the first report wins, a
 //!   later one (a duplicate, or a stale cell's) is recognised and counted nowhere.
+//! - Each attempt at a kit is one row of `kit_attempts`, keyed by the kit and its number.
 
 use crate::assign::Change;
+use crate::attempt::{Attempt, Outcome};
 use crate::order::{CellId, Kit, KitId, KitState, Order, OrderId, OrderRequest, Priority};
 use sqlx::any::AnyRow;
 use sqlx::migrate::{Migration, MigrationType, Migrator};
@@ -121,17 +124,32 @@ pub struct Store {
 }
 
 fn migrator(dialect: Dialect) -> Migrator {
-    let sql = match dialect {
-        Dialect::Sqlite => include_str!("../migrations/sqlite/0001_orders.sql"),
-        Dialect::Postgres => include_str!("../migrations/postgres/0001_orders.sql"),
+    let sqls = match dialect {
+        Dialect::Sqlite => [
+            include_str!("../migrations/sqlite/0001_orders.sql"),
+            include_str!("../migrations/sqlite/0002_kit_attempts.sql"),
+        ],
+        Dialect::Postgres => [
+            include_str!("../migrations/postgres/0001_orders.sql"),
+            include_str!("../migrations/postgres/0002_kit_attempts.sql"),
+        ],
     };
-    Migrator::with_migrations(vec![Migration::new(
-        1,
-        "orders".into(),
-        MigrationType::Simple,
-        sql.into_sql_str(),
-        false,
-    )])
+    let names = ["orders", "kit_attempts"];
+    Migrator::with_migrations(
+        sqls.into_iter()
+            .zip(names)
+            .zip(1..)
+            .map(|((sql, name), version)| {
+                Migration::new(
+                    version,
+                    name.into(),
+                    MigrationType::Simple,
+                    sql.into_sql_str(),
+                    false,
+                )
+            })
+            .collect(),
+    )
 }
 
 use sql_store::now_ms;
@@ -358,6 +376,9 @@ impl Store {
                     Change::Blocked { kit, reason } => {
                         (*kit, "blocked", None, Some(reason.as_str()), None)
                     }
+                    Change::Failed { kit, reason } => {
+                        (*kit, "failed", None, Some(reason.as_str()), None)
+                    }
                     Change::Revoked { .. } => continue,
                 };
             sqlx::query(
@@ -440,6 +461,41 @@ impl Store {
         .map_err(query_err(&what))?;
         tx.commit().await.map_err(query_err(&what))?;
         Ok(Completed::First { reconciled })
+    }
+
+    /// Record attempt number `number` (from 1) of a kit; recording it again changes nothing.
+    pub async fn add_attempt(&self, kit: KitId, number: u32, attempt: &Attempt) -> Result<()> {
+        sqlx::query(
+            "INSERT INTO kit_attempts (order_id, kit_index, attempt, cell, epoch, outcome, reason, \
+             at_ms) VALUES ($1, $2, $3, $4, $5, $6, $7, $8) \
+             ON CONFLICT (order_id, kit_index, attempt) DO NOTHING",
+        )
+        .bind(kit.order.0)
+        .bind(i64::from(kit.index))
+        .bind(i64::from(number))
+        .bind(attempt.cell.0.as_str())
+        .bind(i64::from(attempt.epoch))
+        .bind(attempt.outcome.as_str())
+        .bind(attempt.reason.as_str())
+        .bind(attempt.at_ms)
+        .execute(&self.pool)
+        .await
+        .map_err(query_err(format!(
+            "recording attempt {number} of kit {kit}"
+        )))?;
+        Ok(())
+    }
+
+    /// Every recorded attempt, by kit and number: what [`crate::Schedule::restore_attempts`] takes.
+    pub async fn attempts(&self) -> Result<Vec<(KitId, Attempt)>> {
+        let rows = sqlx::query(
+            "SELECT order_id, kit_index, cell, epoch, outcome, reason, at_ms FROM kit_attempts \
+             ORDER BY order_id, kit_index, attempt",
+        )
+        .fetch_all(&self.pool)
+        .await
+        .map_err(query_err("reading kit attempts"))?;
+        rows.iter().map(attempt_from_row).collect()
     }
 
     /// A kit's completion record, if it has one.
@@ -569,4 +625,22 @@ fn completion_from_row(row: &AnyRow) -> Result<CompletionRecord> {
         verified: get::<i64>(row, T, "verified")? != 0,
         reconciled: get::<i64>(row, T, "reconciled")? != 0,
     })
+}
+
+fn attempt_from_row(row: &AnyRow) -> Result<(KitId, Attempt)> {
+    const T: &str = "kit_attempts";
+    let kit = KitId {
+        order: OrderId(get(row, T, "order_id")?),
+        index: narrow(T, "kit_index", get(row, T, "kit_index")?)?,
+    };
+    let outcome: String = get(row, T, "outcome")?;
+    let attempt = Attempt {
+        cell: CellId(get(row, T, "cell")?),
+        epoch: narrow(T, "epoch", get(row, T, "epoch")?)?,
+        outcome: Outcome::parse(&outcome)
+            .ok_or_else(|| corrupt(T, format!("kit {kit}: unknown outcome {outcome:?}")))?,
+        reason: get(row, T, "reason")?,
+        at_ms: get(row, T, "at_ms")?,
+    };
+    Ok((kit, attempt))
 }

@@ -44,7 +44,7 @@ fn run_to_end(
         .collect();
     while let Some(i) = (0..busy.len()).min_by(|&a, &b| busy[a].0.total_cmp(&busy[b].0)) {
         let (now, ci, k, e) = busy.swap_remove(i);
-        assert_eq!(s.kit_done(k, &cells[ci], e, true), Completion::Recorded);
+        assert_eq!(s.kit_done(k, &cells[ci], e, true, 0), Completion::Recorded);
         if let Some((next, epoch)) = start_next(s, &cells[ci]) {
             starts.insert(next, now);
             busy.push((now + s.kit_secs(next), ci, next, epoch));
@@ -261,7 +261,7 @@ fn a_stale_completion_is_reconciled_once_and_never_counted_twice() {
     let moved = dispatched.iter().find(|d| d.kit == k1).unwrap().clone();
     s.report_cell(cell("a", 100));
     assert_eq!(
-        s.kit_done(k1, &a, e1, true),
+        s.kit_done(k1, &a, e1, true, 0),
         Completion::Reconciled {
             revoked: Some(b.clone())
         }
@@ -275,8 +275,11 @@ fn a_stale_completion_is_reconciled_once_and_never_counted_twice() {
     );
     assert!(!s.queue(&b).contains(&k1));
     // b's own completion of it, and a's repeat, are duplicates.
-    assert_eq!(s.kit_done(k1, &b, moved.epoch, true), Completion::Duplicate);
-    assert_eq!(s.kit_done(k1, &a, e1, true), Completion::Duplicate);
+    assert_eq!(
+        s.kit_done(k1, &b, moved.epoch, true, 0),
+        Completion::Duplicate
+    );
+    assert_eq!(s.kit_done(k1, &a, e1, true, 0), Completion::Duplicate);
 }
 
 #[test]

@@ -6,7 +6,9 @@ mod common;
 
 use common::*;
 use orchestrator::store::{Completed, Dialect, Store, StoreError};
-use orchestrator::{CellId, KitId, KitState, OrderRequest, Priority, Schedule};
+use orchestrator::{
+    Attempt, CellId, Change, KitId, KitState, OrderRequest, Outcome, Priority, Schedule,
+};
 use test_peers::postgres::PgServer;
 
 fn request(id: &str, design: &str, quantity: u32, priority: Priority) -> OrderRequest {
@@ -79,7 +81,7 @@ async fn restart_loses_and_duplicates_nothing(url: &str) {
             .unwrap(),
         Completed::First { reconciled: false }
     );
-    schedule.kit_done(done.kit, &a, done.epoch, true);
+    schedule.kit_done(done.kit, &a, done.epoch, true, 0);
     let building = schedule.next_kit(&b).unwrap();
     schedule
         .kit_started(building.kit, &b, building.epoch, "put-part")
@@ -204,6 +206,57 @@ async fn completion_is_recorded_once(url: &str) {
     store.close().await;
 }
 
+/// Attempts are written once each and read back in order after a reopen, with a kit failed for
+/// good by a schedule change.
+async fn attempts_survive_a_reopen(url: &str) {
+    let store = Store::open(url).await.unwrap();
+    let order = store
+        .submit(&request("r-att", "kit-m2l1", 1, Priority::Normal))
+        .await
+        .unwrap();
+    let kit = order.kits[0].id;
+    let attempt = |cell: &str, epoch, outcome, reason: &str| Attempt {
+        cell: CellId(cell.into()),
+        epoch,
+        outcome,
+        reason: reason.into(),
+        at_ms: 1_700_000_000_000 + i64::from(epoch),
+    };
+    let tries = [
+        attempt("a", 1, Outcome::Failed, "dropped part_a_1"),
+        attempt("b", 2, Outcome::Failed, "flipped part_c_1"),
+    ];
+    for (n, a) in (1..).zip(&tries) {
+        store.add_attempt(kit, n, a).await.unwrap();
+    }
+    // A write repeated after a lost reply changes nothing.
+    store.add_attempt(kit, 1, &tries[1]).await.unwrap();
+    let reason = "failed on every one of 2 attempt(s)".to_string();
+    store
+        .apply(&[Change::Failed {
+            kit,
+            reason: reason.clone(),
+        }])
+        .await
+        .unwrap();
+    store.close().await;
+    let store = Store::open(url).await.unwrap();
+    let got: Vec<Attempt> = store
+        .attempts()
+        .await
+        .unwrap()
+        .into_iter()
+        .map(|(k, a)| {
+            assert_eq!(k, kit);
+            a
+        })
+        .collect();
+    assert_eq!(got, tries);
+    let stored = store.kit(kit).await.unwrap().unwrap();
+    assert_eq!(stored.state, KitState::Failed { reason });
+    store.close().await;
+}
+
 fn sqlite_url(dir: &tempfile::TempDir) -> String {
     dir.path().join("orders.db").display().to_string()
 }
@@ -261,4 +314,16 @@ async fn postgres_completion_is_recorded_once() {
     assert_eq!(store.dialect(), Dialect::Postgres);
     store.close().await;
     completion_is_recorded_once(&server.url()).await;
+}
+
+#[tokio::test]
+async fn sqlite_attempts_survive_a_reopen() {
+    let dir = tempfile::tempdir().unwrap();
+    attempts_survive_a_reopen(&sqlite_url(&dir)).await;
+}
+
+#[tokio::test]
+async fn postgres_attempts_survive_a_reopen() {
+    let server = PgServer::start();
+    attempts_survive_a_reopen(&server.url()).await;
 }

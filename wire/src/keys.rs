@@ -16,6 +16,9 @@
 //! | `cells/<cell>/acks` | `SkillApplied` |
 //! | `cells/<cell>/vision` | queryable: `VisionQuery` -> `VisionReply` |
 //! | `orchestrator/orders` | queryable: `OrderSubmit` -> `OrderSubmitReply` |
+//! | `orchestrator/kits` | queryable: `OrderQuery` -> `OrderListing` |
+//! | `orchestrator/cells` | queryable: -> `CellHealthListing` |
+//! | `orchestrator/cells/<cell>/reset` | queryable: -> `CellResetReply` (close the cell's breaker) |
 //! | `alive/cell/<cell>`, `alive/kb`, `alive/orchestrator` | liveliness tokens |
 
 use std::fmt;
@@ -106,6 +109,10 @@ pub enum FleetKey {
     OrchestratorOrders,
     /// `orchestrator/kits`.
     OrchestratorKits,
+    /// `orchestrator/cells`.
+    OrchestratorCells,
+    /// `orchestrator/cells/<cell>/reset`.
+    OrchestratorCellReset(String),
     /// `alive/cell/<cell>`.
     AliveCell(String),
     /// `alive/kb`.
@@ -125,6 +132,7 @@ impl FleetKey {
             | FleetKey::CellVision(c)
             | FleetKey::CellKits(c)
             | FleetKey::CellSupply(c)
+            | FleetKey::OrchestratorCellReset(c)
             | FleetKey::AliveCell(c) => Some(c),
             _ => None,
         }
@@ -310,6 +318,22 @@ impl FleetKeys {
         self.key("orchestrator/kits")
     }
 
+    /// `orchestrator/cells`: the queryable that lists the cells with their circuit breakers.
+    pub fn orchestrator_cells(&self) -> String {
+        self.key("orchestrator/cells")
+    }
+
+    /// `orchestrator/cells/<cell>/reset`: the queryable that closes one cell's breaker.
+    pub fn orchestrator_cell_reset(&self, cell: &str) -> Result<String, KeyError> {
+        validate_name("cell", cell)?;
+        Ok(self.key(&format!("orchestrator/cells/{cell}/reset")))
+    }
+
+    /// `orchestrator/cells/*/reset`: what the orchestrator declares its reset queryable on.
+    pub fn orchestrator_cell_resets(&self) -> String {
+        self.key("orchestrator/cells/*/reset")
+    }
+
     /// `alive/cell/<cell>`: a cell agent's liveliness token.
     pub fn alive_cell(&self, cell: &str) -> Result<String, KeyError> {
         validate_name("cell", cell)?;
@@ -369,6 +393,10 @@ impl FleetKeys {
             ["cells", cell, "supply"] => named(cell, FleetKey::CellSupply),
             ["orchestrator", "orders"] => Some(FleetKey::OrchestratorOrders),
             ["orchestrator", "kits"] => Some(FleetKey::OrchestratorKits),
+            ["orchestrator", "cells"] => Some(FleetKey::OrchestratorCells),
+            ["orchestrator", "cells", cell, "reset"] => {
+                named(cell, FleetKey::OrchestratorCellReset)
+            }
             ["alive", "cell", cell] => named(cell, FleetKey::AliveCell),
             ["alive", "kb"] => Some(FleetKey::AliveKb),
             ["alive", "orchestrator"] => Some(FleetKey::AliveOrchestrator),
@@ -433,6 +461,8 @@ mod tests {
             k.plans_all(),
             k.cells_status(),
             k.cells_acks(),
+            k.orchestrator_cells(),
+            k.orchestrator_cell_resets(),
             k.alive_all(),
             k.all(),
         ];
@@ -485,6 +515,11 @@ mod tests {
             ),
             (k.orchestrator_orders(), FleetKey::OrchestratorOrders),
             (k.orchestrator_kits(), FleetKey::OrchestratorKits),
+            (k.orchestrator_cells(), FleetKey::OrchestratorCells),
+            (
+                k.orchestrator_cell_reset("c1").unwrap(),
+                FleetKey::OrchestratorCellReset("c1".into()),
+            ),
             (
                 k.alive_cell("c1").unwrap(),
                 FleetKey::AliveCell("c1".into()),
