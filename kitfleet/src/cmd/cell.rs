@@ -1,4 +1,4 @@
-//! `kitfleet cell ...`: a cell agent running BuildKit against a CRCL cell, with vision over
+//! `kitfleet cell run`: a cell agent running BuildKit against a CRCL cell, with vision over
 //! the fleet's Zenoh queryable, showing each action as it is verified and a verification
 //! report at the end.
 //!
@@ -12,6 +12,9 @@
 //! workstation bound to `--cell` (`kitfleet ontology push FILE --cell ID`) and every goal
 //! workstation, waited for up to `--ontology-wait`. A serving cell follows the ontology: a
 //! kit design pushed later is built without a restart. `--workstation` and `--goal` override.
+//!
+//! `kitfleet cell reset` is an operator's reset of the cell's circuit breaker on the
+//! orchestrator ([`super::cell_reset`]).
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -40,6 +43,9 @@ pub enum CellCommand {
     /// Run a cell agent: with `--kit`, build that one kit and print a verification report;
     /// without, serve the orchestrator's kit assignments until Ctrl-C or SIGTERM.
     Run(RunArgs),
+    /// Close a cell's circuit breaker on the orchestrator: a cell quarantined because its kits
+    /// kept failing takes kits again at once.
+    Reset(super::cell_reset::ResetArgs),
 }
 
 /// `kitfleet cell run`.
@@ -98,6 +104,7 @@ pub struct RunArgs {
 pub fn run(cmd: CellCommand) -> anyhow::Result<ExitCode> {
     match cmd {
         CellCommand::Run(args) => runtime()?.block_on(run_cell(args)),
+        CellCommand::Reset(args) => runtime()?.block_on(super::cell_reset::reset(args)),
     }
 }
 

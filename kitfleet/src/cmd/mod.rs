@@ -2,7 +2,9 @@
 
 pub mod bench;
 pub mod cell;
+pub mod cell_reset;
 pub mod demo;
+pub mod failure_args;
 pub mod fleet_args;
 pub mod kb;
 pub mod ontology;

@@ -14,6 +14,7 @@ use orchestrator::KitDesign;
 use orchestrator::service::{Orchestrator, OrchestratorConfig};
 use orchestrator::store::Store;
 
+use super::failure_args::FailureArgs;
 use super::fleet_args::{FleetArgs, runtime, shutdown};
 
 /// Orchestrator commands.
@@ -38,6 +39,9 @@ pub struct ServeArgs {
     /// Milliseconds between re-puts of an assignment a cell has not yet started.
     #[arg(long, value_name = "MS", default_value_t = 500)]
     pub redispatch_ms: u64,
+    /// Attempts per kit and the cells' circuit breaker.
+    #[command(flatten)]
+    pub failures: FailureArgs,
     /// Which fleet and how to reach it.
     #[command(flatten)]
     pub fleet: FleetArgs,
@@ -92,6 +96,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     let (keys, session) = args.fleet.open().await?;
     let config = OrchestratorConfig {
         redispatch: std::time::Duration::from_millis(args.redispatch_ms.max(1)),
+        failures: args.failures.policy(),
         ..OrchestratorConfig::default()
     };
     let names: Vec<String> = designs.iter().map(|d| d.name.clone()).collect();

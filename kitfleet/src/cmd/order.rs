@@ -18,7 +18,8 @@ pub enum OrderCommand {
     Submit(SubmitArgs),
     /// Every order: design, priority, kits done of total, and how many kits are in each state.
     List(ListArgs),
-    /// One order, one line per kit: index, state, cell, current action or reason.
+    /// One order, one line per kit: index, state, cell, current action or reason; under a kit
+    /// tried more than once, one line per attempt.
     Status(StatusArgs),
     /// The kit designs the fleet knows (the goals of kb-store's ontology), with their goal.
     Designs(DesignsArgs),
@@ -272,6 +273,38 @@ fn kit_line(kit: &msg::KitState) -> String {
     .to_string()
 }
 
+/// Under a kit tried more than once, one line per attempt: number, outcome, cell, epoch, time,
+/// reason; nothing for a kit built at its first try.
+fn attempt_lines(kit: &msg::KitState) -> Vec<String> {
+    if kit.attempts.len() < 2 {
+        return Vec::new();
+    }
+    kit.attempts
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let outcome = match msg::KitPhase::try_from(a.outcome) {
+                Ok(msg::KitPhase::Built) => "built",
+                Ok(msg::KitPhase::Failed) => "failed",
+                _ => "ended",
+            };
+            let reason = if a.reason.is_empty() {
+                String::new()
+            } else {
+                format!(": {}", a.reason)
+            };
+            format!(
+                "        attempt {}: {} on {} (epoch {}) at {}{reason}",
+                i + 1,
+                outcome,
+                a.cell,
+                a.epoch,
+                orchestrator::breaker::clock(a.at_ms)
+            )
+        })
+        .collect()
+}
+
 async fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
     let (keys, session) = args.fleet.open().await?;
     let timeout = Duration::from_secs(args.timeout);
@@ -314,6 +347,9 @@ async fn status(args: StatusArgs) -> anyhow::Result<ExitCode> {
                 );
                 for kit in &summary.kits {
                     println!("{}", kit_line(kit));
+                    for line in attempt_lines(kit) {
+                        println!("{line}");
+                    }
                 }
             }
             ExitCode::SUCCESS
@@ -387,5 +423,34 @@ mod tests {
         let mut k = kit(0, msg::KitPhase::Built, "c1");
         k.verified = true;
         assert!(kit_line(&k).ends_with("c1               verified"));
+    }
+
+    fn attempt(cell: &str, epoch: u64, outcome: msg::KitPhase, reason: &str) -> msg::KitAttempt {
+        msg::KitAttempt {
+            cell: cell.into(),
+            epoch,
+            outcome: outcome as i32,
+            reason: reason.into(),
+            at_ms: ((20 * 60 + 31) * 60 + 5) * 1000,
+        }
+    }
+
+    #[test]
+    fn attempts_are_listed_only_for_a_kit_tried_more_than_once() {
+        let mut k = kit(0, msg::KitPhase::Built, "c2");
+        k.attempts = vec![attempt("c2", 1, msg::KitPhase::Built, "")];
+        assert!(attempt_lines(&k).is_empty());
+        k.attempts.insert(
+            0,
+            attempt("c1", 1, msg::KitPhase::Failed, "dropped part_a_1"),
+        );
+        k.attempts[1].epoch = 2;
+        assert_eq!(
+            attempt_lines(&k),
+            [
+                "        attempt 1: failed on c1 (epoch 1) at 20:31:05 UTC: dropped part_a_1",
+                "        attempt 2: built on c2 (epoch 2) at 20:31:05 UTC",
+            ]
+        );
     }
 }

@@ -1,13 +1,17 @@
 //! `kitfleet watch`: a live table of every cell, fed only by Zenoh subscriptions to
 //! `cells/*/status` and `cells/*/events` and by the cells' liveliness tokens; its header names
-//! the kit designs the fleet knows (kb-store's ontology, through an `OntologyFeed`).
+//! the kit designs the fleet knows (kb-store's ontology, through an `OntologyFeed`). The HEALTH
+//! column is the orchestrator's circuit breaker of each cell (`orchestrator/cells`, asked every
+//! second): `healthy`, `quarantined until ...`, or `quarantined (probe)`.
 
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::process::ExitCode;
+use std::sync::Arc;
 use std::time::Duration;
 
 use clap::Args;
+use tokio::sync::watch as latest;
 use wire::{FleetKey, FleetKeys, msg};
 use zenoh::sample::{Sample, SampleKind};
 
@@ -79,12 +83,56 @@ fn skills(status: &msg::CellStatus) -> String {
     format!("{hash} {}", versions.join(","))
 }
 
-fn table(rows: &BTreeMap<String, Row>) -> String {
+/// A cell's circuit breaker as operators read it; `-` when the orchestrator has not said.
+pub fn health_text(health: Option<&msg::CellHealth>) -> String {
+    let Some(h) = health else {
+        return "-".into();
+    };
+    match h.breaker() {
+        msg::CellBreaker::Open => format!(
+            "quarantined until {}",
+            orchestrator::breaker::clock(h.quarantined_until_ms)
+        ),
+        msg::CellBreaker::HalfOpen => "quarantined (probe)".into(),
+        msg::CellBreaker::Closed if h.consecutive_failures > 0 => {
+            format!("healthy ({} failed)", h.consecutive_failures)
+        }
+        msg::CellBreaker::Closed => "healthy".into(),
+        msg::CellBreaker::Unspecified => "-".into(),
+    }
+}
+
+/// Each cell's breaker by name, as the orchestrator last answered.
+type HealthByCell = Arc<BTreeMap<String, msg::CellHealth>>;
+
+/// Ask `orchestrator/cells` every second in the background; the receiver holds the last answer
+/// (empty while no orchestrator answers), so the table never waits on it.
+fn follow_health(session: &zenoh::Session, keys: &FleetKeys) -> latest::Receiver<HealthByCell> {
+    let (tx, rx) = latest::channel(HealthByCell::default());
+    let (session, keys) = (session.clone(), keys.clone());
+    tokio::spawn(async move {
+        loop {
+            let listing =
+                orchestrator::client::cells(&session, &keys, Duration::from_secs(1)).await;
+            let by_cell = listing
+                .map(|l| l.cells.into_iter().map(|c| (c.cell.clone(), c)).collect())
+                .unwrap_or_default();
+            if tx.send(Arc::new(by_cell)).is_err() {
+                return;
+            }
+            tokio::time::sleep(Duration::from_secs(1)).await;
+        }
+    });
+    rx
+}
+
+fn table(rows: &BTreeMap<String, Row>, health: &BTreeMap<String, msg::CellHealth>) -> String {
     let mut out = format!(
-        "{:<12} {:<6} {:<9} {:<22} {:<28} {:<30} SKILLS\n",
-        "CELL", "ALIVE", "STATE", "KIT", "ACTION", "LAST VERIFICATION"
+        "{:<12} {:<6} {:<30} {:<9} {:<22} {:<28} {:<30} SKILLS\n",
+        "CELL", "ALIVE", "HEALTH", "STATE", "KIT", "ACTION", "LAST VERIFICATION"
     );
     for (cell, row) in rows {
+        let breaker = health_text(health.get(cell));
         let alive = if row.alive { "alive" } else { "LOST" };
         let (state, kit, action, skill) = match &row.status {
             Some(s) => (
@@ -104,7 +152,7 @@ fn table(rows: &BTreeMap<String, Row>) -> String {
             None => ("?".into(), "-".into(), "-".into(), "-".into()),
         };
         out.push_str(&format!(
-            "{cell:<12} {alive:<6} {state:<9} {kit:<22} {action:<28} {:<30} {skill}\n",
+            "{cell:<12} {alive:<6} {breaker:<30} {state:<9} {kit:<22} {action:<28} {:<30} {skill}\n",
             verification(row)
         ));
     }
@@ -163,6 +211,7 @@ async fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
         .map_err(zerr(keys.alive_cells()))?;
     let feed = kb_store::OntologyFeed::start(&session, &keys).await?;
     let mut catalogs = feed.subscribe();
+    let mut health = follow_health(&session, &keys);
     let mut designs = "-".to_string();
     let mut rows: BTreeMap<String, Row> = BTreeMap::new();
     let mut tick = tokio::time::interval(Duration::from_millis(250));
@@ -172,13 +221,14 @@ async fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
             s = status.recv_async() => if let Ok(s) = s { dirty |= apply(&keys, &mut rows, &s) },
             s = events.recv_async() => if let Ok(s) = s { dirty |= apply(&keys, &mut rows, &s) },
             s = alive.recv_async() => if let Ok(s) = s { dirty |= apply(&keys, &mut rows, &s) },
+            Ok(()) = health.changed() => dirty = true,
             Ok(()) = catalogs.changed() => {
                 designs = known_designs(catalogs.borrow_and_update().as_deref());
                 dirty = true;
             }
             _ = tick.tick() => {
                 if dirty {
-                    let text = table(&rows);
+                    let text = table(&rows, &health.borrow());
                     let mut out = std::io::stdout().lock();
                     if !args.plain {
                         // Clear the screen and home the cursor.
@@ -202,4 +252,30 @@ async fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
         .await
         .map_err(|e| anyhow::anyhow!("closing the Zenoh session: {e}"))?;
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn health(breaker: msg::CellBreaker, failures: u32, until_ms: i64) -> msg::CellHealth {
+        msg::CellHealth {
+            cell: "cell-1".into(),
+            alive: true,
+            breaker: breaker as i32,
+            consecutive_failures: failures,
+            quarantined_until_ms: until_ms,
+        }
+    }
+
+    #[test]
+    fn the_health_column_says_quarantined_until_when() {
+        let open = health(msg::CellBreaker::Open, 0, ((20 * 60 + 31) * 60 + 5) * 1000);
+        assert_eq!(health_text(Some(&open)), "quarantined until 20:31:05 UTC");
+        let probe = health(msg::CellBreaker::HalfOpen, 0, 0);
+        assert_eq!(health_text(Some(&probe)), "quarantined (probe)");
+        let one = health(msg::CellBreaker::Closed, 1, 0);
+        assert_eq!(health_text(Some(&one)), "healthy (1 failed)");
+        assert_eq!(health_text(None), "-");
+    }
 }

@@ -25,6 +25,7 @@ use wire::{FleetKeys, Mode, ZenohArgs};
 
 use self::cells::{CellPlan, DemoCell, Shared};
 use self::view::View;
+use super::failure_args::FailureArgs;
 use super::fleet_args::{FleetArgs, runtime};
 
 /// The skill the demo pushes partway through: the paper's own example (section 3.4).
@@ -58,6 +59,9 @@ pub struct DemoArgs {
     /// Give up after this many seconds.
     #[arg(long, default_value_t = 600)]
     timeout: u64,
+    /// Attempts per kit and the cells' circuit breaker, as `orchestrator serve` takes them.
+    #[command(flatten)]
+    failures: FailureArgs,
     /// The fleet's router: `--listen` sets where it listens (default: a free loopback port),
     /// `--connect` joins it to other routers, `--zenoh-config` is its config file.
     #[command(flatten)]
@@ -241,7 +245,10 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
         &keys,
         orchestrator::store::Store::open(&sqlite("orders.sqlite")).await?,
         designs.clone(),
-        OrchestratorConfig::default(),
+        OrchestratorConfig {
+            failures: args.failures.policy(),
+            ..OrchestratorConfig::default()
+        },
     )
     .await?;
 
@@ -287,6 +294,12 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
 
     let snapshot = orch.snapshot().await;
     let listing = orchestrator::client::list(&watcher, &keys, None, Duration::from_secs(5)).await;
+    // Each cell's circuit breaker, for the state column: a cell whose kits kept failing says so.
+    let health: BTreeMap<String, msg::CellHealth> =
+        orchestrator::client::cells(&watcher, &keys, Duration::from_secs(5))
+            .await
+            .map(|l| l.cells.into_iter().map(|c| (c.cell.clone(), c)).collect())
+            .unwrap_or_default();
     // The orchestrator goes first: cells leaving afterwards are not losses to reassign.
     orch.stop().await;
     // The summary counts what the fleet saw on Zenoh, not what each agent says of itself.
@@ -299,11 +312,13 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
     print_summary(
         &seen,
         &names,
+        &health,
         killed.as_deref(),
         reassigned,
         started.elapsed(),
     );
     let listing = listing.context("listing the orders at the end")?;
+    print_retries(&listing);
     let ok = report_kits(&listing, &seen);
     drop(seen);
     result?;
@@ -456,6 +471,7 @@ async fn push_inspect_part(
 fn print_summary(
     seen: &view::Seen,
     names: &[String],
+    health: &BTreeMap<String, msg::CellHealth>,
     killed: Option<&str>,
     reassigned: u32,
     wall: Duration,
@@ -476,6 +492,12 @@ fn print_summary(
             (false, true) => "alive, inspect-part applied",
             (false, false) => "alive",
         };
+        let state = match health.get(name) {
+            Some(h) if h.breaker() != msg::CellBreaker::Closed => {
+                format!("{state}, {}", crate::cmd::watch::health_text(Some(h)))
+            }
+            _ => state.to_string(),
+        };
         println!(
             "{:<8} {:>6} {:>10} {:>17} {:>11}  {state}",
             name, t.built, t.not_built, t.actions_verified, t.recoveries
@@ -494,6 +516,26 @@ fn print_summary(
         with_inspection,
         wall.as_secs_f64()
     );
+}
+
+/// How many kits a cell failed and another attempt built, when any did.
+fn print_retries(listing: &msg::OrderListing) {
+    let kits = listing.orders.iter().flat_map(|o| &o.kits);
+    let failed = |k: &msg::KitState| {
+        k.attempts
+            .iter()
+            .filter(|a| a.outcome == KitPhase::Failed as i32)
+            .count()
+    };
+    let (retried, attempts) = kits
+        .filter(|k| failed(k) > 0)
+        .fold((0, 0), |(n, f), k| (n + 1, f + failed(k)));
+    if retried > 0 {
+        println!(
+            "kits failed on a cell and tried again: {retried} ({attempts} failed attempt(s); \
+             `kitfleet order status ID` lists them)"
+        );
+    }
 }
 
 /// Every kit's end; true when each was built and verified, or blocked with a reason.
