@@ -1,5 +1,5 @@
-//! `kitfleet orchestrator serve` and `kitfleet order submit|list|status`, run as processes the
-//! way an operator runs them.
+//! `kitfleet orchestrator serve`, `kitfleet order submit|list|status` and `kitfleet cell reset`,
+//! run as processes the way an operator runs them.
 //!
 //! Topology: the orchestrator process listens on a loopback port; the test process is a Zenoh
 //! peer connected to it that plays one cell (liveliness token, status, kit reports); each
@@ -38,6 +38,11 @@ fn goal1() -> String {
 
 /// Start `orchestrator serve` and wait for its serving line.
 fn serve(fleet: &str, port: u16, db: &str) -> (Served, String) {
+    serve_with(fleet, port, db, &[])
+}
+
+/// [`serve`] with more flags.
+fn serve_with(fleet: &str, port: u16, db: &str, extra: &[&str]) -> (Served, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_kitfleet"))
         .args([
             "orchestrator",
@@ -51,6 +56,7 @@ fn serve(fleet: &str, port: u16, db: &str) -> (Served, String) {
             "--listen",
             &format!("tcp/127.0.0.1:{port}"),
         ])
+        .args(extra)
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .spawn()
@@ -351,6 +357,108 @@ async fn serve_submit_list_status_and_refusals() {
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     assert!(
         String::from_utf8_lossy(&out.stderr).contains("no orchestrator answered"),
+        "{}",
+        text(&out)
+    );
+    drop(cell);
+}
+
+/// A kit the only cell fails once is given back to it and built: `order status` lists both
+/// attempts; `cell reset` answers for a known cell and refuses an unknown one.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_retried_kit_lists_its_attempts_and_cell_reset_answers() {
+    let dir = tempfile::tempdir().unwrap();
+    let fleet = "cli-attempts";
+    let port = test_peers::free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let db = dir.path().join("orders.sqlite").display().to_string();
+    let (_served, _) = serve_with(fleet, port, &db, &["--max-attempts", "2"]);
+    let with_fleet = |rest: &[&str]| {
+        let mut args = strings(rest);
+        args.extend(strings(&["--fleet", fleet, "--connect", &endpoint]));
+        args
+    };
+    let keys = FleetKeys::new(fleet).unwrap();
+    let cell = Cell::start(&endpoint, &keys).await;
+    let id = within("the order accepted", async {
+        loop {
+            let out = kitfleet(with_fleet(&[
+                "order",
+                "submit",
+                "--design",
+                "kit_design_a2b1c1",
+            ]))
+            .await;
+            if out.status.success() {
+                return String::from_utf8_lossy(&out.stdout).trim().to_string();
+            }
+            tokio::time::sleep(Duration::from_millis(200)).await;
+        }
+    })
+    .await;
+    let first = cell.next().await;
+    cell.report(&first, msg::KitPhase::Building, "take-part")
+        .await;
+    let failed = msg::KitState {
+        order_id: first.order_id.clone(),
+        kit_index: first.kit_index,
+        cell: "c1".into(),
+        epoch: first.epoch,
+        phase: msg::KitPhase::Failed as i32,
+        reason: "dropped part_a_1".into(),
+        ..Default::default()
+    };
+    cell.session
+        .put(keys.cell_kits("c1").unwrap(), msg::encode(&failed))
+        .await
+        .unwrap();
+    let again = within("the kit given again", async {
+        loop {
+            let a = cell.next().await;
+            if !a.revoked && a.epoch > first.epoch {
+                return a;
+            }
+        }
+    })
+    .await;
+    cell.report(&again, msg::KitPhase::Building, "take-part")
+        .await;
+    cell.report(&again, msg::KitPhase::Built, "").await;
+    let status = within("the kit done", async {
+        loop {
+            let out = kitfleet(with_fleet(&["order", "status", &id])).await;
+            assert!(out.status.success(), "{}", text(&out));
+            let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+            if stdout.contains("1/1 done") {
+                return stdout;
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    })
+    .await;
+    let attempts: Vec<&str> = status.lines().filter(|l| l.contains("attempt")).collect();
+    assert_eq!(attempts.len(), 2, "{status}");
+    assert!(
+        attempts[0].contains(&format!("attempt 1: failed on c1 (epoch {})", first.epoch))
+            && attempts[0].ends_with("dropped part_a_1"),
+        "{status}"
+    );
+    assert!(
+        attempts[1].contains(&format!("attempt 2: built on c1 (epoch {})", again.epoch)),
+        "{status}"
+    );
+
+    let out = kitfleet(with_fleet(&["cell", "reset", "c1"])).await;
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("circuit breaker closed"),
+        "{}",
+        text(&out)
+    );
+    let out = kitfleet(with_fleet(&["cell", "reset", "nope"])).await;
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("unknown cell nope"),
         "{}",
         text(&out)
     );
