@@ -1100,13 +1100,21 @@ impl Schedule {
         let Some(slot) = self.kits.get_mut(&kit) else {
             return Err(Stale::UnknownKit(kit));
         };
-        slot.attempts.push(Attempt {
-            cell: cell.clone(),
-            epoch,
-            outcome: Outcome::Failed,
-            reason: reason.to_string(),
-            at_ms: now_ms,
-        });
+        // A report taken before a restart that lost the kit's new placement comes again with the
+        // same epoch: one attempt, not two.
+        if !slot
+            .attempts
+            .iter()
+            .any(|a| &a.cell == cell && a.epoch == epoch)
+        {
+            slot.attempts.push(Attempt {
+                cell: cell.clone(),
+                epoch,
+                outcome: Outcome::Failed,
+                reason: reason.to_string(),
+                at_ms: now_ms,
+            });
+        }
         let exhausted = slot.failures() >= self.policy.max_attempts as usize;
         let mut changes = Vec::new();
         let mut again = Vec::new();

@@ -270,6 +270,25 @@ fn restored_attempts_count_towards_the_limit() {
     ));
 }
 
+/// The state before a restart's placement was lost: the kit is restored building at the epoch
+/// whose failure is already recorded, and the cell reports that failure again.
+#[test]
+fn a_failure_reported_again_after_a_restart_is_one_attempt() {
+    let mut s = schedule(&["a", "b"]);
+    s.submit(order(1, "kit-m2l1", Priority::Normal)).unwrap();
+    let on = holder(&s, kit1()).unwrap();
+    let (k, e) = start(&mut s, &on).unwrap();
+    let building: Vec<_> = s.kits().cloned().collect();
+    s.kit_failed(k, &on, e, "slipped", 1).unwrap();
+    let attempts: Vec<_> = s.attempts(k).iter().map(|a| (k, a.clone())).collect();
+    let mut again = schedule(&[]);
+    again.restore(building);
+    again.restore_attempts(attempts);
+    again.report_cell(cell(&on.0, 100));
+    again.kit_failed(k, &on, e, "slipped", 2).unwrap();
+    assert_eq!(again.attempts(k).len(), 1);
+}
+
 fn kit1() -> KitId {
     KitId {
         order: orchestrator::OrderId(1),
