@@ -156,3 +156,20 @@ fn a_drop_a_flip_and_a_faulty_part_on_the_same_kit() {
     assert_every_kit_built("drop, flip and faulty part", &out);
     assert!(recoveries_of(&out, "dropped part") > 0);
 }
+
+#[test]
+fn a_cell_that_fails_every_kit_is_quarantined_and_the_others_build_the_batch() {
+    // Every part cell-2 carries slips from its gripper, again on every retrieval.
+    let out = demo(r#""drop": { "probability": 1.0 }"#, 2, 9);
+    assert_every_kit_built("a cell failing every kit", &out);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let cell_2 = stdout
+        .lines()
+        .find(|l| l.starts_with("cell-2 "))
+        .unwrap_or_default();
+    assert!(cell_2.contains("quarantined"), "{stdout}");
+    assert!(
+        stdout.contains("kits failed on a cell and tried again"),
+        "{stdout}"
+    );
+}

@@ -425,14 +425,16 @@ impl SimCell {
         let (motion, drop_at) = {
             let mut s = self.state();
             let motion = Motion::plan(s.world.tool, &poses, &s.limits, &s.world.volume)?;
-            let drop_at = if s.world.held().is_some() {
+            // ARIAC's dropped-part challenge: a part slips from the gripper (a tray or
+            // an effector does not). Every carrying move counts, so that `at_move` numbers
+            // the moves of a kit whatever they carry.
+            let held = s.world.held().map(|o| o.class == ObjectClass::Part);
+            let drop_at = if let Some(part) = held {
                 s.carrying_moves += 1;
                 let n = s.carrying_moves;
                 let rng = &mut s.fault_rng;
-                self.inner
-                    .faults
-                    .drops_at(n, rng)
-                    .then_some(motion.duration() / 2.0)
+                let drops = self.inner.faults.drops_at(n, rng);
+                (drops && part).then_some(motion.duration() / 2.0)
             } else {
                 None
             };

@@ -21,7 +21,8 @@
 //!   part independently under the seed.
 //! - `flipped_parts`: these parts start upside down (a half turn about their x axis).
 //! - `drop`: the gripper lets go of its part half way through a move that carries one: the
-//!   `at_move`-th such move, and/or each with `probability`. The move itself still completes.
+//!   `at_move`-th move that carries anything (parts, trays), and/or each with `probability`,
+//!   when what it carries is a part (ARIAC drops parts, not trays). The move still completes.
 //! - `offsets`: objects start moved from their ontology pose (translation in the workstation
 //!   frame, then `yaw` radians about their own z axis); what rests on them moves along.
 //! - `remove_parts`: `count` parts of the SKU, chosen under the seed, are gone at start.

@@ -424,11 +424,12 @@ async fn drive(
                 .as_ref()
                 .is_some_and(|k| order_ids.contains(&k.order_id))
         });
-        let open = ours
-            .flat_map(|o| &o.kits)
-            .filter(|k| !is_final(k.phase))
-            .count();
-        if open == 0 {
+        let kits: Vec<&msg::KitState> = ours.flat_map(|o| &o.kits).collect();
+        let open = kits.iter().filter(|k| !is_final(k.phase)).count();
+        let blocked = kits.iter().any(|k| k.phase == KitPhase::Blocked as i32);
+        // A kit blocked while a cell sits out a quarantine is placed again when the cell's
+        // probe comes: the batch is not over yet.
+        if open == 0 && !(blocked && quarantine_pending(session, keys).await) {
             return Ok(());
         }
         if Instant::now() > deadline {
@@ -436,6 +437,18 @@ async fn drive(
         }
         tokio::time::sleep(Duration::from_millis(250)).await;
     }
+}
+
+/// Whether a live cell is quarantined or on probation (its breaker not closed).
+async fn quarantine_pending(session: &zenoh::Session, keys: &FleetKeys) -> bool {
+    let Ok(listing) = orchestrator::client::cells(session, keys, Duration::from_secs(5)).await
+    else {
+        return false;
+    };
+    listing
+        .cells
+        .iter()
+        .any(|c| c.alive && c.breaker() != msg::CellBreaker::Closed)
 }
 
 fn is_final(phase: i32) -> bool {
