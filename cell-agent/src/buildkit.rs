@@ -43,8 +43,9 @@ pub struct BuildKitConfig {
     /// How long the planner may search.
     pub planner_timeout: Duration,
     /// Whether preconditions and effects are checked against the sensed world. Off is the
-    /// blind baseline of `kitfleet bench faults` (a cell program that never looks): every
-    /// check passes unsensed, so nothing is recovered, and only the final kit check sees.
+    /// blind baseline of `kitfleet bench faults` (a cell program that never checks): every
+    /// check but late binding's passes, so nothing is recovered, and only the final kit
+    /// check sees.
     pub verify: bool,
     /// How close a built part must lie to its slot, metres.
     pub slot_tolerance: f64,
@@ -519,6 +520,15 @@ impl CellAgent {
                     recoveries: run.recoveries,
                 };
             }
+            if !self.config.verify {
+                // A blind cell ships what it built: the kit check only counts it bad.
+                self.state = Some(state);
+                return KitOutcome::Failed {
+                    action: "kit check".into(),
+                    predicate: String::new(),
+                    reason: report.shortfall(),
+                };
+            }
             match self
                 .rework(&mut state, &mut problem, job, &mut run, &report)
                 .await
@@ -909,15 +919,12 @@ impl CellAgent {
         statements: &[Statement],
         binding: &Binding,
     ) -> Result<Vec<PredicateResult>, String> {
-        if !self.config.verify {
-            let unchecked = PredicateResult {
-                holds: true,
-                reason: "not verified: verification is off".into(),
-                ..PredicateResult::default()
-            };
-            return Ok(vec![unchecked; statements.len()]);
-        }
+        // A blind cell still knows where things are (a cell program's dead reckoning): it
+        // senses, and checks nothing.
         self.sense(state).await?;
+        if !self.config.verify {
+            return Ok(self.unverified(skills, state, statements, binding).await);
+        }
         let eval = PredicateEvaluation::new(skills, state, self.vision.as_ref())
             .map_err(|e| e.to_string())?;
         let mut out = Vec::new();
@@ -925,6 +932,33 @@ impl CellAgent {
             out.push(eval.statement(st, binding).await);
         }
         Ok(out)
+    }
+
+    /// Statements as a blind cell takes them: every one holds unchecked, except the Bound
+    /// ones, which read only the cell's own SystemConstants (so late binding still renews
+    /// a buffer that a later vision action overwrote, as any cell program must).
+    async fn unverified(
+        &self,
+        skills: &SkillSet,
+        state: &WorldState,
+        statements: &[Statement],
+        binding: &Binding,
+    ) -> Vec<PredicateResult> {
+        let eval = PredicateEvaluation::new(skills, state, self.vision.as_ref()).ok();
+        let mut out = Vec::new();
+        for st in statements {
+            let bound = matches!(st, Statement::Predicate { name, .. }
+                if matches!(skills.predicate(name).map(|p| &p.definition), Some(Definition::Bound { .. })));
+            match &eval {
+                Some(eval) if bound => out.push(eval.statement(st, binding).await),
+                _ => out.push(PredicateResult {
+                    holds: true,
+                    reason: "not verified: verification is off".into(),
+                    ..PredicateResult::default()
+                }),
+            }
+        }
+        out
     }
 
     /// One action: preconditions, execution, effects.

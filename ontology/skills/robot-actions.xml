@@ -173,6 +173,8 @@
     <Effect predicate="part-has-physicalLocation-refObject-endEffector"><Arg ref="part"/><Arg ref="endeffector"/></Effect>
     <Effect predicate="endEffector-has-heldObject-part"><Arg ref="endeffector"/><Arg ref="part"/></Effect>
     <Effect predicate="endEffector-has-heldObject"><Arg ref="endeffector"/><Arg ref="stockkeepingunit"/></Effect>
+    <!-- A gripper that lost its part is still closed: open it before the approach. -->
+    <CrclCommand command="SetEndEffector"><Arg value="1"/></CrclCommand>
     <CrclCommand command="MoveTo"><Arg constant="SAFE"/></CrclCommand>
     <CrclCommand command="MoveTo"><Arg constant="FOUND_PART"/></CrclCommand>
     <CrclCommand command="SetEndEffector"><Arg value="0"/></CrclCommand>

@@ -639,7 +639,7 @@ mod tests {
     }
 
     #[test]
-    fn a_carrying_move_drops_its_part_when_told_to() {
+    fn the_drop_fault_drops_parts_not_trays() {
         let c = cell(FaultPlan {
             drop: DropFault {
                 at_move: Some(1),
@@ -656,13 +656,10 @@ mod tests {
         run(&c, Action::MoveTo(pose_at(top.x, top.y, top.z))).expect("over the kit tray");
         run(&c, Action::SetEndEffector(1.0)).expect("grip");
         assert_eq!(c.status().holding.as_deref(), Some("kit_tray_1"));
+        // The first carrying move is told to drop, but it carries a tray: ARIAC drops parts
+        // (the agent's tests drop a part on its way to the kit).
         run(&c, Action::MoveTo(pose_at(3.0, -0.5, 1.2))).expect("the move completes");
-        assert_eq!(c.status().holding, None);
-        let snap = c.snapshot();
-        assert_eq!(
-            snap.objects["kit_tray_1"].on, "ws",
-            "fell to the floor half way"
-        );
+        assert_eq!(c.status().holding.as_deref(), Some("kit_tray_1"));
     }
 
     #[test]

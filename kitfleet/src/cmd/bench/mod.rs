@@ -1,5 +1,6 @@
 //! `kitfleet bench ...`: benchmarks that print their figure beside a baseline, in one run.
 
+mod faults;
 mod orchestrate;
 mod planner;
 mod rollout;
@@ -19,6 +20,8 @@ pub enum BenchCommand {
     Verify(verify::VerifyBenchArgs),
     /// Skill push to every cell applied (p50/p99/max) against a raw Zenoh fan-out.
     Rollout(rollout::RolloutBenchArgs),
+    /// BuildKit under ARIAC's faults and vision noise, beside the blind baseline.
+    Faults(faults::FaultsBenchArgs),
 }
 
 /// Run a benchmark.
@@ -28,5 +31,6 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<ExitCode> {
         BenchCommand::Orchestrate(a) => orchestrate::run(a),
         BenchCommand::Verify(a) => verify::run(a),
         BenchCommand::Rollout(a) => rollout::run(a),
+        BenchCommand::Faults(a) => faults::run(a),
     }
 }

@@ -29,7 +29,7 @@ use super::failure_args::FailureArgs;
 use super::fleet_args::{FleetArgs, runtime};
 
 /// The skill the demo pushes partway through: the paper's own example (section 3.4).
-const INSPECT_PART: &str = include_str!("../../../../ontology/skills/extra/inspect-part.xml");
+use super::INSPECT_PART;
 
 /// `kitfleet demo`.
 #[derive(Args)]
