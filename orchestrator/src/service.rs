@@ -113,6 +113,9 @@ struct State {
     /// Whether the restore grace has passed and absent cells' restored kits were released.
     grace_done: bool,
     stats: ServiceStats,
+    /// Each kit's last final check, slot by slot, as its cell reported it (ARIAC's quality
+    /// check); kept in memory with the schedule, not persisted.
+    quality: HashMap<KitId, Vec<msg::SlotQuality>>,
 }
 
 /// Counters of what the orchestrator did since it started, for summaries (`kitfleet demo`).
@@ -380,6 +383,7 @@ impl Orchestrator {
                 statuses: HashMap::new(),
                 reported: BTreeSet::new(),
                 grace_done: false,
+                quality: HashMap::new(),
                 stats: ServiceStats::default(),
             }),
             started: Instant::now(),
@@ -755,6 +759,9 @@ impl Inner {
         };
         let phase = msg::KitPhase::try_from(report.phase).unwrap_or(msg::KitPhase::Unspecified);
         let mut st = self.state.lock().await;
+        if !report.slots.is_empty() && st.schedule.kit(kit).is_some() {
+            st.quality.insert(kit, report.slots.clone());
+        }
         let finished_here = |st: &mut State| {
             if st
                 .outstanding
@@ -1128,7 +1135,11 @@ impl Inner {
                         order: order.id,
                         index,
                     }) {
-                        Some(kit) => kits.push(kit_message(kit, st.schedule.attempts(kit.id))),
+                        Some(kit) => {
+                            let mut k = kit_message(kit, st.schedule.attempts(kit.id));
+                            k.slots = st.quality.get(&kit.id).cloned().unwrap_or_default();
+                            kits.push(k);
+                        }
                         None => {
                             missing.push(i);
                             break;

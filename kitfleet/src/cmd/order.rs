@@ -259,7 +259,7 @@ fn kit_line(kit: &msg::KitState) -> String {
     let cell = if kit.cell.is_empty() { "-" } else { &kit.cell };
     let detail = match p {
         msg::KitPhase::Building => kit.current_action.clone(),
-        msg::KitPhase::Built if kit.verified => "verified".to_string(),
+        msg::KitPhase::Built if kit.verified => format!("verified{}", quality(kit)),
         msg::KitPhase::Built => "NOT verified".to_string(),
         _ => kit.reason.clone(),
     };
@@ -271,6 +271,41 @@ fn kit_line(kit: &msg::KitState) -> String {
     )
     .trim_end()
     .to_string()
+}
+
+/// ARIAC's quality check in a few words: how many slots are good.
+fn quality(kit: &msg::KitState) -> String {
+    if kit.slots.is_empty() {
+        return String::new();
+    }
+    let good = kit
+        .slots
+        .iter()
+        .filter(|s| s.issue() == msg::SlotIssue::None)
+        .count();
+    format!(", {good}/{} slots good", kit.slots.len())
+}
+
+/// Under a kit whose last check found a slot wrong, one line per such slot: the slot, its
+/// SKU, and ARIAC's issue (missing, flipped, faulty part, wrong part type).
+fn slot_lines(kit: &msg::KitState) -> Vec<String> {
+    kit.slots
+        .iter()
+        .filter(|s| s.issue() != msg::SlotIssue::None)
+        .map(|s| {
+            let part = if s.part.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", s.part)
+            };
+            format!(
+                "        slot {} ({}): {}{part}",
+                s.slot,
+                s.sku,
+                cell_agent::buildkit::issue_name(s.issue())
+            )
+        })
+        .collect()
 }
 
 /// Under a kit tried more than once, one line per attempt: number, outcome, cell, epoch, time,
@@ -347,7 +382,7 @@ async fn status(args: StatusArgs) -> anyhow::Result<ExitCode> {
                 );
                 for kit in &summary.kits {
                     println!("{}", kit_line(kit));
-                    for line in attempt_lines(kit) {
+                    for line in slot_lines(kit).into_iter().chain(attempt_lines(kit)) {
                         println!("{line}");
                     }
                 }
@@ -451,6 +486,35 @@ mod tests {
                 "        attempt 1: failed on c1 (epoch 1) at 20:31:05 UTC: dropped part_a_1",
                 "        attempt 2: built on c2 (epoch 2) at 20:31:05 UTC",
             ]
+        );
+    }
+
+    #[test]
+    fn a_kit_lists_its_bad_slots_and_counts_its_good_ones() {
+        let slot = |name: &str, issue: msg::SlotIssue| msg::SlotQuality {
+            slot: name.into(),
+            sku: "sku_c".into(),
+            part: "part_c_1".into(),
+            issue: issue as i32,
+            offset_m: 0.0,
+        };
+        let k = msg::KitState {
+            phase: msg::KitPhase::Built as i32,
+            verified: true,
+            slots: vec![
+                slot("a_1", msg::SlotIssue::None),
+                slot("c_1", msg::SlotIssue::FlippedPart),
+            ],
+            ..Default::default()
+        };
+        assert!(
+            kit_line(&k).ends_with("verified, 1/2 slots good"),
+            "{}",
+            kit_line(&k)
+        );
+        assert_eq!(
+            slot_lines(&k),
+            vec!["        slot c_1 (sku_c): flipped part part_c_1".to_string()]
         );
     }
 }

@@ -1,6 +1,7 @@
 //! `kitfleet watch`: a live table of every cell, fed only by Zenoh subscriptions to
-//! `cells/*/status` and `cells/*/events` and by the cells' liveliness tokens; its header names
-//! the kit designs the fleet knows (kb-store's ontology, through an `OntologyFeed`). The HEALTH
+//! `cells/*/status`, `cells/*/events` and `cells/*/kits` (the LAST KIT column, with ARIAC's
+//! slot check) and by the cells' liveliness tokens; its header names the kit designs the
+//! fleet knows (kb-store's ontology, through an `OntologyFeed`). The HEALTH
 //! column is the orchestrator's circuit breaker of each cell (`orchestrator/cells`, asked every
 //! second): `healthy`, `quarantined until ...`, or `quarantined (probe)`.
 
@@ -33,6 +34,8 @@ pub struct WatchArgs {
 struct Row {
     status: Option<msg::CellStatus>,
     last_event: Option<msg::BuildKitEvent>,
+    /// The last kit the cell finished (built, blocked or failed), with its slot check.
+    last_kit: Option<msg::KitState>,
     alive: bool,
 }
 
@@ -128,8 +131,8 @@ fn follow_health(session: &zenoh::Session, keys: &FleetKeys) -> latest::Receiver
 
 fn table(rows: &BTreeMap<String, Row>, health: &BTreeMap<String, msg::CellHealth>) -> String {
     let mut out = format!(
-        "{:<12} {:<6} {:<30} {:<9} {:<22} {:<28} {:<30} SKILLS\n",
-        "CELL", "ALIVE", "HEALTH", "STATE", "KIT", "ACTION", "LAST VERIFICATION"
+        "{:<12} {:<6} {:<30} {:<9} {:<22} {:<28} {:<30} {:<34} SKILLS\n",
+        "CELL", "ALIVE", "HEALTH", "STATE", "KIT", "ACTION", "LAST VERIFICATION", "LAST KIT"
     );
     for (cell, row) in rows {
         let breaker = health_text(health.get(cell));
@@ -152,11 +155,54 @@ fn table(rows: &BTreeMap<String, Row>, health: &BTreeMap<String, msg::CellHealth
             None => ("?".into(), "-".into(), "-".into(), "-".into()),
         };
         out.push_str(&format!(
-            "{cell:<12} {alive:<6} {breaker:<30} {state:<9} {kit:<22} {action:<28} {:<30} {skill}\n",
-            verification(row)
+            "{cell:<12} {alive:<6} {breaker:<30} {state:<9} {kit:<22} {action:<28} {:<30} {:<34} {skill}\n",
+            verification(row),
+            last_kit(row.last_kit.as_ref())
         ));
     }
     out
+}
+
+fn is_finished(k: &msg::KitState) -> bool {
+    matches!(
+        k.phase(),
+        msg::KitPhase::Built | msg::KitPhase::Blocked | msg::KitPhase::Failed
+    )
+}
+
+/// The last finished kit and ARIAC's check of its slots: `order#kit built 4/4 ok`, or the
+/// first bad slot.
+fn last_kit(kit: Option<&msg::KitState>) -> String {
+    let Some(k) = kit else {
+        return "-".into();
+    };
+    let ended = match k.phase() {
+        msg::KitPhase::Built => "built",
+        msg::KitPhase::Blocked => "blocked",
+        _ => "FAILED",
+    };
+    let good = k
+        .slots
+        .iter()
+        .filter(|s| s.issue() == msg::SlotIssue::None)
+        .count();
+    let bad = k.slots.iter().find(|s| s.issue() != msg::SlotIssue::None);
+    let check = match bad {
+        _ if k.slots.is_empty() => String::new(),
+        None => format!(" {good}/{} ok", k.slots.len()),
+        Some(s) => format!(
+            " {}: {}",
+            short_slot(&s.slot),
+            cell_agent::buildkit::issue_name(s.issue())
+        ),
+    };
+    format!("{}#{} {ended}{check}", k.order_id, k.kit_index)
+}
+
+/// A design slot by its last two words (NIST's `part_ref_and_pose_kit_a2b1c1_c_1` is `c_1`).
+fn short_slot(slot: &str) -> &str {
+    let cut = slot.rmatch_indices('_').nth(1).map_or(0, |(i, _)| i + 1);
+    &slot[cut..]
 }
 
 /// The kit designs of kb-store's ontology, for the header.
@@ -187,6 +233,11 @@ fn apply(keys: &FleetKeys, rows: &mut BTreeMap<String, Row>, sample: &Sample) ->
             Ok(e) => row.last_event = Some(e),
             Err(e) => tracing::warn!("{e}"),
         },
+        FleetKey::CellKits(_) => match msg::decode_payload::<msg::KitState>(sample.payload()) {
+            Ok(k) if is_finished(&k) => row.last_kit = Some(k),
+            Ok(_) => return false,
+            Err(e) => tracing::warn!("{e}"),
+        },
         _ => return false,
     }
     true
@@ -203,6 +254,10 @@ async fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
         .declare_subscriber(keys.cells_events())
         .await
         .map_err(zerr(keys.cells_events()))?;
+    let kits = session
+        .declare_subscriber(keys.cells_kits())
+        .await
+        .map_err(zerr(keys.cells_kits()))?;
     let alive = session
         .liveliness()
         .declare_subscriber(keys.alive_cells())
@@ -220,6 +275,7 @@ async fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
         tokio::select! {
             s = status.recv_async() => if let Ok(s) = s { dirty |= apply(&keys, &mut rows, &s) },
             s = events.recv_async() => if let Ok(s) = s { dirty |= apply(&keys, &mut rows, &s) },
+            s = kits.recv_async() => if let Ok(s) = s { dirty |= apply(&keys, &mut rows, &s) },
             s = alive.recv_async() => if let Ok(s) = s { dirty |= apply(&keys, &mut rows, &s) },
             Ok(()) = health.changed() => dirty = true,
             Ok(()) = catalogs.changed() => {
@@ -277,5 +333,26 @@ mod tests {
         let one = health(msg::CellBreaker::Closed, 1, 0);
         assert_eq!(health_text(Some(&one)), "healthy (1 failed)");
         assert_eq!(health_text(None), "-");
+    }
+
+    #[test]
+    fn the_last_kit_column_names_the_first_bad_slot() {
+        assert_eq!(short_slot("part_ref_and_pose_kit_a2b1c1_c_1"), "c_1");
+        let slot = |issue: msg::SlotIssue| msg::SlotQuality {
+            slot: "part_ref_and_pose_kit_a2b1c1_c_1".into(),
+            issue: issue as i32,
+            ..Default::default()
+        };
+        let mut k = msg::KitState {
+            order_id: "3".into(),
+            kit_index: 1,
+            phase: msg::KitPhase::Built as i32,
+            slots: vec![slot(msg::SlotIssue::None), slot(msg::SlotIssue::None)],
+            ..Default::default()
+        };
+        assert_eq!(last_kit(Some(&k)), "3#1 built 2/2 ok");
+        k.phase = msg::KitPhase::Failed as i32;
+        k.slots[1] = slot(msg::SlotIssue::FaultyPart);
+        assert_eq!(last_kit(Some(&k)), "3#1 FAILED c_1: faulty part");
     }
 }
