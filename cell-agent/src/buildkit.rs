@@ -47,7 +47,8 @@ pub struct BuildKitConfig {
     /// check but late binding's passes, so nothing is recovered, and only the final kit
     /// check sees.
     pub verify: bool,
-    /// How close a built part must lie to its slot, metres.
+    /// How close a built part must lie to its slot, metres, for a skill set that declares no
+    /// `SLOT_TOLERANCE` (the shipped one does).
     pub slot_tolerance: f64,
 }
 
@@ -725,10 +726,17 @@ impl CellAgent {
         Ok(steps)
     }
 
-    /// The final check: the kit design's slots as sensed, then vision's orientation and
-    /// quality checks of every part in a slot.
+    /// The final check: the kit design's slots over the mean of the skill set's
+    /// `KIT_CHECK_SIGHTINGS` sightings within its `SLOT_TOLERANCE` (else one sighting within
+    /// the configured band), then vision's orientation and quality checks of every part in a
+    /// slot.
     async fn inspect_kit(&self, state: &WorldState, goal: &Workstation) -> KitReport {
-        let mut report = kit_report(state, goal, self.config.slot_tolerance);
+        let (tolerance, sightings) = match self.skills().kit_check() {
+            Ok(Some(c)) => (c.slot_tolerance, c.sightings),
+            _ => (self.config.slot_tolerance, 1),
+        };
+        let seen = self.averaged(state, sightings).await;
+        let mut report = kit_report(&seen, goal, tolerance);
         for s in report
             .slots
             .iter_mut()
@@ -748,6 +756,40 @@ impl CellAgent {
             };
         }
         report
+    }
+
+    /// `state` with every detected object's position the mean of `n` sightings (the first is
+    /// `state`'s own); a sighting vision does not give is left out.
+    async fn averaged(&self, state: &WorldState, n: u32) -> WorldState {
+        let mut sums: BTreeMap<String, (nalgebra::Vector3<f64>, f64)> = state
+            .detected
+            .iter()
+            .filter_map(|o| Some((o.clone(), (state.poses.get(o)?.translation.vector, 1.0))))
+            .collect();
+        for _ in 1..n {
+            let query = VisionQuery {
+                query: Some(Query::Locate(msg::Locate {
+                    target: None,
+                    region: None,
+                })),
+            };
+            let Ok(reply) = self.vision.query(query).await.and_then(checked) else {
+                break;
+            };
+            for o in &reply.objects {
+                if let (Some(sum), Some(p)) = (sums.get_mut(&o.name), &o.pose) {
+                    sum.0 += isometry_of(p).translation.vector;
+                    sum.1 += 1.0;
+                }
+            }
+        }
+        let mut out = state.clone();
+        for (name, (sum, k)) in sums {
+            if let Some(p) = out.poses.get_mut(&name) {
+                p.translation.vector = sum / k;
+            }
+        }
+        out
     }
 
     fn failed_outright(&self, what: &str, e: impl std::fmt::Display) -> KitOutcome {

@@ -416,3 +416,64 @@ fn an_effector_lying_beside_its_holder_is_never_in_it() {
     *state.poses.get_mut("part_gripper").expect("posed") = Isometry3::new(tip, cup_along_x);
     assert_eq!(holding(&skills, state, in_holder_check(false), 1_000), 0);
 }
+
+/// `state` as the final kit check sees it: each position the mean of `n` noisy sightings, each
+/// orientation the first sighting's (as `CellAgent`'s check averages).
+fn averaged(state: &WorldState, n: u32, rng: &mut StdRng) -> WorldState {
+    let mut seen = perturbed(state, &NOISE, rng);
+    for (name, pose) in seen.poses.iter_mut() {
+        let mut sum = pose.translation.vector;
+        for _ in 1..n {
+            sum += sim_cell::vision::noisy(state.poses[name], &NOISE, rng)
+                .translation
+                .vector;
+        }
+        pose.translation.vector = sum / f64::from(n);
+    }
+    seen
+}
+
+/// The final kit check under 2 mm / 5 mrad with the shipped SLOT_TOLERANCE and
+/// KIT_CHECK_SIGHTINGS: a good kit passes, and a part 1 cm off its slot fails, each in all
+/// but at most 1 of 1,000 checks.
+#[test]
+fn the_kit_check_passes_a_good_kit_and_fails_a_part_1_cm_off_its_slot() {
+    let skills = skills(&[]);
+    let check = skills
+        .kit_check()
+        .expect("valid constants")
+        .expect("the shipped set declares its kit check");
+    let goal = workstation("kittingInstancesGoal1.xml");
+    let good = kit_on_table_state(&skills);
+    let mut off = good.clone();
+    shift(&mut off, &["part_a_1"], Vector3::new(0.01, 0.0, 0.0));
+    let mut rng = StdRng::seed_from_u64(13);
+    let trials = 2_000;
+    let (mut false_alarms, mut missed) = (0, 0);
+    for _ in 0..trials {
+        let seen = averaged(&good, check.sightings, &mut rng);
+        let report = cell_agent::buildkit::kit_report(&seen, &goal, check.slot_tolerance);
+        false_alarms += usize::from(!report.complete());
+        let seen = averaged(&off, check.sightings, &mut rng);
+        let report = cell_agent::buildkit::kit_report(&seen, &goal, check.slot_tolerance);
+        missed += usize::from(report.complete());
+    }
+    eprintln!(
+        "kit check over {} sightings within {} m: {false_alarms} false alarms and {missed} \
+         misses of a part 1 cm off, in {trials} checks each",
+        check.sightings, check.slot_tolerance
+    );
+    assert!(
+        false_alarms * 1_000 <= trials,
+        "{false_alarms} false alarms"
+    );
+    assert!(missed * 1_000 <= trials, "{missed} misses");
+    // One sighting cannot do both: the band that passes good kits lets 1 cm through.
+    let single = (0..trials)
+        .filter(|_| {
+            let seen = perturbed(&off, &NOISE, &mut rng);
+            cell_agent::buildkit::kit_report(&seen, &goal, 0.0105).complete()
+        })
+        .count();
+    eprintln!("one sighting within 10.5 mm misses the part 1 cm off {single} times in {trials}");
+}

@@ -15,6 +15,13 @@
        a skill reads (an end effector on its holder's 1 mm plate, d = 12 mm): at most 2.2 mm. -->
   <SystemConstant name="DIRECTION_TOLERANCE" valueType="Real" value="2" unit="mm"
                   description="band within which two sensed centres count as level along an axis"/>
+  <!-- ARIAC's final kit check (ontology::skill::tolerance): a part within SLOT_TOLERANCE of
+       its slot, over the mean of KIT_CHECK_SIGHTINGS sightings. Eight sightings of a 2 mm
+       camera pass a good kit and fail a part 1 cm off, each at most once in 1,000. -->
+  <SystemConstant name="SLOT_TOLERANCE" valueType="Real" value="6" unit="mm"
+                  description="how far a finished kit's part may lie from its design's slot"/>
+  <SystemConstant name="KIT_CHECK_SIGHTINGS" valueType="Integer" value="8"
+                  description="sightings the final kit check averages"/>
   <SystemConstant name="SAFE" valueType="Pose" value="0 0 0.5 0 0 0"
                   description="a pose clear of every fixture, where every motion starts and ends"/>
   <!-- Where recovery sets aside a part that must not go into a kit (flipped, faulty): a

@@ -373,6 +373,12 @@ impl SkillSet {
         super::SensingTolerance::of(self)
     }
 
+    /// How its finished kits are checked against their designs (`SLOT_TOLERANCE`,
+    /// `KIT_CHECK_SIGHTINGS`); `None` when it does not say.
+    pub fn kit_check(&self) -> Result<Option<super::tolerance::KitCheck>, SkillError> {
+        super::tolerance::KitCheck::of(self)
+    }
+
     /// A function (numeric fluent) by name.
     pub fn function(&self, name: &str) -> Option<&Function> {
         let (d, i) = self.index.functions.get(name)?;

@@ -35,6 +35,19 @@
 //!
 //! A set with measurable ISRs must declare all three: without them there is no band to decide
 //! contact in, and a silent default would be a guess about a camera nobody named.
+//!
+//! The final kit check (ARIAC's) asks whether each part lies within `SLOT_TOLERANCE` (a
+//! length) of its design's slot, over the mean of `KIT_CHECK_SIGHTINGS` (an Integer) sightings:
+//!
+//! - The offset of a part from its slot is the difference of two sensed poses (the part's and
+//!   the tray's, which places the slot), off by `√2·σp/√n` per axis for `n` sightings.
+//! - A good kit must pass and a part 1 cm off must fail: with `s = √2·σp/√n`, the band `T`
+//!   needs a 3-axis false alarm `P(|d| > T) ≤ 0.001` (the Maxwell tail: `T ≥ 4.0·s`) and a
+//!   miss `Φ((T − 10 mm)/s) ≤ 0.001` (`T ≤ 10 mm − 3.1·s`). One sighting of a 2 mm camera
+//!   (`s = 2.8 mm`) allows no band at all; eight (`s = 1.0 mm`) allow 4 to 6.9 mm. The shipped
+//!   constants take 6 mm and 8 sightings.
+//!
+//! Both are optional: a set without them checks kits within the cell's configured band.
 
 use super::basis::{Dimension, ValueType};
 use super::error::{SkillError, SkillProblem};
@@ -57,6 +70,58 @@ const CONSTANTS: [(&str, Dimension); 3] = [
     (ORIENTATION_TOLERANCE, Dimension::Angle),
     (DIRECTION_TOLERANCE, Dimension::Length),
 ];
+
+/// The SystemConstant holding how far a finished kit's part may lie from its slot (a length).
+pub const SLOT_TOLERANCE: &str = "SLOT_TOLERANCE";
+
+/// The SystemConstant holding how many sightings the final kit check averages (an Integer).
+pub const KIT_CHECK_SIGHTINGS: &str = "KIT_CHECK_SIGHTINGS";
+
+/// How a finished kit is checked against its design, as a skill set declares it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KitCheck {
+    /// How far a part may lie from its slot, metres.
+    pub slot_tolerance: f64,
+    /// How many sightings are averaged (at least 1).
+    pub sightings: u32,
+}
+
+impl KitCheck {
+    /// The set's kit check; `None` when it declares no `SLOT_TOLERANCE`.
+    pub fn of(set: &SkillSet) -> Result<Option<KitCheck>, SkillError> {
+        let Some(c) = set.constant(SLOT_TOLERANCE) else {
+            return Ok(None);
+        };
+        let slot_tolerance = read(set, SLOT_TOLERANCE, Dimension::Length, &c.loc)?;
+        let sightings = match set.constant(KIT_CHECK_SIGHTINGS) {
+            None => 1,
+            Some(s) => sightings(s).map_err(|why| {
+                SkillError::new(
+                    &s.loc,
+                    SkillProblem::Tolerance(format!(
+                        "SystemConstant `{KIT_CHECK_SIGHTINGS}` {why}"
+                    )),
+                )
+            })?,
+        };
+        Ok(Some(KitCheck {
+            slot_tolerance,
+            sightings,
+        }))
+    }
+}
+
+/// A sighting count: an Integer from 1 to 100 (more only slows the check).
+fn sightings(c: &SystemConstant) -> Result<u32, String> {
+    if c.value_type != ValueType::Integer {
+        return Err(format!("must be an Integer, not a {}", c.value_type));
+    }
+    let text = c.value.as_deref().ok_or("needs a value")?;
+    match text.trim().parse::<u32>() {
+        Ok(n) if (1..=100).contains(&n) => Ok(n),
+        _ => Err(format!("has value `{text}`: a count from 1 to 100")),
+    }
+}
 
 /// The sensing tolerance of a skill set, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -101,13 +166,15 @@ impl SensingTolerance {
 /// with measurable ISRs must declare all of them.
 pub(super) fn problems(set: &SkillSet) -> Vec<SkillError> {
     let needed_at = first_measurable(set);
-    CONSTANTS
+    let mut out: Vec<SkillError> = CONSTANTS
         .into_iter()
         .filter(|(name, _)| needed_at.is_some() || set.constant(name).is_some())
         .filter_map(|(name, dim)| {
             read(set, name, dim, &needed_at.clone().unwrap_or_default()).err()
         })
-        .collect()
+        .collect();
+    out.extend(KitCheck::of(set).err());
+    out
 }
 
 /// Where the first measurable ISR is declared: what needs a band.
