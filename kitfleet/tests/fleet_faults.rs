@@ -8,11 +8,13 @@ use std::process::{Command, Output};
 /// Vision noise of a real camera: 1.5 mm per axis, 3 mrad.
 const NOISE: &str = r#""vision_noise": { "position_sigma": 0.0015, "angle_sigma": 0.003 }"#;
 
-/// One ARIAC challenge: its name, the fault plan's fields, and the cell it is injected into.
+/// One ARIAC challenge: its name, the fault plan's fields, the cell it is injected into, and
+/// the recovery cause the summary must name (when recovery, not the orchestrator, handles it).
 struct Challenge {
     name: &'static str,
     faults: &'static str,
     cell: usize,
+    cause: Option<&'static str>,
 }
 
 /// cell-1 has an endless stock room; cell-2 stock for half the kits, cell-3 for one. A cell
@@ -21,36 +23,43 @@ const CHALLENGES: &[Challenge] = &[
     Challenge {
         name: "dropped part",
         faults: r#""drop": { "at_move": 5 }"#,
+        cause: Some("dropped part"),
         cell: 1,
     },
     Challenge {
         name: "parts dropped at random",
         faults: r#""drop": { "probability": 0.1 }"#,
+        cause: None,
         cell: 1,
     },
     Challenge {
         name: "flipped part",
         faults: r#""flipped_parts": { "names": ["part_c_1"] }"#,
+        cause: Some("flipped part"),
         cell: 1,
     },
     Challenge {
         name: "faulty part",
         faults: r#""faulty_parts": { "names": ["part_b_1"] }"#,
+        cause: None,
         cell: 1,
     },
     Challenge {
         name: "arm failure",
         faults: r#""arm_failure": { "at_command": 1 }"#,
+        cause: None,
         cell: 3,
     },
     Challenge {
         name: "vision blackout",
         faults: r#""vision_blackouts": [ { "from": 0.0, "until": 20.0 } ]"#,
+        cause: Some("vision blackout"),
         cell: 1,
     },
     Challenge {
         name: "insufficient parts",
         faults: r#""remove_parts": [ { "sku": "stock_keeping_unit_part_a", "count": 1 } ]"#,
+        cause: None,
         cell: 1,
     },
 ];
@@ -123,13 +132,7 @@ fn run_matrix(noise: bool) {
         let what = format!("{}{}", c.name, if noise { " under noise" } else { "" });
         let out = demo(&faults, c.cell, 11 + i as u64);
         assert_every_kit_built(&what, &out);
-        let cause = match c.name {
-            "dropped part" => Some("dropped part"),
-            "flipped part" => Some("flipped part"),
-            "vision blackout" => Some("vision blackout"),
-            _ => None,
-        };
-        if let Some(cause) = cause {
+        if let Some(cause) = c.cause {
             assert!(
                 recoveries_of(&out, cause) > 0,
                 "{what}: recoveries by cause name {cause}\n{}",

@@ -170,11 +170,7 @@ pub async fn list(
     };
     let bytes = ask(session, keys, &key, msg::encode(&query), timeout).await?;
     let listing: msg::OrderListing = msg::decode(&bytes)?;
-    if !listing.error.is_empty() {
-        return Err(ClientError::Refused {
-            reason: listing.error,
-        });
-    }
+    refused_if(&listing.error)?;
     Ok(listing)
 }
 
@@ -187,12 +183,19 @@ pub async fn cells(
     let key = keys.orchestrator_cells();
     let bytes = ask(session, keys, &key, Vec::new(), timeout).await?;
     let listing: msg::CellHealthListing = msg::decode(&bytes)?;
-    if !listing.error.is_empty() {
-        return Err(ClientError::Refused {
-            reason: listing.error,
-        });
-    }
+    refused_if(&listing.error)?;
     Ok(listing)
+}
+
+/// A listing's `error` field: empty, or the orchestrator's refusal.
+fn refused_if(error: &str) -> Result<(), ClientError> {
+    if error.is_empty() {
+        Ok(())
+    } else {
+        Err(ClientError::Refused {
+            reason: error.to_string(),
+        })
+    }
 }
 
 /// Close `cell`'s circuit breaker at once (an operator's reset); an unknown cell is
