@@ -15,6 +15,8 @@ struct Challenge {
     faults: &'static str,
     cell: usize,
     cause: Option<&'static str>,
+    /// What the summary's state column must say of the faulty cell.
+    state: Option<&'static str>,
 }
 
 /// cell-1 has an endless stock room; cell-2 stock for half the kits, cell-3 for one. A cell
@@ -25,42 +27,49 @@ const CHALLENGES: &[Challenge] = &[
         faults: r#""drop": { "at_move": 5 }"#,
         cause: Some("dropped part"),
         cell: 1,
+        state: None,
     },
     Challenge {
         name: "parts dropped at random",
         faults: r#""drop": { "probability": 0.1 }"#,
         cause: None,
         cell: 1,
+        state: None,
     },
     Challenge {
         name: "flipped part",
         faults: r#""flipped_parts": { "names": ["part_c_1"] }"#,
         cause: Some("flipped part"),
         cell: 1,
+        state: None,
     },
     Challenge {
         name: "faulty part",
         faults: r#""faulty_parts": { "names": ["part_b_1"] }"#,
         cause: None,
         cell: 1,
+        state: None,
     },
     Challenge {
         name: "arm failure",
         faults: r#""arm_failure": { "at_command": 1 }"#,
         cause: None,
         cell: 3,
+        state: Some("FAULTED"),
     },
     Challenge {
         name: "vision blackout",
         faults: r#""vision_blackouts": [ { "from": 0.0, "until": 20.0 } ]"#,
         cause: Some("vision blackout"),
         cell: 1,
+        state: None,
     },
     Challenge {
         name: "insufficient parts",
         faults: r#""remove_parts": [ { "sku": "stock_keeping_unit_part_a", "count": 1 } ]"#,
         cause: None,
         cell: 1,
+        state: None,
     },
 ];
 
@@ -132,6 +141,18 @@ fn run_matrix(noise: bool) {
         let what = format!("{}{}", c.name, if noise { " under noise" } else { "" });
         let out = demo(&faults, c.cell, 11 + i as u64);
         assert_every_kit_built(&what, &out);
+        if let Some(state) = c.state {
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            let line = stdout
+                .lines()
+                .find(|l| l.starts_with(&format!("cell-{} ", c.cell)))
+                .unwrap_or_default();
+            assert!(
+                line.contains(state),
+                "{what}: cell-{} is {state}\n{stdout}",
+                c.cell
+            );
+        }
         if let Some(cause) = c.cause {
             assert!(
                 recoveries_of(&out, cause) > 0,

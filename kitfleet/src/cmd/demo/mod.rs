@@ -522,12 +522,15 @@ fn print_summary(
             (false, true) => "alive, inspect-part applied",
             (false, false) => "alive",
         };
-        let state = match health.get(name) {
+        let mut state = match health.get(name) {
             Some(h) if h.breaker() != msg::CellBreaker::Closed => {
                 format!("{state}, {}", crate::cmd::watch::health_text(Some(h)))
             }
             _ => state.to_string(),
         };
+        if let Some(why) = seen.faults.get(name) {
+            state = format!("{state}, FAULTED: {why}");
+        }
         println!(
             "{:<8} {:>6} {:>10} {:>17} {:>11}  {state}",
             name, t.built, t.not_built, t.actions_verified, t.recoveries

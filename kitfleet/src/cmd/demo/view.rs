@@ -42,6 +42,8 @@ pub struct Seen {
     pub acks: BTreeMap<(String, String), u64>,
     /// Recoveries by their cause, as the cells' events report them.
     pub causes: BTreeMap<String, u32>,
+    /// Cells whose status says FAULTED, with the controller's StateDescription.
+    pub faults: BTreeMap<String, String>,
 }
 
 /// The live view: progress bars and the tallies behind them.
@@ -118,6 +120,21 @@ impl View {
             .declare_subscriber(keys.cells_acks())
             .await
             .map_err(|e| anyhow::anyhow!("subscribing to cells/*/acks: {e}"))?;
+        let statuses = session
+            .declare_subscriber(keys.cells_status())
+            .await
+            .map_err(|e| anyhow::anyhow!("subscribing to cells/*/status: {e}"))?;
+        let seen = Arc::clone(&self.seen);
+        self.tasks.push(tokio::spawn(async move {
+            while let Ok(s) = statuses.recv_async().await {
+                if let Ok(st) = msg::decode::<msg::CellStatus>(&s.payload().to_bytes())
+                    && st.state() == msg::CellState::Faulted
+                {
+                    let why = st.last_verification.map(|v| v.reason).unwrap_or_default();
+                    lock(&seen).faults.insert(st.cell, why);
+                }
+            }
+        }));
         let alive = session
             .liveliness()
             .declare_subscriber(keys.alive_cells())
