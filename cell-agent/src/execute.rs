@@ -264,8 +264,118 @@ pub fn bind_command(
                 setting: if vacuum { 1.0 - s } else { s },
             }
         }
-        other => return Err(ExecError::Unsupported(other.to_string())),
+        // Rates are absolute, in SI units (m/s, m/s², rad/s, rad/s²) as everything the cell
+        // sends.
+        C::SetTransSpeed => CrclCommand::SetTransSpeed(rate(state, arg(0)?)?),
+        C::SetTransAccel => CrclCommand::SetTransAccel(rate(state, arg(0)?)?),
+        C::SetRotSpeed => CrclCommand::SetRotSpeed(rate(state, arg(0)?)?),
+        C::SetRotAccel => CrclCommand::SetRotAccel(rate(state, arg(0)?)?),
+        C::SetEndPoseTolerance => CrclCommand::SetEndPoseTolerance(tolerance(state, &t.args)?),
+        C::SetIntermediatePoseTolerance => {
+            CrclCommand::SetIntermediatePoseTolerance(tolerance(state, &t.args)?)
+        }
+        C::StopMotion => CrclCommand::StopMotion(crcl::StopCondition::Normal),
+        C::GetStatus => CrclCommand::GetStatus,
+        C::SetMotionCoordination => CrclCommand::SetMotionCoordination {
+            coordinated: t
+                .args
+                .first()
+                .is_none_or(|a| text(state, a, binding).trim() != "false"),
+        },
+        C::ConfigureJointReports => CrclCommand::ConfigureJointReports {
+            reset_all: true,
+            reports: Vec::new(),
+        },
+        C::EnableGripper => CrclCommand::EnableGripper {
+            gripper_name: first_text(state, t, binding),
+            options: settings(state, t, binding, 1)?,
+        },
+        C::DisableGripper => CrclCommand::DisableGripper {
+            gripper_name: first_text(state, t, binding),
+        },
+        C::EnableSensor => CrclCommand::EnableSensor {
+            sensor_id: first_text(state, t, binding),
+            options: settings(state, t, binding, 1)?,
+        },
+        C::DisableSensor => CrclCommand::DisableSensor {
+            sensor_id: first_text(state, t, binding),
+        },
+        C::EnableRobotParameterStatus => CrclCommand::EnableRobotParameterStatus {
+            robot_parameter_name: first_text(state, t, binding),
+        },
+        C::DisableRobotParameterStatus => CrclCommand::DisableRobotParameterStatus {
+            robot_parameter_name: first_text(state, t, binding),
+        },
+        C::SetRobotParameters => CrclCommand::SetRobotParameters(settings(state, t, binding, 0)?),
+        C::SetEndEffectorParameters => {
+            CrclCommand::SetEndEffectorParameters(settings(state, t, binding, 0)?)
+        }
+        // Refused when the skill set is validated (`basis::CrclCommand::refusal`).
+        C::SetLengthUnits
+        | C::SetAngleUnits
+        | C::SetForceUnits
+        | C::SetTorqueUnits
+        | C::ActuateJoints
+        | C::MoveScrew
+        | C::RunProgram => return Err(ExecError::Unsupported(t.command.to_string())),
     })
+}
+
+/// An absolute rate from a number argument; it must be positive and finite.
+fn rate(state: &WorldState, arg: &Arg) -> Result<crcl::Rate, ExecError> {
+    let v = number(state, arg)?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(ExecError::Binding {
+            what: format!("{:?}", arg.value),
+            why: format!("a rate must be positive and finite, not {v}"),
+        });
+    }
+    Ok(crcl::Rate::absolute(v))
+}
+
+/// A pose tolerance from number arguments: the point tolerance (metres, every axis), then the
+/// axis tolerance (radians) if given.
+fn tolerance(state: &WorldState, args: &[Arg]) -> Result<crcl::PoseTolerance, ExecError> {
+    let n = |i: usize| args.get(i).map(|a| number(state, a)).transpose();
+    let point = n(0)?;
+    let axis = n(1)?;
+    Ok(crcl::PoseTolerance {
+        x_point_tolerance: point,
+        y_point_tolerance: point,
+        z_point_tolerance: point,
+        x_axis_tolerance: axis,
+        z_axis_tolerance: axis,
+        ..crcl::PoseTolerance::default()
+    })
+}
+
+/// The first text argument, or an empty one.
+fn first_text(state: &WorldState, t: &CrclCommandTemplate, binding: &Binding) -> String {
+    t.args
+        .first()
+        .map(|a| text(state, a, binding))
+        .unwrap_or_default()
+}
+
+/// `name=value` text arguments from the `from`-th on, as CRCL parameter settings.
+fn settings(
+    state: &WorldState,
+    t: &CrclCommandTemplate,
+    binding: &Binding,
+    from: usize,
+) -> Result<Vec<crcl::ParameterSetting>, ExecError> {
+    t.args
+        .iter()
+        .skip(from)
+        .map(|a| {
+            let s = text(state, a, binding);
+            let (name, value) = s.split_once('=').ok_or_else(|| ExecError::Binding {
+                what: s.clone(),
+                why: "a setting is written name=value".into(),
+            })?;
+            Ok(crcl::ParameterSetting::new(name.trim(), value.trim()))
+        })
+        .collect()
 }
 
 /// Run a robot action's CRCL sequence; every command's record is kept, also on failure.

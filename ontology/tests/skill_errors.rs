@@ -240,3 +240,27 @@ fn a_definition_twice_without_override_is_rejected() {
             .is_some_and(|p| p.loc.file == "once.xml")
     );
 }
+
+#[test]
+fn a_crcl_command_no_cell_executes_is_refused_naming_it() {
+    for (command, arg) in [
+        ("SetLengthUnits", "<Arg value=\"millimeter\"/>"),
+        ("ActuateJoints", "<Arg value=\"1=0.5\"/>"),
+        ("RunProgram", "<Arg value=\"G0 X1\"/>"),
+    ] {
+        let text = doc(&format!(
+            "  <RobotAction name=\"odd\" description=\"x\">\n    <Parameter name=\"robot\" type=\"Robot\"/>\n    <CrclCommand command=\"{command}\">{arg}</CrclCommand>\n  </RobotAction>\n"
+        ));
+        let e = push_error("odd.xml", &text);
+        assert!(
+            matches!(&e.problem, SkillProblem::NotExecutable { command: c, .. } if c == command),
+            "{e}"
+        );
+        assert_at(&e, "odd.xml", &text, "<CrclCommand");
+        assert!(
+            e.to_string()
+                .contains("cannot be executed by a kitfleet cell"),
+            "{e}"
+        );
+    }
+}

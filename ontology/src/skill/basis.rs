@@ -374,6 +374,55 @@ const fn then(required: &'static [ArgKind], rest: ArgKind) -> Arity {
 }
 
 impl CrclCommand {
+    /// Why a kitfleet cell does not execute this command in a skill, or `None` when it does.
+    /// The executor (cell-agent's `bind_command`) matches the same list exhaustively.
+    pub fn refusal(self) -> Option<&'static str> {
+        use CrclCommand::*;
+        match self {
+            SetLengthUnits | SetAngleUnits | SetForceUnits | SetTorqueUnits => Some(
+                "a cell speaks SI units to its controller; a skill that changed them would make \
+                 every later pose and rate mean something else",
+            ),
+            ActuateJoints => Some(
+                "joint targets belong to one robot's kinematics; a skill moves the tool to poses \
+                 (MoveTo, MoveThroughTo) so that every cell can run it",
+            ),
+            MoveScrew => {
+                Some("screw motions need an axis and a turn, which a template has no argument for")
+            }
+            RunProgram => {
+                Some("a program is opaque to verification: write its commands in the skill")
+            }
+            InitCanon
+            | EndCanon
+            | MoveTo
+            | MoveThroughTo
+            | Dwell
+            | Message
+            | StopMotion
+            | OpenToolChanger
+            | CloseToolChanger
+            | SetEndEffector
+            | SetEndEffectorParameters
+            | SetTransSpeed
+            | SetTransAccel
+            | SetRotSpeed
+            | SetRotAccel
+            | SetEndPoseTolerance
+            | SetIntermediatePoseTolerance
+            | SetMotionCoordination
+            | ConfigureJointReports
+            | GetStatus
+            | EnableGripper
+            | DisableGripper
+            | EnableSensor
+            | DisableSensor
+            | SetRobotParameters
+            | EnableRobotParameterStatus
+            | DisableRobotParameterStatus => None,
+        }
+    }
+
     /// The template arguments this command takes.
     pub fn arity(self) -> Arity {
         use ArgKind::*;

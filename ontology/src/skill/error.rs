@@ -101,6 +101,14 @@ pub enum SkillProblem {
     /// An argument of the wrong kind or type.
     #[error("{0}")]
     Mismatch(String),
+    /// A CRCL command of the basis that no kitfleet cell executes in a skill.
+    #[error("CRCL command `{command}` cannot be executed by a kitfleet cell: {why}")]
+    NotExecutable {
+        /// The command.
+        command: String,
+        /// Why a cell refuses it.
+        why: &'static str,
+    },
     /// A name defined twice.
     #[error(
         "{kind} `{name}` is already defined at {first}; mark one override=\"true\" to replace it"

@@ -65,6 +65,15 @@ impl<'a> Checker<'a> {
             let scope = self.action(&a.action);
             for cmd in &a.commands {
                 let name = cmd.command.as_str();
+                if let Some(why) = cmd.command.refusal() {
+                    self.errors.push(SkillError::new(
+                        &cmd.loc,
+                        SkillProblem::NotExecutable {
+                            command: name.to_string(),
+                            why,
+                        },
+                    ));
+                }
                 self.primitive(
                     "CRCL command",
                     name,
