@@ -338,6 +338,12 @@ impl SimCell {
             Action::MoveTo(p) => self.move_through(&[p]).await,
             Action::MoveThroughTo(ps) => self.move_through(&ps).await,
             Action::Dwell(secs) => {
+                // The CRCL server refuses these first; a direct caller gets the same answer.
+                if !secs.is_finite() {
+                    return Err(CommandError::BadSetting(format!(
+                        "Dwell time {secs} is not a finite number of seconds"
+                    )));
+                }
                 let secs = secs.max(0.0);
                 tokio::time::sleep(self.inner.clock.wall(secs)).await;
                 self.inner.clock.advance(secs);
@@ -636,6 +642,19 @@ mod tests {
             run(&c, Action::Dwell(1.0)),
             Err(CommandError::NotInitialized(_))
         ));
+    }
+
+    #[test]
+    fn a_dwell_of_no_finite_length_is_a_bad_setting() {
+        let c = cell(FaultPlan::default());
+        run(&c, Action::InitCanon).expect("init");
+        for secs in [f64::INFINITY, f64::NAN] {
+            assert!(matches!(
+                run(&c, Action::Dwell(secs)),
+                Err(CommandError::BadSetting(_))
+            ));
+        }
+        assert_eq!(c.clock().now(), 0.0);
     }
 
     #[test]

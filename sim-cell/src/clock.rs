@@ -85,10 +85,13 @@ impl SimClock {
         }
     }
 
-    /// The wall time that `secs` simulated seconds take (zero in instant mode).
+    /// The wall time that `secs` simulated seconds take (zero in instant mode); a time too
+    /// long for a `Duration` (a crawl at a speed of 1e-300 m/s) is the longest one.
     pub fn wall(&self, secs: f64) -> Duration {
         match self.scale {
-            TimeScale::Factor(k) => Duration::from_secs_f64((secs / k).max(0.0)),
+            TimeScale::Factor(k) => {
+                Duration::try_from_secs_f64((secs / k).max(0.0)).unwrap_or(Duration::MAX)
+            }
             TimeScale::Instant => Duration::ZERO,
         }
     }
@@ -119,5 +122,7 @@ mod tests {
     fn a_factor_divides_wall_time() {
         let c = SimClock::new(TimeScale::Factor(10.0));
         assert_eq!(c.wall(5.0), Duration::from_millis(500));
+        assert_eq!(c.wall(f64::INFINITY), Duration::MAX);
+        assert_eq!(c.wall(f64::NAN), Duration::ZERO);
     }
 }

@@ -2,10 +2,12 @@
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
+use sim_cell::server::ServeConfig;
 use sim_cell::volume::VolumePolicy;
 use sim_cell::{FaultPlan, SimCell, SimConfig, TimeScale};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
 
 use super::fleet_args::{FleetArgs, runtime, shutdown};
 
@@ -45,8 +47,27 @@ pub struct ServeArgs {
     /// Enforce the file's WorkVolume exactly, even when it leaves the cell's objects out.
     #[arg(long)]
     exact_work_volume: bool,
+    /// CRCL connections served at once; one past them is closed on arrival.
+    #[arg(long, default_value_t = sim_cell::server::DEFAULT_MAX_CLIENTS as u16,
+          value_parser = clap::value_parser!(u16).range(1..))]
+    max_clients: u16,
+    /// Seconds a CRCL connection that is not commanding the arm may send nothing before it is
+    /// closed; 0 never closes one.
+    #[arg(long, value_name = "SECS",
+          default_value_t = sim_cell::server::DEFAULT_IDLE_TIMEOUT.as_secs())]
+    idle_timeout: u64,
     #[command(flatten)]
     fleet: FleetArgs,
+}
+
+impl ServeArgs {
+    /// The CRCL server's bounds from `--max-clients` and `--idle-timeout`.
+    fn limits(&self) -> ServeConfig {
+        ServeConfig {
+            max_clients: usize::from(self.max_clients),
+            idle_timeout: (self.idle_timeout > 0).then(|| Duration::from_secs(self.idle_timeout)),
+        }
+    }
 }
 
 /// Run a `sim` subcommand.
@@ -86,7 +107,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         args.workstation.display()
     );
     tokio::select! {
-        served = sim_cell::server::serve(listener, cell) => served?,
+        never = sim_cell::server::serve_with(listener, cell, args.limits()) => match never {},
         stop = shutdown() => stop?,
     }
     Ok(ExitCode::SUCCESS)

@@ -81,9 +81,8 @@ impl DemoCell {
         let crcl = tokio::spawn({
             let sim = sim.clone();
             async move {
-                if let Err(e) = sim_cell::server::serve(listener, sim).await {
-                    tracing::warn!("a sim's CRCL server stopped: {e}");
-                }
+                let never = sim_cell::server::serve(listener, sim).await;
+                match never {}
             }
         });
         let sim_session = wire::session::open((shared.peer)()?).await?;
