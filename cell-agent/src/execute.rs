@@ -275,7 +275,6 @@ pub fn bind_command(
             CrclCommand::SetIntermediatePoseTolerance(tolerance(state, &t.args)?)
         }
         C::StopMotion => CrclCommand::StopMotion(crcl::StopCondition::Normal),
-        C::GetStatus => CrclCommand::GetStatus,
         C::SetMotionCoordination => CrclCommand::SetMotionCoordination {
             coordinated: t
                 .args
@@ -317,7 +316,8 @@ pub fn bind_command(
         | C::SetTorqueUnits
         | C::ActuateJoints
         | C::MoveScrew
-        | C::RunProgram => return Err(ExecError::Unsupported(t.command.to_string())),
+        | C::RunProgram
+        | C::GetStatus => return Err(ExecError::Unsupported(t.command.to_string())),
     })
 }
 

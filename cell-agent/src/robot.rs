@@ -27,6 +27,7 @@ pub struct CommandFailure {
 /// The cell's robot controller.
 pub struct Robot {
     client: CrclClient,
+    addr: String,
     timeout: Duration,
 }
 
@@ -35,8 +36,23 @@ impl Robot {
     pub async fn connect(addr: &str, timeout: Duration) -> Result<Robot, CrclError> {
         Ok(Robot {
             client: CrclClient::connect(addr).await?,
+            addr: addr.to_string(),
             timeout,
         })
+    }
+
+    /// Whether a failure is the link's, which a new connection may cure: the controller closed
+    /// it (an idle timeout while the cell waited for work, a restart) or the socket failed. An
+    /// arm fault or a controller that went silent is not.
+    fn link_lost(e: &CrclError) -> bool {
+        matches!(e, CrclError::Closed | CrclError::Io { .. })
+    }
+
+    /// Connect again to the same controller.
+    async fn reconnect(&mut self) -> Result<(), CrclError> {
+        tracing::info!(addr = %self.addr, "CRCL link lost; connecting again");
+        self.client = CrclClient::connect(&self.addr).await?;
+        Ok(())
     }
 
     /// Send one command and wait for it to finish.
@@ -47,7 +63,13 @@ impl Robot {
         let command = body.type_name().to_string();
         let id = self.client.next_id();
         let start = Instant::now();
-        let result = self.client.execute(body, self.timeout).await;
+        let mut result = self.client.execute(body.clone(), self.timeout).await;
+        if let Err(e) = &result
+            && Self::link_lost(e)
+            && self.reconnect().await.is_ok()
+        {
+            result = self.client.execute(body, self.timeout).await;
+        }
         let duration_us = start.elapsed().as_micros() as u64;
         let (state, description, outcome) = match result {
             Ok(s) => (
@@ -82,14 +104,25 @@ impl Robot {
         (record, outcome)
     }
 
-    /// The robot as the controller reports it: PoseStatus and GripperStatus.
-    pub async fn report(&mut self) -> Result<RobotReport, CrclError> {
-        let status = tokio::time::timeout(self.timeout, self.client.status())
+    /// One CRCLStatus, within the command timeout.
+    async fn status(&mut self) -> Result<crcl::CrclStatus, CrclError> {
+        tokio::time::timeout(self.timeout, self.client.status())
             .await
             .map_err(|_| CrclError::Timeout {
                 id: 0,
                 timeout: self.timeout,
-            })??;
+            })?
+    }
+
+    /// The robot as the controller reports it: PoseStatus and GripperStatus.
+    pub async fn report(&mut self) -> Result<RobotReport, CrclError> {
+        let status = match self.status().await {
+            Err(e) if Self::link_lost(&e) => {
+                self.reconnect().await?;
+                self.status().await?
+            }
+            other => other?,
+        };
         let tool = status
             .pose_status
             .as_ref()

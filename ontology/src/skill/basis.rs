@@ -393,6 +393,10 @@ impl CrclCommand {
             RunProgram => {
                 Some("a program is opaque to verification: write its commands in the skill")
             }
+            GetStatus => Some(
+                "the cell reads the controller's status itself around every command; as a \
+                 command it would wait for a status that never names it",
+            ),
             InitCanon
             | EndCanon
             | MoveTo
@@ -412,7 +416,6 @@ impl CrclCommand {
             | SetIntermediatePoseTolerance
             | SetMotionCoordination
             | ConfigureJointReports
-            | GetStatus
             | EnableGripper
             | DisableGripper
             | EnableSensor

@@ -41,8 +41,21 @@ pub fn action_of(cmd: &CrclCommand) -> Result<Action, ValueError> {
         | C::Message { .. }
         | C::EnableGripper { .. }
         | C::DisableGripper { .. }
+        // The sim has no sensors or tunable parameters to set: accepted, nothing changes.
+        | C::EnableSensor { .. }
+        | C::DisableSensor { .. }
+        | C::SetRobotParameters(_)
+        | C::SetEndEffectorParameters(_)
+        | C::EnableRobotParameterStatus { .. }
+        | C::DisableRobotParameterStatus { .. }
         | C::GetStatus => Action::Accept(cmd.type_name().to_string()),
-        other => Action::Unsupported(other.type_name().to_string()),
+        // Joint space, screw motions, programs and loops are not modelled: a gantry sim that
+        // pretended to run them would lie about the world.
+        C::ActuateJoints { .. }
+        | C::MoveScrew(_)
+        | C::RunProgram { .. }
+        | C::LoopBlockStart { .. }
+        | C::LoopBlockEnd { .. } => Action::Unsupported(cmd.type_name().to_string()),
     })
 }
 
