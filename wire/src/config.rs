@@ -86,6 +86,8 @@ pub enum HostRole {
 /// The Zenoh settings a kitfleet command takes; the binary maps its global flags onto this.
 ///
 /// Flags override the file: a `mode` or a non-empty endpoint list replaces the file's value.
+/// Zenoh's largest message is [`crate::limits::MAX_MESSAGE_SIZE`] unless the file sets
+/// `transport/link/rx/max_message_size` to another value than Zenoh's default (1 GiB).
 /// Timestamping is always turned on: zenoh-ext's `AdvancedPublisher` cache (the late-joiner
 /// skill history) refuses to start without it, and peers and clients default to off.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -184,6 +186,7 @@ impl ZenohArgs {
             )?;
         }
         set(&mut config, "timestamping/enabled", "true")?;
+        bound_messages(&mut config)?;
         Ok(config)
     }
 }
@@ -209,6 +212,24 @@ pub fn loopback(listen_port: Option<u16>, connect: &[String]) -> Result<zenoh::C
     set(&mut config, "scouting/gossip/enabled", "false")?;
     set(&mut config, "adminspace/enabled", "false")?;
     Ok(config)
+}
+
+/// Zenoh's own default of `transport/link/rx/max_message_size`: 1 GiB.
+const ZENOH_MAX_MESSAGE_SIZE: usize = 1 << 30;
+
+/// Cap the message a link reassembles at [`crate::limits::MAX_MESSAGE_SIZE`], unless a file
+/// chose another value: a site that needs larger messages says so in its file. A file that
+/// sets exactly Zenoh's default cannot be told from one that sets nothing, and is capped too.
+fn bound_messages(config: &mut zenoh::Config) -> Result<(), WireError> {
+    let key = "transport/link/rx/max_message_size";
+    let current = config
+        .get_json(key)
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok());
+    if current.is_none_or(|v| v == ZENOH_MAX_MESSAGE_SIZE) {
+        set(config, key, &json(crate::limits::MAX_MESSAGE_SIZE))?;
+    }
+    Ok(())
 }
 
 /// A JSON5 literal for `insert_json5`, quoted and escaped by serde_json.
@@ -245,6 +266,10 @@ mod tests {
         assert_eq!(get(&listener, "scouting/gossip/enabled"), "false");
         assert_eq!(get(&listener, "adminspace/enabled"), "false");
         assert_eq!(get(&listener, "timestamping/enabled"), "true");
+        assert_eq!(
+            get(&listener, "transport/link/rx/max_message_size"),
+            crate::limits::MAX_MESSAGE_SIZE.to_string()
+        );
         let connector = loopback(None, &[loopback_endpoint(7001)]).unwrap();
         assert_eq!(get(&connector, "listen/endpoints"), "[]");
         assert_eq!(
@@ -285,6 +310,27 @@ mod tests {
             r#"["tcp/10.0.0.1:7447"]"#
         );
         assert_eq!(get(&config, "scouting/multicast/enabled"), "true");
+        assert_eq!(
+            get(&config, "transport/link/rx/max_message_size"),
+            crate::limits::MAX_MESSAGE_SIZE.to_string(),
+            "a file that sets no message size gets kitfleet's"
+        );
+        std::fs::write(
+            &file,
+            r#"{ transport: { link: { rx: { max_message_size: 1048576 } } } }"#,
+        )
+        .unwrap();
+        let config = from_file.to_config().unwrap();
+        assert_eq!(
+            get(&config, "transport/link/rx/max_message_size"),
+            "1048576"
+        );
+        std::fs::write(
+            &file,
+            r#"{ mode: "client", connect: { endpoints: ["tcp/10.0.0.1:7447"] },
+                 scouting: { multicast: { enabled: true } } }"#,
+        )
+        .unwrap();
         let overridden = ZenohArgs {
             mode: Some(Mode::Peer),
             connect: vec!["tcp/10.0.0.2:7447".into()],

@@ -18,6 +18,33 @@ pub enum WireError {
         /// prost's reason.
         source: prost::DecodeError,
     },
+    /// A payload over its kind's size limit ([`crate::limits`]), refused before decoding.
+    #[error("kitfleet.v1.{message} of {len} bytes is over its limit of {limit} bytes; not decoded")]
+    TooLarge {
+        /// The message's name in `kitfleet.proto`.
+        message: &'static str,
+        /// The payload's length.
+        len: usize,
+        /// The kind's limit.
+        limit: usize,
+    },
+    /// A payload whose field is over its cap ([`crate::limits::FieldCap`]), refused before
+    /// decoding.
+    #[error(
+        "kitfleet.v1.{message}.{field} has {got} {what}, over its limit of {limit}; not decoded"
+    )]
+    FieldOverLimit {
+        /// The message's name in `kitfleet.proto`.
+        message: &'static str,
+        /// The field's name.
+        field: &'static str,
+        /// What was counted: occurrences or bytes.
+        what: &'static str,
+        /// How many there are.
+        got: usize,
+        /// The cap.
+        limit: usize,
+    },
     /// A Zenoh config value or file that Zenoh refused.
     #[error("zenoh config: {what}: {source}")]
     Config {

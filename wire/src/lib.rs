@@ -2,13 +2,17 @@
 //!
 //! - [`keys`]: the `kitfleet/<fleet>/...` key scheme, builders and parsers.
 //! - [`msg`]: the `kitfleet.v1` protobuf messages (`proto/kitfleet.proto`) and codecs.
+//! - [`limits`]: Zenoh's largest message and each message kind's size limits, checked before
+//!   decoding.
 //! - [`config`]: Zenoh config from file and flags; the loopback config for tests and demo.
 //! - [`session`]: opening a session and waiting for subscribers or liveliness tokens.
 
 pub mod config;
 pub mod error;
 pub mod keys;
+pub mod limits;
 pub mod msg;
+pub mod scan;
 pub mod session;
 
 pub use config::{HostRole, Mode, ZenohArgs};

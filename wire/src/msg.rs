@@ -21,8 +21,10 @@ pub fn encode<M: Message>(msg: &M) -> Vec<u8> {
     msg.encode_to_vec()
 }
 
-/// Decode a message; the error names the expected message type.
+/// Decode a message, after refusing bytes over its kind's limits ([`crate::limits`]); the
+/// error names the expected message type.
 pub fn decode<M: Message + Name + Default>(bytes: &[u8]) -> Result<M, WireError> {
+    crate::limits::check(M::NAME, bytes)?;
     M::decode(bytes).map_err(|source| WireError::Decode {
         message: M::full_name(),
         len: bytes.len(),
@@ -30,8 +32,10 @@ pub fn decode<M: Message + Name + Default>(bytes: &[u8]) -> Result<M, WireError>
     })
 }
 
-/// Decode a message from a Zenoh payload (a sample's, query's or reply's).
+/// Decode a message from a Zenoh payload (a sample's, query's or reply's), bounded as
+/// [`decode`] is; an oversized payload is refused before it is even copied.
 pub fn decode_payload<M: Message + Name + Default>(payload: &ZBytes) -> Result<M, WireError> {
+    crate::limits::check_len(M::NAME, payload.len())?;
     decode(&payload.to_bytes())
 }
 
