@@ -127,16 +127,27 @@ pub async fn submit_with_id(
     request_id: &str,
     timeout: Duration,
 ) -> Result<String, ClientError> {
-    let key = keys.orchestrator_orders();
     let request = msg::OrderSubmit {
         order: Some(order),
         submitter: session.zid().to_string(),
         request_id: request_id.to_string(),
     };
+    submit_message(session, keys, &request, timeout).await
+}
+
+/// Send a whole `OrderSubmit` as [`submit_with_id`] does, retrying while no orchestrator
+/// answers, and return the new order's id or the orchestrator's reason.
+pub async fn submit_message(
+    session: &Session,
+    keys: &FleetKeys,
+    request: &msg::OrderSubmit,
+    timeout: Duration,
+) -> Result<String, ClientError> {
+    let key = keys.orchestrator_orders();
     let deadline = tokio::time::Instant::now() + timeout;
     let bytes = loop {
         let left = deadline.saturating_duration_since(tokio::time::Instant::now());
-        match ask(session, keys, &key, msg::encode(&request), left).await {
+        match ask(session, keys, &key, msg::encode(request), left).await {
             // The reply may be what was lost: asking again cannot add a second order.
             Err(ClientError::NoOrchestrator { .. }) if left > RETRY_PAUSE => {
                 tokio::time::sleep(RETRY_PAUSE).await;

@@ -1,7 +1,8 @@
 //! The orchestrator on Zenoh: the [`Schedule`] and the [`Store`] behind the fleet's keys.
 //!
 //! - `orchestrator/orders` (queryable): `OrderSubmit` → `OrderSubmitReply` with the order id, or
-//!   the reason it is refused (unknown design, no cell can build it, quantity 0).
+//!   the reason it is refused (unknown design, no cell can build it, quantity 0 or over
+//!   [`OrchestratorConfig::max_order_quantity`]).
 //! - `orchestrator/kits` (queryable): `OrderQuery` → `OrderListing`, each kit's state and
 //!   attempts.
 //! - `orchestrator/cells` (queryable): → `CellHealthListing`, each cell's circuit breaker;
@@ -57,7 +58,14 @@ pub struct OrchestratorConfig {
     pub restore_grace: Duration,
     /// Attempts per kit, and when a cell whose kits keep failing is quarantined.
     pub failures: FailurePolicy,
+    /// The most kits one order may ask for; a larger order is refused before anything is
+    /// written ([`MAX_ORDER_QUANTITY`] unless set).
+    pub max_order_quantity: u32,
 }
+
+/// The default cap on kits per order: one order writes a row per kit in one transaction and
+/// schedules them under one lock, so an order of 200,000 kits stalled the orchestrator.
+pub const MAX_ORDER_QUANTITY: u32 = 10_000;
 
 impl Default for OrchestratorConfig {
     fn default() -> Self {
@@ -66,6 +74,7 @@ impl Default for OrchestratorConfig {
             default_tool_change_secs: 8.0,
             restore_grace: Duration::from_secs(3),
             failures: FailurePolicy::default(),
+            max_order_quantity: MAX_ORDER_QUANTITY,
         }
     }
 }
@@ -986,6 +995,15 @@ impl Inner {
             Ok(msg::Priority::High) => Priority::High,
             Err(_) => return submit_error(format!("unknown priority {}", order.priority)),
         };
+        let cap = self.config.max_order_quantity;
+        if order.quantity > cap {
+            tracing::info!(quantity = order.quantity, cap, submitter = %submit.submitter, "order refused: over the cap");
+            return submit_error(format!(
+                "quantity {} is over the orchestrator's cap of {cap} kits per order \
+                 (--max-order-quantity): split the order",
+                order.quantity
+            ));
+        }
         let mut st = self.state.lock().await;
         if let Err(refusal) = st.schedule.check(&order.kit_design, order.quantity) {
             let mut reason = refusal.to_string();

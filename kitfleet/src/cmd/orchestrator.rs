@@ -39,6 +39,9 @@ pub struct ServeArgs {
     /// Milliseconds between re-puts of an assignment a cell has not yet started.
     #[arg(long, value_name = "MS", default_value_t = 500)]
     pub redispatch_ms: u64,
+    /// The most kits one order may ask for; a larger order is refused and nothing written.
+    #[arg(long, value_name = "N", default_value_t = orchestrator::service::MAX_ORDER_QUANTITY)]
+    pub max_order_quantity: u32,
     /// Attempts per kit and the cells' circuit breaker.
     #[command(flatten)]
     pub failures: FailureArgs,
@@ -97,6 +100,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     let config = OrchestratorConfig {
         redispatch: std::time::Duration::from_millis(args.redispatch_ms.max(1)),
         failures: args.failures.policy(),
+        max_order_quantity: args.max_order_quantity,
         ..OrchestratorConfig::default()
     };
     let names: Vec<String> = designs.iter().map(|d| d.name.clone()).collect();
