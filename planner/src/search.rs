@@ -4,6 +4,8 @@
 
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 use std::time::{Duration, Instant};
 
 use crate::heuristic::{Heuristic, Kind};
@@ -21,6 +23,9 @@ pub struct SearchOptions {
     pub max_states: usize,
     /// In greedy search, also try applying the relaxed plan's actions in order (fewer evaluations).
     pub lookahead: bool,
+    /// Give up as soon as this is set (checked with the timeout, every 128 expansions): how
+    /// a caller whose asker has gone stops a search running on another thread.
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 impl Default for SearchOptions {
@@ -30,6 +35,7 @@ impl Default for SearchOptions {
             timeout: None,
             max_states: 20_000_000,
             lookahead: false,
+            cancel: None,
         }
     }
 }
@@ -170,13 +176,41 @@ impl Registry {
 struct Clock {
     start: Instant,
     timeout: Option<Duration>,
+    cancel: Option<Arc<AtomicBool>>,
     ticks: u32,
 }
 
 impl Clock {
+    fn new(opts: &SearchOptions) -> Clock {
+        Clock {
+            start: Instant::now(),
+            timeout: opts.timeout,
+            cancel: opts.cancel.clone(),
+            ticks: 0,
+        }
+    }
+
+    /// Past the timeout, or cancelled; checked on the first call and every 128th after, so a
+    /// search cancelled before it starts stops at once.
     fn expired(&mut self) -> bool {
         self.ticks = self.ticks.wrapping_add(1);
-        self.ticks.is_multiple_of(128) && self.timeout.is_some_and(|t| self.start.elapsed() >= t)
+        self.ticks % 128 == 1
+            && (self.timeout.is_some_and(|t| self.start.elapsed() >= t) || self.cancelled())
+    }
+
+    fn cancelled(&self) -> bool {
+        self.cancel
+            .as_ref()
+            .is_some_and(|c| c.load(AtomicOrdering::Relaxed))
+    }
+
+    /// Why the search stopped: `what` within the timeout, or cancelled.
+    fn reason(&self, what: &str) -> String {
+        if self.cancelled() {
+            format!("cancelled: no {what} found before the caller gave up")
+        } else {
+            format!("no {what} within {:?}", self.timeout.unwrap_or_default())
+        }
     }
 }
 
@@ -328,11 +362,7 @@ fn relaxed_dead_end(task: &Task, kind: Kind) -> RawOutcome {
 
 fn gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
     let mut stats = SearchStats::default();
-    let mut clock = Clock {
-        start: Instant::now(),
-        timeout: opts.timeout,
-        ticks: 0,
-    };
+    let mut clock = Clock::new(opts);
     let mut h = Heuristic::new(task, Kind::Ff, true);
     h.want_order = opts.lookahead;
     let succ = Successors::new(task);
@@ -355,13 +385,7 @@ fn gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
             Some(x) => x,
             None => {
                 if clock.expired() {
-                    return (
-                        RawOutcome::Timeout(format!(
-                            "no plan within {:?}",
-                            opts.timeout.unwrap_or_default()
-                        )),
-                        stats,
-                    );
+                    return (RawOutcome::Timeout(clock.reason("plan")), stats);
                 }
                 let use_pref = !pref.is_empty() && (boost > 0 || turn || all.is_empty());
                 turn = !turn;
@@ -456,11 +480,7 @@ fn gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
 
 fn astar(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
     let mut stats = SearchStats::default();
-    let mut clock = Clock {
-        start: Instant::now(),
-        timeout: opts.timeout,
-        ticks: 0,
-    };
+    let mut clock = Clock::new(opts);
     let mut h = Heuristic::new(task, Kind::Max, false);
     let succ = Successors::new(task);
     let mut reg = Registry::new(task.init.bits.len());
@@ -479,13 +499,7 @@ fn astar(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
     let mut apps = Vec::new();
     while let Some(Reverse((fbits, _, _, id))) = open.pop() {
         if clock.expired() {
-            return (
-                RawOutcome::Timeout(format!(
-                    "no optimal plan within {:?}",
-                    opts.timeout.unwrap_or_default()
-                )),
-                stats,
-            );
+            return (RawOutcome::Timeout(clock.reason("optimal plan")), stats);
         }
         let i = id as usize;
         if closed[i] || f64::from_bits(fbits) > g[i] + hv[i] {
