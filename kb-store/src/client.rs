@@ -205,9 +205,15 @@ impl PlanClient {
             .keys
             .plan(&request.kit_design)
             .map_err(WireError::from)?;
+        // kb-store cancels the plan job once this wait is over: nobody is left to read it.
+        let selector = format!(
+            "{key}?{}={}",
+            crate::plan_jobs::ASKER_WAIT_PARAM,
+            self.timeout.as_millis()
+        );
         let reply: msg::PlanReply = query_one(
             &self.session,
-            &key,
+            &selector,
             Some(msg::encode(request)),
             self.timeout,
         )

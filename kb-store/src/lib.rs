@@ -6,6 +6,8 @@
 //! - [`push`]: checking a push against the whole current set.
 //! - [`publish`]: how the current set reaches late joiners (the choice is documented there).
 //! - [`plans`]: plan library and planning on demand.
+//! - [`plan_jobs`]: about one planner job per core, a bounded queue ("busy" past it), and a
+//!   job cancelled once its asker has gone.
 //! - [`ontology`]: workstation models and kit designs, versioned and published; its
 //!   [`OntologyFeed`] is the client side.
 //! - [`server`]: [`KbServer`], the queryables and the `alive/kb` token.
@@ -21,6 +23,7 @@ pub mod error;
 pub mod feed;
 mod follow;
 pub mod ontology;
+pub mod plan_jobs;
 pub mod plans;
 pub mod publish;
 pub mod push;

@@ -13,6 +13,7 @@
 //!   sets are kept, for cells still on them and for rollbacks.
 
 use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use ontology::pddl::ast::{Atom, Problem};
@@ -21,6 +22,7 @@ use ontology::{pddl, workstation};
 use sha2::{Digest, Sha256};
 use wire::msg;
 
+use crate::plan_jobs::PlanJobs;
 use crate::skillset::VersionedSet;
 use crate::store::{Store, StoredPlan};
 
@@ -65,6 +67,17 @@ pub enum PlanFailure {
     /// The store failed.
     #[error("store: {0}")]
     Store(String),
+    /// Every planner slot is taken and the queue before them is full.
+    #[error("busy: {running} plan jobs running, {waiting} waiting; try again")]
+    Busy {
+        /// Plan jobs running.
+        running: usize,
+        /// Plan requests waiting for a slot.
+        waiting: usize,
+    },
+    /// The asker stopped waiting (its deadline passed) before a plan was found.
+    #[error("gave up {0}: the asker has stopped waiting")]
+    Gone(&'static str),
 }
 
 /// Whether `ws` holds a finished kit of `design`.
@@ -163,11 +176,13 @@ pub fn state_hash(problem: &Problem) -> String {
     hex::encode(Sha256::digest(problem.to_string().as_bytes()))
 }
 
-/// Solve with the built-in planner (blocking: call from `spawn_blocking`).
+/// Solve with the built-in planner (blocking: call from `spawn_blocking`); the search stops
+/// early once `cancel` is set.
 pub fn solve(
     skills: &VersionedSet,
     problem: &Problem,
     timeout: Duration,
+    cancel: Option<Arc<AtomicBool>>,
 ) -> Result<StoredPlan, PlanFailure> {
     let domain_text = skills.set.pddl_domain().to_string();
     let problem_text = problem.to_string();
@@ -177,6 +192,7 @@ pub fn solve(
         planner::parse_problem("kb-store problem", &problem_text, &domain).map_err(planner_err)?;
     let options = planner::SearchOptions {
         timeout: Some(timeout),
+        cancel,
         ..Default::default()
     };
     let started = Instant::now();
@@ -232,13 +248,24 @@ pub fn reply_error(design: &str, set_hash: &str, failure: &PlanFailure) -> msg::
     }
 }
 
+/// How a plan the library lacks is searched for: in a slot of `jobs`, for at most `timeout`,
+/// and no longer than `deadline`, when the asker stops waiting.
+pub struct Search<'a> {
+    /// The planner's slots.
+    pub jobs: &'a PlanJobs,
+    /// kb-store's plan timeout.
+    pub timeout: Duration,
+    /// When the asker stops waiting.
+    pub deadline: tokio::time::Instant,
+}
+
 /// Find or make the plan for a request under `skills`, storing a new one in the library.
 pub async fn plan(
     store: &Store,
     registered: Arc<Vec<Registered>>,
     skills: Arc<VersionedSet>,
     request: msg::PlanRequest,
-    timeout: Duration,
+    search: Search<'_>,
 ) -> Result<(StoredPlan, bool), PlanFailure> {
     let problem = problem_for(&request, &registered, &skills)?;
     let state = state_hash(&problem);
@@ -252,9 +279,13 @@ pub async fn plan(
         return Ok((found, true));
     }
     let for_planner = Arc::clone(&skills);
-    let made = tokio::task::spawn_blocking(move || solve(&for_planner, &problem, timeout))
-        .await
-        .map_err(|e| PlanFailure::Planner(format!("planner task failed: {e}")))??;
+    let timeout = search.timeout;
+    let made = search
+        .jobs
+        .run(search.deadline, move |cancel| {
+            solve(&for_planner, &problem, timeout, Some(cancel))
+        })
+        .await??;
     store
         .put_plan(design, &state, &skills.hash, &made)
         .await

@@ -25,6 +25,7 @@ use zenoh::query::Query;
 
 use crate::error::ServeError;
 use crate::ontology::{Catalog, apply, publish as ontology_publish};
+use crate::plan_jobs::{self, ASKER_WAIT_PARAM, PlanJobs, SolveHook};
 use crate::plans::{self, PlanFailure, Registered};
 use crate::publish;
 use crate::push;
@@ -34,14 +35,24 @@ use crate::store::{NewVersion, Store, StoredSkill};
 /// Settings of a kb-store.
 #[derive(Debug, Clone)]
 pub struct ServeOptions {
-    /// How long the planner may search for one plan.
+    /// How long the planner may search for one plan; also how long an asker that does not
+    /// say how long it waits is taken to wait.
     pub plan_timeout: Duration,
+    /// Plan jobs run at once ([`plan_jobs::default_slots`]: one per core).
+    pub plan_slots: usize,
+    /// Plan requests that may wait for a slot; past them the asker is told "busy".
+    pub plan_queue: usize,
+    /// For tests: run in each plan job's thread before the planner.
+    pub solve_hook: Option<SolveHook>,
 }
 
 impl Default for ServeOptions {
     fn default() -> Self {
         ServeOptions {
             plan_timeout: Duration::from_secs(120),
+            plan_slots: plan_jobs::default_slots(),
+            plan_queue: plan_jobs::DEFAULT_QUEUE,
+            solve_hook: None,
         }
     }
 }
@@ -51,6 +62,7 @@ struct Inner {
     keys: FleetKeys,
     store: Store,
     options: ServeOptions,
+    plan_jobs: PlanJobs,
     current: RwLock<Arc<VersionedSet>>,
     /// The ontology served now, and its workstations as the plan library takes them; both
     /// swapped together on an ontology push.
@@ -194,11 +206,17 @@ impl KbServer {
             workstations = registered.len(),
             "kb-store starting"
         );
+        let plan_jobs = PlanJobs::new(
+            options.plan_slots,
+            options.plan_queue,
+            options.solve_hook.clone(),
+        );
         let inner = Arc::new(Inner {
             session,
             keys,
             store,
             options,
+            plan_jobs,
             current: RwLock::new(Arc::new(current)),
             ontology: RwLock::new((Arc::new(catalog), registered)),
             ontology_lock: Mutex::new(()),
@@ -257,6 +275,11 @@ impl KbServer {
     /// The set being served now.
     pub async fn current(&self) -> Arc<VersionedSet> {
         Arc::clone(&*self.inner.current.read().await)
+    }
+
+    /// Plan jobs running and waiting for a slot now.
+    pub fn plan_load(&self) -> (usize, usize) {
+        self.inner.plan_jobs.load()
     }
 
     /// The store behind this server.
@@ -394,7 +417,11 @@ impl Inner {
     async fn on_push(self: Arc<Self>, query: Query) {
         let reply = match query.payload().map(msg::decode_payload::<msg::SkillPush>) {
             Some(Ok(push)) => self.push(&push).await,
-            Some(Err(e)) => internal(e.to_string()),
+            // Refused before decoding (too large) or undecodable: nothing was stored.
+            Some(Err(e)) => rejected(vec![msg::ValidationError {
+                message: format!("push refused: {e}"),
+                ..Default::default()
+            }]),
             None => internal("the query carries no SkillPush payload".into()),
         };
         if let Err(e) = query
@@ -513,7 +540,18 @@ impl Inner {
         }
     }
 
+    /// When the asker stops waiting: its `wait_ms`, else the plan timeout, from now.
+    fn asker_deadline(&self, query: &Query) -> tokio::time::Instant {
+        let wait = query
+            .parameters()
+            .get(ASKER_WAIT_PARAM)
+            .and_then(|ms| ms.parse::<u64>().ok())
+            .map_or(self.options.plan_timeout, Duration::from_millis);
+        tokio::time::Instant::now() + wait
+    }
+
     async fn plan_reply(&self, query: &Query) -> msg::PlanReply {
+        let deadline = self.asker_deadline(query);
         let design = match self.keys.parse(query.key_expr().as_str()) {
             Ok(FleetKey::Plan(d)) => d,
             _ => String::new(),
@@ -540,7 +578,11 @@ impl Inner {
             registered,
             skills,
             request,
-            self.options.plan_timeout,
+            plans::Search {
+                jobs: &self.plan_jobs,
+                timeout: self.options.plan_timeout,
+                deadline,
+            },
         )
         .await
         {

@@ -55,6 +55,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     let (keys, session) = args.fleet.open_as(wire::HostRole::Router).await?;
     let options = ServeOptions {
         plan_timeout: Duration::from_secs(args.plan_timeout),
+        ..ServeOptions::default()
     };
     let server = KbServer::start(session.clone(), keys.clone(), store, options).await?;
     let current = server.current().await;
