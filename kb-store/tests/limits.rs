@@ -134,6 +134,16 @@ async fn held_kb(
     (kb, release)
 }
 
+/// Releases held plan jobs when dropped: a failed test must not leave its runtime waiting
+/// for a held thread.
+struct Release(Arc<AtomicBool>);
+
+impl Drop for Release {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
 /// Wait until kb-store has `load` (running, waiting) plan jobs.
 async fn until_load(kb: &KbServer, load: (usize, usize)) {
     within("the plan load", async {
@@ -150,6 +160,7 @@ async fn past_its_planner_slots_and_queue_kb_store_answers_busy() {
     let keys = keys("limits-busy");
     let (kb_session, endpoint) = listener().await;
     let (kb, release) = held_kb(&kb_session, &keys, &sqlite_url(dir.path())).await;
+    let _release_on_failure = Release(Arc::clone(&release));
     let cell = connector(&endpoint).await;
     let plans = PlanClient::new(cell.clone(), keys.clone()).with_timeout(WAIT);
     let ask = || {
@@ -170,6 +181,41 @@ async fn past_its_planner_slots_and_queue_kb_store_answers_busy() {
         assert!(!plan.steps.is_empty());
     }
     until_load(&kb, (0, 0)).await;
+    kb.stop().await;
+    cell.close().await.unwrap();
+    kb_session.close().await.unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_plan_job_whose_asker_has_gone_is_cancelled_and_stores_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let keys = keys("limits-gone");
+    let (kb_session, endpoint) = listener().await;
+    let (kb, release) = held_kb(&kb_session, &keys, &sqlite_url(dir.path())).await;
+    let _release_on_failure = Release(Arc::clone(&release));
+    let cell = connector(&endpoint).await;
+    let impatient =
+        PlanClient::new(cell.clone(), keys.clone()).with_timeout(Duration::from_millis(300));
+
+    let got = within(
+        "the impatient asker",
+        impatient.plan_for_workstation("c1", DESIGN, &init1(), ""),
+    )
+    .await;
+    // Zenoh ends the get with a "Timeout" error reply, or no reply at all.
+    assert!(got.is_err(), "{got:?}");
+    until_load(&kb, (1, 0)).await;
+    // Past the asker's wait on kb-store's side too (it started counting on receipt), so the
+    // job's cancel flag is set before the planner starts.
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    release.store(true, Ordering::Relaxed);
+    until_load(&kb, (0, 0)).await;
+    assert_eq!(
+        kb.store().plan_count().await.unwrap(),
+        0,
+        "a cancelled job stores no plan"
+    );
+    still_plans(&PlanClient::new(cell.clone(), keys.clone()).with_timeout(WAIT)).await;
     kb.stop().await;
     cell.close().await.unwrap();
     kb_session.close().await.unwrap();
