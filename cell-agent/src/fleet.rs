@@ -13,6 +13,7 @@
 //! changes what the cell runs.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use kb_store::{SkillFeed, VersionedSet, feed};
 use ontology::skill::SkillSet;
@@ -41,6 +42,12 @@ pub enum FleetError {
     Feed(#[from] kb_store::ClientError),
 }
 
+/// Events queued for the publisher at most. A cell emits a few events per action, and the
+/// publisher puts them in microseconds; a queue this full means the network is stuck, and the
+/// newest events are dropped (counted and logged) rather than building waiting on it or
+/// memory growing without bound.
+pub const EVENT_QUEUE: usize = 4_096;
+
 /// How long after its acks a cell frees the replaced set and refreshes its status: about
 /// the time a 100-cell push takes to reach every cell on one host.
 const AFTER_ACK: std::time::Duration = std::time::Duration::from_millis(50);
@@ -49,7 +56,7 @@ const AFTER_ACK: std::time::Duration = std::time::Duration::from_millis(50);
 pub struct FleetLink {
     cell: String,
     status: Arc<StatusPublisher>,
-    events: mpsc::UnboundedSender<Outgoing>,
+    events: mpsc::Sender<Outgoing>,
     applied: watch::Receiver<Option<Arc<VersionedSet>>>,
     tasks: Vec<JoinHandle<()>>,
     token: Option<LivelinessToken>,
@@ -135,7 +142,7 @@ impl FleetLink {
         let acks_pub = declare_publisher(session, acks_key).await?;
         let mut skill_feed = SkillFeed::start(session, keys).await?;
 
-        let (events_tx, mut events_rx) = mpsc::unbounded_channel::<Outgoing>();
+        let (events_tx, mut events_rx) = mpsc::channel::<Outgoing>(EVENT_QUEUE);
         let events_task = tokio::spawn(async move {
             while let Some(out) = events_rx.recv().await {
                 match out {
@@ -205,7 +212,10 @@ impl FleetLink {
 
     /// An [`EventSink`] that forwards every event, in order, to `cells/<cell>/events`.
     pub fn event_sink(&self) -> Arc<dyn EventSink> {
-        Arc::new(ZenohEvents(self.events.clone()))
+        Arc::new(ZenohEvents {
+            queue: self.events.clone(),
+            dropped: AtomicU64::new(0),
+        })
     }
 
     /// The skill set most recently swapped in from kb-store, if any yet.
@@ -221,7 +231,7 @@ impl FleetLink {
     /// Wait until every event emitted so far has been put on `cells/<cell>/events`.
     pub async fn flush_events(&self) {
         let (done, flushed) = oneshot::channel();
-        if self.events.send(Outgoing::Flush(done)).is_ok() {
+        if self.events.send(Outgoing::Flush(done)).await.is_ok() {
             // An error means the publishing task is gone: nothing more will be put anyway.
             let _ = flushed.await;
         }
@@ -309,11 +319,27 @@ enum Outgoing {
 }
 
 /// Forwards events to the link's publishing task; building never waits on the network.
-struct ZenohEvents(mpsc::UnboundedSender<Outgoing>);
+struct ZenohEvents {
+    queue: mpsc::Sender<Outgoing>,
+    /// Events dropped because the queue was full.
+    dropped: AtomicU64,
+}
 
 impl EventSink for ZenohEvents {
     fn emit(&self, event: BuildKitEvent) {
-        // A closed channel means the link is gone; building goes on without the fleet.
-        let _ = self.0.send(Outgoing::Event(event));
+        match self.queue.try_send(Outgoing::Event(event)) {
+            Ok(()) => {}
+            Err(mpsc::error::TrySendError::Full(_)) => {
+                let n = self.dropped.fetch_add(1, Ordering::Relaxed) + 1;
+                if n == 1 || n.is_multiple_of(1_000) {
+                    tracing::warn!(
+                        dropped = n,
+                        "event queue full ({EVENT_QUEUE}): events dropped"
+                    );
+                }
+            }
+            // The link is gone; building goes on without the fleet.
+            Err(mpsc::error::TrySendError::Closed(_)) => {}
+        }
     }
 }

@@ -42,7 +42,9 @@ async fn twelve_kits_over_three_cell_processes_survive_a_killed_agent() {
         .collect::<BuildKitEvent>(fleet.keys.cell_events("cell-2").unwrap())
         .await;
     let states = fleet.collect::<KitState>(fleet.keys.cells_kits()).await;
-    let victim = common::within("cell-2 early in a kit", async {
+    // Three minutes: on a loaded 2-core machine the first kit of two concurrent fleets can
+    // take a while; a timeout dumps every process's log for the next person.
+    let early = tokio::time::timeout(Duration::from_secs(180), async {
         loop {
             let built: BTreeSet<(String, u32)> = states
                 .lock()
@@ -62,6 +64,23 @@ async fn twelve_kits_over_three_cell_processes_survive_a_killed_agent() {
         }
     })
     .await;
+    let Ok(victim) = early else {
+        fleet.dump();
+        let seen: Vec<_> = events
+            .lock()
+            .unwrap()
+            .iter()
+            .map(|e| {
+                (
+                    e.order_id.clone(),
+                    e.kit_index,
+                    e.step_index,
+                    e.action.clone(),
+                )
+            })
+            .collect();
+        panic!("cell-2 never seen early in an unbuilt kit; its events: {seen:?}");
+    };
     fleet.kill("cell-2");
     let end = every_kit_built_once(&fleet, 12).await;
     let moved = end
