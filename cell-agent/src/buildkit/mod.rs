@@ -313,7 +313,10 @@ impl CellAgent {
             self.state = Some(state);
             return failed;
         }
-        let mut run = Run::default();
+        let mut run = Run {
+            planned_with: skill_hash(&skills),
+            ..Run::default()
+        };
         loop {
             if let Err(outcome) = self
                 .run_steps(&mut state, &mut problem, job, &mut steps, &mut run)
@@ -350,7 +353,10 @@ impl CellAgent {
                 .rework(&mut state, &mut problem, job, &mut run, &report)
                 .await
             {
-                Ok(new) => steps = new,
+                Ok(new) => {
+                    steps = new;
+                    run.planned_with = skill_hash(&self.skills());
+                }
                 Err(outcome) => {
                     self.state = Some(state);
                     return outcome.after(&run);
@@ -420,6 +426,8 @@ struct Run {
     recoveries: u32,
     /// The first failure (action, predicate, reason): usually the root cause.
     first_failure: Option<(String, String, String)>,
+    /// The hash of the skill set the current plan was made with.
+    planned_with: String,
 }
 
 /// How a kit ends when its recoveries run out: on its first failure, with the last one.

@@ -161,7 +161,20 @@ impl CellAgent {
                 return Err(ran_out(first, run.recoveries, &step, &predicate, &reason));
             }
             run.recoveries += 1;
-            let diagnosis = recovery::diagnose(self.vision.as_ref(), state, &step, &before).await;
+            let mut diagnosis =
+                recovery::diagnose(self.vision.as_ref(), state, &step, &before).await;
+            let now = skill_hash(&skills);
+            if diagnosis.cause == Cause::Predicate && now != run.planned_with {
+                diagnosis = Diagnosis {
+                    cause: Cause::SkillSetChanged,
+                    part: None,
+                    detail: format!(
+                        "skill set {} replaced {} since the plan was made",
+                        &now[..now.len().min(12)],
+                        &run.planned_with[..run.planned_with.len().min(12)]
+                    ),
+                };
+            }
             let attempt = Attempt {
                 job,
                 index,
@@ -175,6 +188,7 @@ impl CellAgent {
                     *steps = new;
                     i = 0;
                     rebound_at = None;
+                    run.planned_with = now;
                 }
                 Err(outcome) => {
                     return Err(after_failed_recovery(&step, predicate, reason, outcome));

@@ -314,5 +314,6 @@ pub fn cause_name(c: msg::RecoveryCause) -> &'static str {
         C::FaultyPart => "faulty part",
         C::KitCheck => "kit check",
         C::VisionBlackout => "vision blackout",
+        C::SkillSetChanged => "skill set changed",
     }
 }
