@@ -102,7 +102,7 @@ pub async fn diagnose(
 ) -> Diagnosis {
     let parts = parts_of(state, step, before);
     for p in parts.iter().filter(|p| state.detected.contains(*p)) {
-        if let Some(d) = checked_part(vision, p).await {
+        if let Some(d) = unfit(vision, p).await {
             return d;
         }
     }
@@ -126,9 +126,9 @@ pub async fn diagnose(
     Diagnosis::predicate()
 }
 
-/// Vision's orientation and quality checks of one part; `None` when both pass (or vision
-/// cannot say, which is no evidence of a bad part).
-async fn checked_part(vision: &dyn VisionSource, part: &str) -> Option<Diagnosis> {
+/// Vision's orientation and quality checks of one part: a flipped or faulty part's diagnosis,
+/// `None` when both pass (or vision cannot say, which is no evidence of a bad part).
+pub async fn unfit(vision: &dyn VisionSource, part: &str) -> Option<Diagnosis> {
     let orientation = Query::OrientationCheck(msg::OrientationCheck {
         object: part.to_string(),
         ..Default::default()

@@ -468,7 +468,8 @@ fn the_kit_check_passes_a_good_kit_and_fails_a_part_1_cm_off_its_slot() {
         "{false_alarms} false alarms"
     );
     assert!(missed * 1_000 <= trials, "{missed} misses");
-    // One sighting cannot do both: the band that passes good kits lets 1 cm through.
+    // For the record, beside it: one sighting within the single-sighting band (10.5 mm, what
+    // passes good kits under this noise) and how often it lets the part 1 cm off through.
     let single = (0..trials)
         .filter(|_| {
             let seen = perturbed(&off, &NOISE, &mut rng);

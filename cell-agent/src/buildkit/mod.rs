@@ -402,10 +402,23 @@ impl CellAgent {
         phase: EventPhase,
         skills: &SkillSet,
     ) -> BuildKitEvent {
+        self.event_of(&job.order_id, job.kit_index, index, step, phase, skills)
+    }
+
+    /// An event of kit `kit_index` of order `order_id`, for callers that hold no `KitJob`.
+    fn event_of(
+        &self,
+        order_id: &str,
+        kit_index: u32,
+        index: u32,
+        step: &PlanStep,
+        phase: EventPhase,
+        skills: &SkillSet,
+    ) -> BuildKitEvent {
         BuildKitEvent {
             cell: self.cell.clone(),
-            order_id: job.order_id.clone(),
-            kit_index: job.kit_index,
+            order_id: order_id.to_string(),
+            kit_index,
             step_index: index,
             action: step.action.clone(),
             args: step.args.clone(),
@@ -414,6 +427,16 @@ impl CellAgent {
             at_ms: now_ms(),
             ..BuildKitEvent::default()
         }
+    }
+}
+
+/// Vision's query for every object it sees.
+fn locate_all() -> VisionQuery {
+    VisionQuery {
+        query: Some(Query::Locate(msg::Locate {
+            target: None,
+            region: None,
+        })),
     }
 }
 

@@ -348,12 +348,7 @@ impl CellAgent {
             .cloned()
             .collect();
         for part in candidates {
-            let one = PlanStep {
-                action: "replan".into(),
-                args: vec![part.clone()],
-            };
-            let d = recovery::diagnose(self.vision.as_ref(), state, &one, &Before::default()).await;
-            if d.rejects_part() {
+            if let Some(d) = recovery::unfit(self.vision.as_ref(), &part).await {
                 tracing::info!(cell = %self.cell, %part, "not planning with it: {}", d.detail);
                 state.rejected.insert(part);
             }

@@ -96,9 +96,7 @@ impl KitReport {
         }
         why.join("; ")
     }
-}
 
-impl KitReport {
     /// The report slot by slot, as `KitState.slots` carries it.
     pub fn to_wire(&self) -> Vec<msg::SlotQuality> {
         self.slots
@@ -198,16 +196,13 @@ impl CellAgent {
             .iter_mut()
             .filter(|s| s.issue == SlotIssue::None)
         {
-            let Some(part) = s.part.clone() else { continue };
-            let step = PlanStep {
-                action: "kit check".into(),
-                args: vec![part],
-            };
-            let d =
-                recovery::diagnose(self.vision.as_ref(), state, &step, &Before::default()).await;
-            s.issue = match d.cause {
-                Cause::FlippedPart => SlotIssue::FlippedPart,
-                Cause::FaultyPart => SlotIssue::FaultyPart,
+            let Some(part) = &s.part else { continue };
+            s.issue = match recovery::unfit(self.vision.as_ref(), part)
+                .await
+                .map(|d| d.cause)
+            {
+                Some(Cause::FlippedPart) => SlotIssue::FlippedPart,
+                Some(Cause::FaultyPart) => SlotIssue::FaultyPart,
                 _ => SlotIssue::None,
             };
         }
@@ -223,13 +218,7 @@ impl CellAgent {
             .filter_map(|o| Some((o.clone(), (state.poses.get(o)?.translation.vector, 1.0))))
             .collect();
         for _ in 1..n {
-            let query = VisionQuery {
-                query: Some(Query::Locate(msg::Locate {
-                    target: None,
-                    region: None,
-                })),
-            };
-            let Ok(reply) = self.vision.query(query).await.and_then(checked) else {
+            let Ok(reply) = self.vision.query(locate_all()).await.and_then(checked) else {
                 break;
             };
             for o in &reply.objects {

@@ -100,17 +100,10 @@ impl CellAgent {
         )
         .into_iter();
         let mut waited = 0.0;
-        for attempt in 1u32.. {
-            let reply = self
-                .vision
-                .query(VisionQuery {
-                    query: Some(Query::Locate(msg::Locate {
-                        target: None,
-                        region: None,
-                    })),
-                })
-                .await
-                .and_then(checked);
+        let mut attempt = 0u32;
+        loop {
+            attempt += 1;
+            let reply = self.vision.query(locate_all()).await.and_then(checked);
             let why = match reply {
                 Ok(r) => return Ok(r),
                 Err(VisionError::Blackout(why)) => why,
@@ -124,7 +117,6 @@ impl CellAgent {
             self.dwell(wait).await?;
             waited += wait;
         }
-        Err(SenseError::Other("vision attempts overflowed".into()))
     }
 
     /// Wait `seconds` on the controller's clock (a CRCL Dwell), which is also the sim's. A
@@ -152,25 +144,22 @@ impl CellAgent {
         } else {
             format!("vision still blacked out after {waited:.1} s ({why}): giving up")
         };
-        self.sink.emit(BuildKitEvent {
-            cell: self.cell.clone(),
-            order_id,
-            kit_index,
+        let step = PlanStep {
             action: "vision".into(),
-            phase: EventPhase::Failed as i32,
-            skill_set_hash: skill_hash(&self.skills()),
-            at_ms: now_ms(),
-            failure_reason: detail.clone(),
-            recovery: Some(RecoveryInfo {
-                attempted: true,
-                strategy: "wait".into(),
-                attempt,
-                succeeded: waiting,
-                detail,
-                cause: Cause::VisionBlackout as i32,
-                part: String::new(),
-            }),
-            ..BuildKitEvent::default()
+            args: vec![],
+        };
+        let skills = self.skills();
+        let mut ev = self.event_of(&order_id, kit_index, 0, &step, EventPhase::Failed, &skills);
+        ev.failure_reason = detail.clone();
+        ev.recovery = Some(RecoveryInfo {
+            attempted: true,
+            strategy: "wait".into(),
+            attempt,
+            succeeded: waiting,
+            detail,
+            cause: Cause::VisionBlackout as i32,
+            part: String::new(),
         });
+        self.sink.emit(ev);
     }
 }

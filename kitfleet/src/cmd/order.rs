@@ -278,12 +278,15 @@ fn quality(kit: &msg::KitState) -> String {
     if kit.slots.is_empty() {
         return String::new();
     }
-    let good = kit
-        .slots
+    format!(", {}/{} slots good", good_slots(kit), kit.slots.len())
+}
+
+/// How many slots of a kit's last check are good (ARIAC's quality check found nothing).
+pub fn good_slots(kit: &msg::KitState) -> usize {
+    kit.slots
         .iter()
         .filter(|s| s.issue() == msg::SlotIssue::None)
-        .count();
-    format!(", {good}/{} slots good", kit.slots.len())
+        .count()
 }
 
 /// Under a kit whose last check found a slot wrong, one line per such slot: the slot, its

@@ -181,11 +181,7 @@ fn last_kit(kit: Option<&msg::KitState>) -> String {
         msg::KitPhase::Blocked => "blocked",
         _ => "FAILED",
     };
-    let good = k
-        .slots
-        .iter()
-        .filter(|s| s.issue() == msg::SlotIssue::None)
-        .count();
+    let good = super::order::good_slots(k);
     let bad = k.slots.iter().find(|s| s.issue() != msg::SlotIssue::None);
     let check = match bad {
         _ if k.slots.is_empty() => String::new(),

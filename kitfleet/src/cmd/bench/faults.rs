@@ -228,7 +228,7 @@ async fn bench(args: FaultsBenchArgs) -> anyhow::Result<ExitCode> {
         for fault in kinds {
             let row = bench.row(fault, noise, &args).await?;
             let clean = *baseline.get_or_insert(row.mean_seconds());
-            met &= report(fault, noise, &row, clean, args.kits);
+            met &= report(fault, noise, &row, clean);
         }
     }
     println!(
@@ -244,9 +244,8 @@ async fn bench(args: FaultsBenchArgs) -> anyhow::Result<ExitCode> {
 }
 
 /// Print one row; whether it meets the targets.
-fn report(fault: Fault, noise: f64, row: &Row, clean_seconds: f64, kits: u32) -> bool {
-    let faults = if fault == Fault::None { 0 } else { kits };
-    let added = if faults == 0 {
+fn report(fault: Fault, noise: f64, row: &Row, clean_seconds: f64) -> bool {
+    let added = if fault == Fault::None {
         "-".to_string()
     } else {
         format!("{:.1}", (row.mean_seconds() - clean_seconds).max(0.0))
@@ -310,7 +309,7 @@ impl Bench {
             row.checks += counts.checks.load(Ordering::Relaxed);
             row.alarms += counts.recoveries.load(Ordering::Relaxed);
             let blind = self.kit(k, plan, false, &Arc::default()).await?;
-            row.blind_bad += u32::from(!blind.first_pass);
+            row.blind_bad += u32::from(!blind.built);
         }
         Ok(row)
     }
