@@ -101,7 +101,26 @@ impl Fleet {
         for i in 1..=cells {
             fleet.start_cell(i, time_scale);
         }
+        // Kits ordered before a cell has joined all go to the others, and a test about that
+        // cell then waits for ever: the fleet is started when the orchestrator knows every cell.
+        fleet.wait_for_cells(cells).await;
         fleet
+    }
+
+    /// Wait until the orchestrator lists `n` live cells (each joined and reported its stock).
+    pub async fn wait_for_cells(&self, n: usize) {
+        self.wait_until(
+            "every cell known to the orchestrator",
+            Duration::from_secs(120),
+            async || {
+                let listing =
+                    orchestrator::client::cells(&self.session, &self.keys, Duration::from_secs(2))
+                        .await
+                        .ok()?;
+                (listing.cells.iter().filter(|c| c.alive).count() >= n).then_some(())
+            },
+        )
+        .await
     }
 
     /// A fleet named `<prefix><port>` with no process yet; its router is to listen on
