@@ -14,7 +14,9 @@ pub mod limits;
 pub mod msg;
 pub mod scan;
 pub mod session;
+pub mod tls;
 
 pub use config::{HostRole, Mode, ZenohArgs};
 pub use error::WireError;
 pub use keys::{FleetKey, FleetKeys, KeyError};
+pub use tls::TlsFiles;
