@@ -125,6 +125,18 @@ impl FleetLink {
         cell: &str,
         skills: SkillHandle,
     ) -> Result<FleetLink, FleetError> {
+        Self::start_verified(session, keys, cell, skills, None).await
+    }
+
+    /// As [`Self::start`], applying only skill documents `verifier` accepts (when given): in
+    /// a secured fleet, those a kb-store key of the roster pinned at start signed.
+    pub async fn start_verified(
+        session: &Session,
+        keys: &FleetKeys,
+        cell: &str,
+        skills: SkillHandle,
+        verifier: Option<trust::Verifier>,
+    ) -> Result<FleetLink, FleetError> {
         let alive_key = keys.alive_cell(cell)?;
         let status_key = keys.cell_status(cell)?;
         let events_key = keys.cell_events(cell)?;
@@ -140,7 +152,7 @@ impl FleetLink {
         });
         let events_pub = declare_publisher(session, events_key).await?;
         let acks_pub = declare_publisher(session, acks_key).await?;
-        let mut skill_feed = SkillFeed::start(session, keys).await?;
+        let mut skill_feed = SkillFeed::start_verified(session, keys, verifier).await?;
 
         let (events_tx, mut events_rx) = mpsc::channel::<Outgoing>(EVENT_QUEUE);
         let events_task = tokio::spawn(async move {

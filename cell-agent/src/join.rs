@@ -38,6 +38,8 @@ pub struct CellSpec<'a> {
     pub config: BuildKitConfig,
     /// Where events go besides the fleet (a terminal, a recorder).
     pub local_events: Arc<dyn EventSink>,
+    /// In a secured fleet, whose skill documents it applies (see [`FleetLink::start_verified`]).
+    pub verifier: Option<trust::Verifier>,
 }
 
 /// Why an agent could not be assembled.
@@ -96,7 +98,14 @@ pub async fn join_fleet(
         Arc::clone(&spec.local_events),
         spec.config,
     );
-    let link = FleetLink::start(session, keys, spec.cell, agent.skill_handle()).await?;
+    let link = FleetLink::start_verified(
+        session,
+        keys,
+        spec.cell,
+        agent.skill_handle(),
+        spec.verifier,
+    )
+    .await?;
     // Before the first action: every event reaches the fleet.
     agent.set_event_sink(Arc::new(Both(link.event_sink(), spec.local_events)));
     Ok((agent, link))

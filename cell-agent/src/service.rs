@@ -286,7 +286,7 @@ impl CellService {
 
     /// Take one assignment sample while idle: queue it, drop it, or report a finished kit again.
     async fn take_assignment(&mut self, sample: &zenoh::sample::Sample) {
-        if let Some(a) = decode_assignment(sample)
+        if let Some(a) = decode_assignment(sample, self.link.cell())
             && let Heard::Finished(done) = self.inbox.hear(a, None)
         {
             // The orchestrator missed the final report: say it again.
@@ -362,7 +362,7 @@ impl CellService {
                             (current.assignment.order_id.as_str(), current.assignment.kit_index);
                         let heard = sample
                             .ok()
-                            .and_then(|s| decode_assignment(&s))
+                            .and_then(|s| decode_assignment(&s, self.link.cell()))
                             .map(|a| self.inbox.hear(a, Some(building)));
                         match heard {
                             // A re-put of this kit means the orchestrator has not heard yet.
@@ -718,10 +718,20 @@ fn follow(current: &mut Current, status: &mut CellStatus, event: &BuildKitEvent)
     }
 }
 
-/// A `KitAssignment` from a sample; a malformed one is logged and dropped.
-fn decode_assignment(sample: &zenoh::sample::Sample) -> Option<KitAssignment> {
+/// A `KitAssignment` for `cell` from a sample; a malformed one, or one addressed to another
+/// cell (a put on this cell's key by anyone but the orchestrator, or a mistake), is logged
+/// and dropped.
+fn decode_assignment(sample: &zenoh::sample::Sample, cell: &str) -> Option<KitAssignment> {
     match msg::decode::<KitAssignment>(&sample.payload().to_bytes()) {
-        Ok(a) => Some(a),
+        Ok(a) if a.cell == cell => Some(a),
+        Ok(a) => {
+            tracing::warn!(
+                "ignoring an assignment addressed to {:?} on {}: this is {cell}",
+                a.cell,
+                sample.key_expr()
+            );
+            None
+        }
         Err(e) => {
             tracing::warn!(
                 "ignoring a malformed assignment on {}: {e}",

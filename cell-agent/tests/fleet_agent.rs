@@ -40,9 +40,9 @@ async fn the_agent_builds_a_kit_with_the_set_kb_store_served() {
                 // A new version: the seeded store already holds the shipped text.
                 xml: cell_geometry()
                     .replace("<SkillDocument", "<!-- version 2 -->\n<SkillDocument"),
-                ..Default::default()
             }],
             origin: "fleet-agent-test".into(),
+            ..Default::default()
         })
         .await;
     assert!(

@@ -56,9 +56,9 @@ fn push_of(file: &str, xml: String) -> msg::SkillPush {
         sources: vec![msg::SkillSource {
             file: file.to_string(),
             xml,
-            ..Default::default()
         }],
         origin: "fleet-test".into(),
+        ..Default::default()
     }
 }
 

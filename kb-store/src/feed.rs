@@ -99,6 +99,10 @@ impl Follower for Merged {
         Merged::merge(self, doc)
     }
 
+    fn verify(v: &trust::Verifier, doc: &msg::SkillDocument) -> Result<(), trust::TrustError> {
+        v.skill_document(doc)
+    }
+
     fn next(&mut self) -> Option<Arc<VersionedSet>> {
         self.next_set().map(Arc::new)
     }
@@ -107,7 +111,17 @@ impl Follower for Merged {
 impl SkillFeed {
     /// Subscribe; the first set arrives as soon as kb-store answers (see [`Self::changed`]).
     pub async fn start(session: &Session, keys: &FleetKeys) -> Result<SkillFeed, ClientError> {
-        let followed = follow(session, keys, keys.skills_all(), Merged::default()).await?;
+        Self::start_verified(session, keys, None).await
+    }
+
+    /// As [`Self::start`], taking only documents `verifier` accepts (when given).
+    pub async fn start_verified(
+        session: &Session,
+        keys: &FleetKeys,
+        verifier: Option<trust::Verifier>,
+    ) -> Result<SkillFeed, ClientError> {
+        let key = keys.skills_all();
+        let followed = follow(session, keys, key, Merged::default(), verifier).await?;
         Ok(SkillFeed { followed })
     }
 

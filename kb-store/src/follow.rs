@@ -4,7 +4,9 @@
 //! so that a feed never depends on having seen a put (see [`crate::publish`] for why).
 //!
 //! A DELETE sample or a payload that does not decode is logged and skipped: neither may jam
-//! the feed or reach the consumer.
+//! the feed or reach the consumer. In a secured fleet, so is a document that kb-store's key
+//! (as the roster pinned at start has it) did not sign over those exact bytes: a forged high
+//! version never reaches [`Follower::merge`], so it cannot pin the feed.
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -32,6 +34,9 @@ pub(crate) trait Follower: Send + 'static {
 
     /// Keep `doc` if it is newer than what is held of its name; true if kept.
     fn merge(&mut self, doc: Self::Doc) -> bool;
+
+    /// Whether kb-store signed `doc`.
+    fn verify(verifier: &trust::Verifier, doc: &Self::Doc) -> Result<(), trust::TrustError>;
 
     /// True when a resync answer must be offered to [`Follower::next`] even with nothing
     /// newer in it (before anything was yielded, so an empty answer is yielded too).
@@ -61,8 +66,10 @@ pub(crate) async fn follow<F: Follower>(
     session: &Session,
     keys: &FleetKeys,
     key: String,
-    mut state: F,
+    state: F,
+    verifier: Option<trust::Verifier>,
 ) -> Result<Followed<F::Out>, ClientError> {
+    let mut state = Admitted { state, verifier };
     let live = session
         .declare_subscriber(&key)
         .await
@@ -92,7 +99,7 @@ pub(crate) async fn follow<F: Follower>(
                 },
             };
             if changed
-                && let Some(out) = state.next()
+                && let Some(out) = state.state.next()
                 && tx.send(Some(out)).is_err()
             {
                 break;
@@ -102,14 +109,33 @@ pub(crate) async fn follow<F: Follower>(
     Ok(Followed { rx, task })
 }
 
+/// A follower behind its door: only documents that verify are merged.
+struct Admitted<F> {
+    state: F,
+    verifier: Option<trust::Verifier>,
+}
+
+impl<F: Follower> Admitted<F> {
+    /// Merge `doc` if it verifies (or nothing is checked); true if kept.
+    fn merge(&mut self, doc: F::Doc, from: &str) -> bool {
+        if let Some(v) = &self.verifier
+            && let Err(e) = F::verify(v, &doc)
+        {
+            tracing::warn!("refused a {} document from {from}: {e}", F::WHAT);
+            return false;
+        }
+        self.state.merge(doc)
+    }
+}
+
 /// Merge one live sample; true when it brought something newer.
-fn on_put<F: Follower>(state: &mut F, sample: &Sample) -> bool {
+fn on_put<F: Follower>(state: &mut Admitted<F>, sample: &Sample) -> bool {
     if sample.kind() == SampleKind::Delete {
         tracing::warn!("{} key {} deleted: ignored", F::WHAT, sample.key_expr());
         return false;
     }
     match msg::decode_payload::<F::Doc>(sample.payload()) {
-        Ok(doc) => state.merge(doc),
+        Ok(doc) => state.merge(doc, sample.key_expr().as_str()),
         Err(e) => {
             tracing::warn!("{} put on {}: {e}", F::WHAT, sample.key_expr());
             false
@@ -118,13 +144,13 @@ fn on_put<F: Follower>(state: &mut F, sample: &Sample) -> bool {
 }
 
 /// Query everything under `key` and merge it; true when anything newer arrived.
-async fn resync<F: Follower>(session: &Session, key: &str, state: &mut F) -> bool {
+async fn resync<F: Follower>(session: &Session, key: &str, state: &mut Admitted<F>) -> bool {
     match query_all::<F::Doc>(session, key, None, RESYNC_TIMEOUT).await {
         Ok(docs) => {
             // Every document is merged, so no short-circuiting `any`.
-            let mut newer = state.wants_first_answer();
+            let mut newer = state.state.wants_first_answer();
             for doc in docs {
-                newer |= state.merge(doc);
+                newer |= state.merge(doc, key);
             }
             newer
         }

@@ -28,13 +28,17 @@ pub async fn put_versions(
     keys: &FleetKeys,
     stored: &[StoredSkill],
     set: &VersionedSet,
+    seal: Option<&trust::Seal>,
 ) -> Result<(), WireError> {
     for skill in stored {
         let key = keys.skill(&skill.name)?;
-        let doc = msg::SkillDocument {
+        let mut doc = msg::SkillDocument {
             set_hash: set.hash.clone(),
             ..skill.to_msg()
         };
+        if let Some(seal) = seal {
+            seal.skill_document(&mut doc);
+        }
         session
             .put(&key, msg::encode(&doc))
             .await
@@ -89,6 +93,7 @@ pub async fn answer(
     keys: &FleetKeys,
     store: &Store,
     current: &VersionedSet,
+    seal: Option<&trust::Seal>,
 ) -> Result<(), String> {
     let name = match keys.parse(query.key_expr().as_str()) {
         Ok(FleetKey::Skill(name)) => Some(name),
@@ -118,8 +123,11 @@ pub async fn answer(
             Err(e) => return Err(e.to_string()),
         },
     };
-    for doc in &docs {
-        reply_doc(query, keys, doc).await?;
+    for mut doc in docs {
+        if let Some(seal) = seal {
+            seal.skill_document(&mut doc);
+        }
+        reply_doc(query, keys, &doc).await?;
     }
     Ok(())
 }

@@ -138,7 +138,6 @@ mod tests {
         msg::SkillSource {
             file: file.into(),
             xml,
-            ..Default::default()
         }
     }
 

@@ -44,6 +44,19 @@ pub struct ServeOptions {
     pub plan_queue: usize,
     /// For tests: run in each plan job's thread before the planner.
     pub solve_hook: Option<SolveHook>,
+    /// In a secured fleet: pushes must be signed by an operator, and every document
+    /// published is signed with kb-store's key. `None` accepts unsigned pushes (`--insecure`).
+    pub trust: Option<Arc<KbTrust>>,
+}
+
+/// kb-store's part in a secured fleet.
+#[derive(Debug)]
+pub struct KbTrust {
+    /// kb-store's signing key: every skill and workstation document it publishes is sealed.
+    pub seal: trust::Seal,
+    /// Whose pushes are taken: the roster's operators, read again for every push so that
+    /// `kitfleet keys add` and `keys revoke` count from the next one.
+    pub operators: trust::Verifier,
 }
 
 impl Default for ServeOptions {
@@ -53,6 +66,7 @@ impl Default for ServeOptions {
             plan_slots: plan_jobs::default_slots(),
             plan_queue: plan_jobs::DEFAULT_QUEUE,
             solve_hook: None,
+            trust: None,
         }
     }
 }
@@ -145,6 +159,7 @@ async fn load_ontology(store: &Store) -> Result<Catalog, ServeError> {
             .collect(),
         origin: "workstations registered before ontology versions".into(),
         cells: Vec::new(),
+        ..Default::default()
     };
     match apply::apply(store, &catalog, &push).await {
         Ok(applied) => Ok((*applied.catalog).clone()),
@@ -345,6 +360,32 @@ fn ontology_refusal(message: String) -> msg::OntologyPushReply {
 }
 
 impl Inner {
+    /// kb-store's seal, in a secured fleet.
+    fn seal(&self) -> Option<&trust::Seal> {
+        self.options.trust.as_deref().map(|t| &t.seal)
+    }
+
+    /// Whether a push from the bus may be applied: in a secured fleet, `check` (its signature)
+    /// must pass; the refusal is logged with the signer it named.
+    fn pusher(
+        &self,
+        check: impl FnOnce(&KbTrust) -> Result<trust::Identity, trust::TrustError>,
+    ) -> Result<(), trust::TrustError> {
+        let Some(t) = self.options.trust.as_deref() else {
+            return Ok(());
+        };
+        match check(t) {
+            Ok(who) => {
+                tracing::info!(operator = %who, "signed push");
+                Ok(())
+            }
+            Err(e) => {
+                tracing::warn!("refusing a push: {e}");
+                Err(e)
+            }
+        }
+    }
+
     async fn push(&self, push: &msg::SkillPush) -> msg::SkillPushReply {
         let mut parsed = self.push_lock.lock().await;
         let current = Arc::clone(&*self.current.read().await);
@@ -387,7 +428,9 @@ impl Inner {
                 Err(e) => return internal(e.to_string()),
             };
             *self.current.write().await = Arc::clone(&next);
-            if let Err(e) = publish::put_versions(&self.session, &self.keys, &stored, &next).await {
+            if let Err(e) =
+                publish::put_versions(&self.session, &self.keys, &stored, &next, self.seal()).await
+            {
                 tracing::warn!("publishing accepted skills: {e}");
             }
         }
@@ -416,7 +459,13 @@ impl Inner {
 
     async fn on_push(self: Arc<Self>, query: Query) {
         let reply = match query.payload().map(msg::decode_payload::<msg::SkillPush>) {
-            Some(Ok(push)) => self.push(&push).await,
+            Some(Ok(push)) => match self.pusher(|t| t.operators.skill_push(&push)) {
+                Ok(()) => self.push(&push).await,
+                Err(e) => rejected(vec![msg::ValidationError {
+                    message: format!("push refused: {e}"),
+                    ..Default::default()
+                }]),
+            },
             // Refused before decoding (too large) or undecodable: nothing was stored.
             Some(Err(e)) => rejected(vec![msg::ValidationError {
                 message: format!("push refused: {e}"),
@@ -434,7 +483,9 @@ impl Inner {
 
     async fn on_skills(self: Arc<Self>, query: Query) {
         let current = Arc::clone(&*self.current.read().await);
-        if let Err(e) = publish::answer(&query, &self.keys, &self.store, &current).await {
+        if let Err(e) =
+            publish::answer(&query, &self.keys, &self.store, &current, self.seal()).await
+        {
             tracing::warn!("answering {}: {e}", query.selector());
             if let Err(e) = query.reply_err(e).await {
                 tracing::warn!("replying an error: {e}");
@@ -480,7 +531,8 @@ impl Inner {
                 *self.ontology.write().await = (Arc::clone(&applied.catalog), registered);
                 let changed = &applied.changed;
                 if let Err(e) =
-                    ontology_publish::put_documents(&self.session, &self.keys, changed).await
+                    ontology_publish::put_documents(&self.session, &self.keys, changed, self.seal())
+                        .await
                 {
                     tracing::warn!("publishing accepted workstations: {e}");
                 }
@@ -508,7 +560,10 @@ impl Inner {
             .payload()
             .map(msg::decode_payload::<msg::OntologyPush>)
         {
-            Some(Ok(push)) => self.push_ontology(&push).await,
+            Some(Ok(push)) => match self.pusher(|t| t.operators.ontology_push(&push)) {
+                Ok(()) => self.push_ontology(&push).await,
+                Err(e) => ontology_refusal(format!("push refused: {e}")),
+            },
             Some(Err(e)) => ontology_refusal(e.to_string()),
             None => ontology_refusal("the query carries no OntologyPush payload".into()),
         };
@@ -522,7 +577,9 @@ impl Inner {
 
     async fn on_ontology(self: Arc<Self>, query: Query) {
         let catalog = Arc::clone(&self.ontology.read().await.0);
-        if let Err(e) = ontology_publish::answer(&query, &self.keys, &self.store, &catalog).await {
+        if let Err(e) =
+            ontology_publish::answer(&query, &self.keys, &self.store, &catalog, self.seal()).await
+        {
             tracing::warn!("answering {}: {e}", query.selector());
             if let Err(e) = query.reply_err(e).await {
                 tracing::warn!("replying an error: {e}");

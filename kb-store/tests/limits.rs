@@ -74,6 +74,7 @@ async fn oversized_plan_requests_and_pushes_are_refused_and_kb_store_keeps_servi
     let push = msg::SkillPush {
         sources: vec![msg::SkillSource::default(); 10 * 1024 * 1024],
         origin: "flood".into(),
+        ..Default::default()
     };
     assert!(msg::encode(&push).len() >= 20 * 1024 * 1024);
     let client = KbClient::new(cell.clone(), keys.clone()).with_timeout(WAIT);
@@ -91,6 +92,7 @@ async fn oversized_plan_requests_and_pushes_are_refused_and_kb_store_keeps_servi
     let many = msg::SkillPush {
         sources: vec![msg::SkillSource::default(); 1000],
         origin: "flood".into(),
+        ..Default::default()
     };
     let reply = within("the count refusal", client.push(&many))
         .await

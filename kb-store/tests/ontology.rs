@@ -43,6 +43,7 @@ fn push(files: &[(&str, String)], cells: &[&str]) -> msg::OntologyPush {
             .collect(),
         origin: "test".into(),
         cells: cells.iter().map(|c| c.to_string()).collect(),
+        ..Default::default()
     }
 }
 

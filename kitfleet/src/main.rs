@@ -57,6 +57,9 @@ enum Command {
     Order(cmd::order::OrderCommand),
     /// A live table of every cell: state, kit, action, last verification, skills, alive/lost.
     Watch(cmd::watch::WatchArgs),
+    /// The fleet's keys: CA, certificates, signing keys, roster and access-control policy.
+    #[command(subcommand)]
+    Keys(cmd::keys::KeysCommand),
     /// Benchmarks that print their figures beside a baseline.
     #[command(subcommand)]
     Bench(cmd::bench::BenchCommand),
@@ -86,12 +89,10 @@ fn main() -> std::process::ExitCode {
         Command::Skill(c) => cmd::skill::run(c),
         Command::Watch(a) => cmd::watch::run(a),
         Command::Bench(c) => cmd::bench::run(c),
+        Command::Keys(c) => cmd::keys::run(c),
     };
     match result {
         Ok(code) => code,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            std::process::ExitCode::FAILURE
-        }
+        Err(e) => cmd::security::fail(&format!("{e:#}")),
     }
 }

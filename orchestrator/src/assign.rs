@@ -128,6 +128,8 @@ pub enum Completion {
     },
     /// The kit was already done: nothing changes.
     Duplicate,
+    /// The reporting cell never held the kit at that epoch: ignored.
+    NeverHeld,
     /// The schedule has no such kit.
     Unknown,
 }
@@ -244,6 +246,9 @@ struct KitSlot {
     blocked_at: Vec<(usize, u64)>,
     /// Each cell's try at it that ended, oldest first.
     attempts: Vec<Attempt>,
+    /// Every (cell, epoch) it was assigned under since this schedule started (and the one it
+    /// held when restored): only those cells' late completions are reconciled.
+    held_by: Vec<(CellId, u32)>,
 }
 
 impl KitSlot {
@@ -418,12 +423,18 @@ impl Schedule {
 
     fn insert(&mut self, kit: Kit, design: usize) {
         let slot = KitSlot {
-            kit,
             design,
             secs: 0.0,
             reserved: false,
             blocked_at: Vec::new(),
             attempts: Vec::new(),
+            held_by: kit
+                .state
+                .cell()
+                .map(|c| (c.clone(), kit.epoch))
+                .into_iter()
+                .collect(),
+            kit,
         };
         if matches!(slot.kit.state, KitState::Queued | KitState::Blocked { .. }) {
             self.pending.insert(rank(&slot.kit));
@@ -442,7 +453,11 @@ impl Schedule {
                 tracing::warn!(kit = %kit.id, design = %kit.design, "restored kit of unknown design");
                 continue;
             };
-            if let KitState::Assigned { .. } = kit.state {
+            let was_assigned = match &kit.state {
+                KitState::Assigned { cell } => Some((cell.clone(), kit.epoch)),
+                _ => None,
+            };
+            if was_assigned.is_some() {
                 kit.state = KitState::Queued;
             }
             let building_on = match &kit.state {
@@ -451,6 +466,9 @@ impl Schedule {
             };
             let id = kit.id;
             self.insert(kit, design);
+            if let (Some(held), Some(slot)) = (was_assigned, self.kits.get_mut(&id)) {
+                slot.held_by.push(held);
+            }
             if let Some(cell) = building_on {
                 let ci = self.cell_slot(&cell);
                 let c = &mut self.cells[ci];
@@ -710,6 +728,7 @@ impl Schedule {
         slot.kit.state = KitState::Assigned {
             cell: cell.id.clone(),
         };
+        slot.held_by.push((cell.id.clone(), slot.kit.epoch));
         changes.push(Change::Assigned {
             kit: id,
             cell: cell.id.clone(),
@@ -1009,6 +1028,9 @@ impl Schedule {
             return Completion::Duplicate;
         }
         let current = self.current(kit, cell, epoch).is_ok();
+        if !current && !slot.held_by.contains(&(cell.clone(), epoch)) {
+            return Completion::NeverHeld;
+        }
         let holder = slot.kit.state.cell().cloned();
         let dequeued = self.dequeue(kit);
         if let Some(slot) = self.kits.get_mut(&kit) {

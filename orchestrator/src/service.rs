@@ -753,6 +753,12 @@ impl Inner {
                 return;
             }
         };
+        // The key names the reporter (only cell X may put on cells/X/kits, by the routers'
+        // policy); a payload that names another cell is not believed.
+        if !report.cell.is_empty() && report.cell != name {
+            tracing::warn!(key = %sample.key_expr(), claimed = %report.cell, "ignoring a kit report naming another cell");
+            return;
+        }
         let cell = CellId(name);
         let Ok(order) = report.order_id.parse::<i64>() else {
             tracing::warn!(%cell, order = %report.order_id, "ignoring a kit report with a malformed order id");
@@ -844,6 +850,9 @@ impl Inner {
                         self.record_last_attempt(&st, kit).await;
                     }
                     Completion::Recorded => self.record_last_attempt(&st, kit).await,
+                    Completion::NeverHeld => {
+                        tracing::warn!(%kit, %cell, epoch, "ignoring a completion from a cell that never held the kit at that epoch");
+                    }
                     Completion::Duplicate | Completion::Unknown => {}
                 }
                 self.settle(&mut st).await;

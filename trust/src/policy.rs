@@ -62,12 +62,7 @@ fn serve(keys: Vec<String>) -> [Grant; 2] {
 fn ask(keys: Vec<String>) -> [Grant; 2] {
     [
         grant("ask", &["query"], &["ingress"], keys.clone()),
-        grant(
-            "receive-replies",
-            &["reply", "declare_queryable"],
-            &["egress"],
-            keys,
-        ),
+        grant("receive-replies", &["reply"], &["egress"], keys),
     ]
 }
 
@@ -76,10 +71,19 @@ fn token(key: String) -> Grant {
     grant("alive", &["liveliness_token"], &["ingress"], vec![key])
 }
 
-/// Read the fleet: subscribe to everything and watch liveliness.
-fn read(keys: &FleetKeys) -> [Grant; 3] {
+/// Read the fleet: subscribe to everything and watch liveliness; and see every declared
+/// subscriber and queryable, because a publisher sends only where Zenoh has told it a
+/// subscriber matches (a wildcard one such as `cells/*/status` included), and a querier only
+/// where a queryable does.
+fn read(keys: &FleetKeys) -> [Grant; 4] {
     let all = vec![keys.all()];
     [
+        grant(
+            "see-declarations",
+            &["declare_subscriber", "declare_queryable"],
+            &["egress"],
+            all.clone(),
+        ),
         grant(
             "subscribe",
             &["declare_subscriber"],

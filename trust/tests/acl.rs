@@ -126,7 +126,7 @@ async fn strangers_do_not_connect() {
     let (_router, endpoint) = router(&dir).await;
 
     // TLS that trusts the fleet's CA but shows no certificate of its own.
-    let mut config = wire::config::loopback(None, &[endpoint.clone()]).unwrap();
+    let mut config = wire::config::loopback(None, std::slice::from_ref(&endpoint)).unwrap();
     config.insert_json5("mode", r#""client""#).unwrap();
     let ca = dir.tls(&Identity::KbStore).unwrap().ca;
     config

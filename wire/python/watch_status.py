@@ -4,6 +4,12 @@ wire/proto/kitfleet.proto. Prints one JSON line per CellStatus received.
 
     pip install eclipse-zenoh==1.10.2 grpcio-tools
     python3 wire/python/watch_status.py --connect tcp/127.0.0.1:7447 --fleet default
+
+A secured fleet (`kitfleet keys init`, the default of `kitfleet demo`) lets in only a client
+with a certificate from its CA; a monitor's is read-only:
+
+    python3 wire/python/watch_status.py --connect tls/127.0.0.1:7447 --fleet default \
+        --keys DIR --identity monitor/watch
 """
 
 import argparse
@@ -34,11 +40,28 @@ def load_messages(out_dir):
     return importlib.import_module("kitfleet_pb2")
 
 
+def secure(config, keys, identity):
+    """Mutual TLS as `identity`: its certificate and key, and the fleet's CA."""
+    mine = os.path.join(keys, *identity.split("/"))
+    tls = {
+        "root_ca_certificate": os.path.join(keys, "ca.pem"),
+        "connect_certificate": os.path.join(mine, "cert.pem"),
+        "connect_private_key": os.path.join(mine, "key.pem"),
+        "enable_mtls": True,
+        "verify_name_on_connect": True,
+    }
+    for name, value in tls.items():
+        config.insert_json5(f"transport/link/tls/{name}", json.dumps(value))
+    config.insert_json5("mode", json.dumps("client"))
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--connect", action="append", default=[], help="Zenoh endpoint")
     parser.add_argument("--fleet", default="default")
     parser.add_argument("--count", type=int, default=0, help="exit after N messages (0: never)")
+    parser.add_argument("--keys", help="the fleet's keys directory: mutual TLS")
+    parser.add_argument("--identity", default="monitor/watch", help="who, in --keys")
     args = parser.parse_args()
 
     import zenoh
@@ -47,7 +70,12 @@ def main():
         pb = load_messages(out_dir)
         config = zenoh.Config()
         config.insert_json5("mode", json.dumps("peer"))
-        config.insert_json5("connect/endpoints", json.dumps(args.connect))
+        connect = args.connect
+        if args.keys:
+            secure(config, args.keys, args.identity)
+            # kitfleet's secured links are TLS on the endpoints' addresses.
+            connect = ["tls/" + e.removeprefix("tcp/") for e in connect]
+        config.insert_json5("connect/endpoints", json.dumps(connect))
         config.insert_json5("listen/endpoints", json.dumps([]))
         config.insert_json5("scouting/multicast/enabled", "false")
         key = f"kitfleet/{args.fleet}/cells/*/status"

@@ -323,6 +323,7 @@ mod tests {
         let push = SkillPush {
             sources: vec![SkillSource::default(); MAX_PUSH_FILES + 1],
             origin: String::new(),
+            ..Default::default()
         };
         let text = MessageKind::SkillPush
             .check(&msg::encode(&push))

@@ -74,6 +74,7 @@ mod tests {
                 },
             ],
             origin: "test".into(),
+            ..Default::default()
         };
         let bytes = msg::encode(&push);
         assert_eq!(tally(&bytes, 1), Some(FieldTally { count: 2, bytes: 7 }));

@@ -240,6 +240,7 @@ pub fn push_of_dir(dir: &Path, origin: &str) -> Result<msg::OntologyPush, ServeE
         sources,
         origin: origin.to_string(),
         cells: Vec::new(),
+        ..Default::default()
     })
 }
 

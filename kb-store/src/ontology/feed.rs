@@ -70,6 +70,10 @@ impl Follower for Merged {
         Merged::merge(self, doc)
     }
 
+    fn verify(v: &trust::Verifier, doc: &msg::OntologyDocument) -> Result<(), trust::TrustError> {
+        v.ontology_document(doc)
+    }
+
     fn wants_first_answer(&self) -> bool {
         self.yielded.is_none()
     }
@@ -82,8 +86,17 @@ impl Follower for Merged {
 impl OntologyFeed {
     /// Subscribe; the first catalog arrives as soon as kb-store answers.
     pub async fn start(session: &Session, keys: &FleetKeys) -> Result<OntologyFeed, ClientError> {
+        Self::start_verified(session, keys, None).await
+    }
+
+    /// As [`Self::start`], taking only documents `verifier` accepts (when given).
+    pub async fn start_verified(
+        session: &Session,
+        keys: &FleetKeys,
+        verifier: Option<trust::Verifier>,
+    ) -> Result<OntologyFeed, ClientError> {
         let key = keys.ontology_workstations();
-        let followed = follow(session, keys, key, Merged::default()).await?;
+        let followed = follow(session, keys, key, Merged::default(), verifier).await?;
         Ok(OntologyFeed { followed })
     }
 

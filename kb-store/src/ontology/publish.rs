@@ -17,11 +17,16 @@ pub async fn put_documents(
     session: &Session,
     keys: &FleetKeys,
     docs: &[std::sync::Arc<msg::OntologyDocument>],
+    seal: Option<&trust::Seal>,
 ) -> Result<(), WireError> {
     for doc in docs {
         let key = keys.ontology_workstation(&doc.name)?;
+        let mut doc = (**doc).clone();
+        if let Some(seal) = seal {
+            seal.ontology_document(&mut doc);
+        }
         session
-            .put(&key, msg::encode(&**doc))
+            .put(&key, msg::encode(&doc))
             .await
             .map_err(|e| WireError::zenoh(format!("put on {key}"), e))?;
     }
@@ -44,6 +49,7 @@ pub async fn answer(
     keys: &FleetKeys,
     store: &Store,
     catalog: &Catalog,
+    seal: Option<&trust::Seal>,
 ) -> Result<(), String> {
     let name = match keys.parse(query.key_expr().as_str()) {
         Ok(FleetKey::OntologyWorkstation(name)) => Some(name),
@@ -73,12 +79,15 @@ pub async fn answer(
             Err(e) => return Err(e.to_string()),
         },
     };
-    for doc in &docs {
+    for mut doc in docs {
         let key = keys
             .ontology_workstation(&doc.name)
             .map_err(|e| e.to_string())?;
+        if let Some(seal) = seal {
+            seal.ontology_document(&mut doc);
+        }
         query
-            .reply(key, msg::encode(doc))
+            .reply(key, msg::encode(&doc))
             .await
             .map_err(|e| format!("reply on {}: {e}", doc.name))?;
     }

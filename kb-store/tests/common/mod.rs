@@ -96,10 +96,10 @@ pub fn push_of(files: &[(&str, String)]) -> msg::SkillPush {
             .map(|(file, xml)| msg::SkillSource {
                 file: file.to_string(),
                 xml: xml.clone(),
-                ..Default::default()
             })
             .collect(),
         origin: "test".into(),
+        ..Default::default()
     }
 }
 

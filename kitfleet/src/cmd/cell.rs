@@ -255,6 +255,7 @@ async fn join(
     model: &Model,
     keys: wire::FleetKeys,
     session: zenoh::Session,
+    verifier: Option<trust::Verifier>,
 ) -> anyhow::Result<Joined> {
     let init = model.init.clone();
     let skills = load_skills(args.skills.as_ref())?;
@@ -275,6 +276,7 @@ async fn join(
             ..BuildKitConfig::default()
         },
         local_events: Arc::new(ChannelSink(tx)),
+        verifier,
     };
     let (agent, link) = join_fleet(&session, &keys, spec)
         .await
@@ -310,10 +312,18 @@ async fn join(
 
 async fn run_cell(args: RunArgs) -> anyhow::Result<ExitCode> {
     let local = load_goals(&args.goal)?;
-    let (keys, session) = args.fleet.open().await?;
+    let security = args
+        .fleet
+        .security(trust::Identity::Cell(args.cell.clone()))?;
+    let (keys, session) = args
+        .fleet
+        .open_as(wire::HostRole::Client, &security)
+        .await?;
+    // Pinned now: the kb-store keys this cell trusts are those of the roster it started with.
+    let verifier = security.pinned_verifier()?;
     // A serving cell always follows the ontology; one kit from local files needs none.
     let feed = if must_wait(&args, &local) || args.kit.is_none() {
-        Some(OntologyFeed::start(&session, &keys).await?)
+        Some(OntologyFeed::start_verified(&session, &keys, verifier.clone()).await?)
     } else {
         None
     };
@@ -331,7 +341,7 @@ async fn run_cell(args: RunArgs) -> anyhow::Result<ExitCode> {
             goals.keys().cloned().collect::<Vec<_>>().join(", ")
         );
     }
-    let joined = join(&args, &model, keys, session).await?;
+    let joined = join(&args, &model, keys, session, verifier).await?;
     match args.kit.clone() {
         Some(kit) => {
             let goal = goals[&kit].clone();

@@ -1,6 +1,7 @@
 //! `kitfleet cell reset ID`: an operator's reset of a cell's circuit breaker on the orchestrator
 //! (`orchestrator/cells/<cell>/reset`): a quarantined cell takes kits again at once.
 
+use super::security;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -24,7 +25,7 @@ pub struct ResetArgs {
 
 /// Ask the orchestrator to close the cell's breaker; exit 1 for an unknown cell or no answer.
 pub async fn reset(args: ResetArgs) -> anyhow::Result<ExitCode> {
-    let (keys, session) = args.fleet.open().await?;
+    let (keys, session) = args.fleet.open(security::operator()).await?;
     let timeout = Duration::from_secs(args.timeout);
     let code = match client::reset_cell(&session, &keys, &args.id, timeout).await {
         Ok(()) => {
@@ -35,10 +36,7 @@ pub async fn reset(args: ResetArgs) -> anyhow::Result<ExitCode> {
             eprintln!("refused: {reason}");
             ExitCode::FAILURE
         }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
+        Err(e) => super::security::fail(&e.to_string()),
     };
     session
         .close()

@@ -3,13 +3,18 @@
 //! Flatten [`FleetArgs`] into a command's arguments (`#[command(flatten)]`), then
 //! [`FleetArgs::open`] gives the fleet's keys and an open session. With no endpoint flag, a
 //! command is a client of the host's router on `tcp/localhost:7447` (`$KITFLEET_ROUTER`
-//! moves it), and `kb serve` and `router` are that router ([`FleetArgs::open_as`]).
+//! moves it), and `kb serve` and `router` are that router ([`FleetArgs::open_as`]). With
+//! `--keys DIR` every link is mutual TLS as the command's identity, and a router enforces the
+//! fleet's access-control policy ([`Security`]).
 
 use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
+use trust::Identity;
 use wire::{FleetKeys, HostRole, Mode, ZenohArgs};
+
+use super::security::Security;
 
 /// Which fleet, and how to reach it over Zenoh.
 #[derive(Args, Debug, Clone)]
@@ -31,6 +36,18 @@ pub struct FleetArgs {
     /// `kb serve` and `router`).
     #[arg(long, value_name = "MODE")]
     pub mode: Option<Mode>,
+    /// The fleet's keys directory (`kitfleet keys init`, or a host's copy): every link is
+    /// mutual TLS as --identity, pushes are signed, documents checked.
+    #[arg(long, value_name = "DIR", env = "KITFLEET_KEYS")]
+    pub keys: Option<PathBuf>,
+    /// Who this process is in the keys directory, e.g. `operator/alice` (default: the
+    /// command's own: `kb-store`, `cell/ID`, `operator/admin`, `monitor/watch`, ...).
+    #[arg(long, value_name = "IDENTITY")]
+    pub identity: Option<String>,
+    /// Plain TCP with no authentication or access control, even with --keys: a closed test
+    /// network only. Without --keys a command runs so too, with the same warning.
+    #[arg(long)]
+    pub insecure: bool,
 }
 
 impl FleetArgs {
@@ -50,17 +67,33 @@ impl FleetArgs {
         FleetKeys::new(&self.fleet).context("--fleet")
     }
 
-    /// The fleet's keys and a Zenoh session, as a client of the host's router by default.
-    pub async fn open(&self) -> anyhow::Result<(FleetKeys, zenoh::Session)> {
-        self.open_as(HostRole::Client).await
+    /// This command's standing: `who` unless `--identity` names another.
+    pub fn security(&self, who: Identity) -> anyhow::Result<Security> {
+        Security::from_flags(
+            self.keys.as_ref(),
+            self.identity.as_deref(),
+            self.insecure,
+            who,
+        )
+    }
+
+    /// The fleet's keys and a Zenoh session as `who`, a client of the host's router by
+    /// default.
+    pub async fn open(&self, who: Identity) -> anyhow::Result<(FleetKeys, zenoh::Session)> {
+        self.open_as(HostRole::Client, &self.security(who)?).await
     }
 
     /// The fleet's keys and a Zenoh session, taking `role` on this host when no flag is given.
     /// A client that reaches no router says so in one line, with the fix.
-    pub async fn open_as(&self, role: HostRole) -> anyhow::Result<(FleetKeys, zenoh::Session)> {
+    pub async fn open_as(
+        &self,
+        role: HostRole,
+        security: &Security,
+    ) -> anyhow::Result<(FleetKeys, zenoh::Session)> {
         let keys = self.keys()?;
         let args = self.zenoh_args();
-        let config = args.to_config_as(role)?;
+        let mut config = args.to_config_as(role)?;
+        security.apply(&mut config)?;
         let session = wire::session::open(config).await.map_err(|e| {
             let connect = args.connect_endpoints(role);
             match (role, args.is_unset()) {

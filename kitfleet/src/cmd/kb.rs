@@ -52,9 +52,21 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
             names.join(", ")
         );
     }
-    let (keys, session) = args.fleet.open_as(wire::HostRole::Router).await?;
+    let security = args.fleet.security(trust::Identity::KbStore)?;
+    let (keys, session) = args
+        .fleet
+        .open_as(wire::HostRole::Router, &security)
+        .await?;
+    let trust = match security.credentials() {
+        Some(c) => Some(std::sync::Arc::new(kb_store::server::KbTrust {
+            seal: trust::Seal::load(&c.dir, &c.identity)?,
+            operators: trust::Verifier::live(&c.dir)?,
+        })),
+        None => None,
+    };
     let options = ServeOptions {
         plan_timeout: Duration::from_secs(args.plan_timeout),
+        trust,
         ..ServeOptions::default()
     };
     let server = KbServer::start(session.clone(), keys.clone(), store, options).await?;

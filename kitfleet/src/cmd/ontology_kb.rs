@@ -1,6 +1,7 @@
 //! `kitfleet ontology push|list|show`: the fleet's workstation models and kit designs, as
 //! kb-store holds them (`kb/ontology/push`, `kb/ontology/workstations/*`).
 
+use super::security;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -97,12 +98,20 @@ pub fn push(args: PushArgs) -> anyhow::Result<ExitCode> {
             .iter()
             .map(read_source)
             .collect::<anyhow::Result<Vec<_>>>()?;
-        let push = msg::OntologyPush {
+        let mut push = msg::OntologyPush {
             sources,
             origin: args.origin.clone().unwrap_or_else(default_origin),
             cells: args.cells.clone(),
+            ..Default::default()
         };
-        let (keys, session) = args.fleet.open().await?;
+        let security = args.fleet.security(security::operator())?;
+        if let Some(seal) = security.seal()? {
+            seal.ontology_push(&mut push);
+        }
+        let (keys, session) = args
+            .fleet
+            .open_as(wire::HostRole::Client, &security)
+            .await?;
         let reply = KbClient::new(session.clone(), keys)
             .push_ontology(&push)
             .await;
@@ -141,7 +150,7 @@ pub fn push(args: PushArgs) -> anyhow::Result<ExitCode> {
 /// `ontology list`.
 pub fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
     runtime()?.block_on(async move {
-        let (keys, session) = args.fleet.open().await?;
+        let (keys, session) = args.fleet.open(security::operator()).await?;
         let docs = KbClient::new(session.clone(), keys).ontology_list().await;
         close(session).await?;
         let docs = docs?;
@@ -172,7 +181,7 @@ pub fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
 /// `ontology show`.
 pub fn show(args: ShowArgs) -> anyhow::Result<ExitCode> {
     runtime()?.block_on(async move {
-        let (keys, session) = args.fleet.open().await?;
+        let (keys, session) = args.fleet.open(security::operator()).await?;
         let found = KbClient::new(session.clone(), keys)
             .ontology_show(&args.name, args.version)
             .await;

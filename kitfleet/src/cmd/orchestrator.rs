@@ -96,7 +96,11 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     let store = Store::open(&args.db)
         .await
         .with_context(|| format!("opening the order store {}", args.db))?;
-    let (keys, session) = args.fleet.open().await?;
+    let security = args.fleet.security(trust::Identity::Orchestrator)?;
+    let (keys, session) = args
+        .fleet
+        .open_as(wire::HostRole::Client, &security)
+        .await?;
     let config = OrchestratorConfig {
         redispatch: std::time::Duration::from_millis(args.redispatch_ms.max(1)),
         failures: args.failures.policy(),
@@ -105,7 +109,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     };
     let names: Vec<String> = designs.iter().map(|d| d.name.clone()).collect();
     let orchestrator = Orchestrator::start(&session, &keys, store, designs, config).await?;
-    let feed = OntologyFeed::start(&session, &keys).await?;
+    let feed = OntologyFeed::start_verified(&session, &keys, security.pinned_verifier()?).await?;
     let learning = learn_designs(feed, &orchestrator, names.clone());
     let kits = orchestrator.snapshot().await;
     let open = kits.iter().filter(|k| !k.state.is_final()).count();

@@ -1,6 +1,7 @@
 //! `kitfleet order submit|list|status`: submit kit orders and follow them, through the
 //! orchestrator's queryables.
 
+use super::security;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -125,7 +126,7 @@ async fn close(session: Session) -> anyhow::Result<()> {
 fn failed(e: &ClientError) -> ExitCode {
     match e {
         ClientError::Refused { reason } => eprintln!("refused: {reason}"),
-        other => eprintln!("error: {other}"),
+        other => return security::fail(&other.to_string()),
     }
     ExitCode::FAILURE
 }
@@ -137,7 +138,7 @@ fn now_ms() -> i64 {
 }
 
 async fn submit(args: SubmitArgs) -> anyhow::Result<ExitCode> {
-    let (keys, session) = args.fleet.open().await?;
+    let (keys, session) = args.fleet.open(security::operator()).await?;
     let priority = match args.priority {
         PriorityArg::Normal => msg::Priority::Normal,
         PriorityArg::High => msg::Priority::High,
@@ -171,7 +172,7 @@ async fn submit(args: SubmitArgs) -> anyhow::Result<ExitCode> {
 }
 
 async fn designs(args: DesignsArgs) -> anyhow::Result<ExitCode> {
-    let (keys, session) = args.fleet.open().await?;
+    let (keys, session) = args.fleet.open(security::operator()).await?;
     let docs = kb_store::KbClient::new(session.clone(), keys)
         .ontology_list()
         .await;
@@ -344,7 +345,7 @@ fn attempt_lines(kit: &msg::KitState) -> Vec<String> {
 }
 
 async fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
-    let (keys, session) = args.fleet.open().await?;
+    let (keys, session) = args.fleet.open(security::operator()).await?;
     let timeout = Duration::from_secs(args.timeout);
     let code = match client::list(&session, &keys, None, timeout).await {
         Ok(listing) => {
@@ -364,7 +365,7 @@ async fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
 }
 
 async fn status(args: StatusArgs) -> anyhow::Result<ExitCode> {
-    let (keys, session) = args.fleet.open().await?;
+    let (keys, session) = args.fleet.open(security::operator()).await?;
     let timeout = Duration::from_secs(args.timeout);
     let code = match client::list(&session, &keys, Some(&args.id), timeout).await {
         Ok(listing) => {

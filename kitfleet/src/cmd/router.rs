@@ -19,7 +19,10 @@ pub struct RouterArgs {
 /// Run the router until Ctrl-C or SIGTERM.
 pub fn run(args: RouterArgs) -> anyhow::Result<ExitCode> {
     runtime()?.block_on(async {
-        let (_, session) = args.fleet.open_as(HostRole::Router).await?;
+        let security = args
+            .fleet
+            .security(trust::Identity::Router("main".into()))?;
+        let (_, session) = args.fleet.open_as(HostRole::Router, &security).await?;
         let listening = args.fleet.listen.clone();
         let shown = if listening.is_empty() {
             vec![wire::config::host_router()]

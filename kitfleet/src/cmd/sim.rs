@@ -97,7 +97,10 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     let listener = tokio::net::TcpListener::bind(&addr)
         .await
         .with_context(|| format!("binding the CRCL port {addr}"))?;
-    let (keys, session) = args.fleet.open().await?;
+    let (keys, session) = args
+        .fleet
+        .open(trust::Identity::Sim(args.cell.clone()))
+        .await?;
     let key = keys.cell_vision(&args.cell).context("--cell")?;
     let _vision = sim_cell::queryable::serve_vision(&session, &key, cell.vision()).await?;
     let supply_key = keys.cell_supply(&args.cell).context("--cell")?;

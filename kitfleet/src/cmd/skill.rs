@@ -1,5 +1,6 @@
 //! `kitfleet skill push|list|show`: operators' view of the fleet's skills.
 
+use super::security;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -102,10 +103,14 @@ async fn push(args: PushArgs) -> anyhow::Result<ExitCode> {
         sources.push(msg::SkillSource {
             file: file.display().to_string(),
             xml,
-            ..Default::default()
         });
     }
-    let (keys, session) = args.fleet.open().await?;
+    let security = args.fleet.security(security::operator())?;
+    let seal = security.seal()?;
+    let (keys, session) = args
+        .fleet
+        .open_as(wire::HostRole::Client, &security)
+        .await?;
     // Subscribe before pushing, so that no acknowledgement can slip past.
     let acks = session
         .declare_subscriber(keys.cells_acks())
@@ -119,7 +124,15 @@ async fn push(args: PushArgs) -> anyhow::Result<ExitCode> {
         .map(|d| (d.name, d.version))
         .collect();
     let origin = args.origin.clone().unwrap_or_else(default_origin);
-    let reply = client.push(&msg::SkillPush { sources, origin }).await?;
+    let mut push = msg::SkillPush {
+        sources,
+        origin,
+        ..Default::default()
+    };
+    if let Some(seal) = &seal {
+        seal.skill_push(&mut push);
+    }
+    let reply = client.push(&push).await?;
     let skills = match reply.outcome {
         Some(msg::skill_push_reply::Outcome::Accepted(a)) => a.skills,
         Some(msg::skill_push_reply::Outcome::Rejected(r)) => {
@@ -204,6 +217,15 @@ async fn await_rollout(
         let Ok(ack) = msg::decode_payload::<msg::SkillApplied>(sample.payload()) else {
             continue;
         };
+        // An ack counts for the cell whose key it came on (only that cell may put there, by
+        // the fleet's policy), and only if it names that cell.
+        let Ok(FleetKey::CellAcks(from)) = keys.parse(sample.key_expr().as_str()) else {
+            continue;
+        };
+        if from != ack.cell {
+            tracing::warn!(key = %sample.key_expr(), claimed = %ack.cell, "ignoring an ack naming another cell");
+            continue;
+        }
         let Some(todo) = pending.get_mut(&ack.cell) else {
             continue;
         };
@@ -259,7 +281,7 @@ pub(super) fn utc(ms: i64) -> String {
 }
 
 async fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
-    let (keys, session) = args.fleet.open().await?;
+    let (keys, session) = args.fleet.open(security::operator()).await?;
     let docs = KbClient::new(session.clone(), keys).list().await?;
     if docs.is_empty() {
         eprintln!("no skills: is `kitfleet kb serve` running and reachable?");
@@ -288,7 +310,7 @@ async fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
 }
 
 async fn show(args: ShowArgs) -> anyhow::Result<ExitCode> {
-    let (keys, session) = args.fleet.open().await?;
+    let (keys, session) = args.fleet.open(security::operator()).await?;
     let client = KbClient::new(session.clone(), keys);
     let found = client.show(&args.name, args.version).await?;
     let code = match found {

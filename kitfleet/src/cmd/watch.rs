@@ -5,6 +5,7 @@
 //! column is the orchestrator's circuit breaker of each cell (`orchestrator/cells`, asked every
 //! second): `healthy`, `quarantined until ...`, or `quarantined (probe)`.
 
+use super::security;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::process::ExitCode;
@@ -240,7 +241,7 @@ fn apply(keys: &FleetKeys, rows: &mut BTreeMap<String, Row>, sample: &Sample) ->
 }
 
 async fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
-    let (keys, session) = args.fleet.open().await?;
+    let (keys, session) = args.fleet.open(security::monitor()).await?;
     let zerr = |what: String| move |e: zenoh::Error| anyhow::anyhow!("{what}: {e}");
     let status = session
         .declare_subscriber(keys.cells_status())

@@ -37,6 +37,9 @@ pub struct Fleet {
     /// Processes get no endpoint flag and find the router through the host default
     /// (`$KITFLEET_ROUTER`, set to [`Fleet::endpoint`], the path that picks tcp/localhost:7447).
     pub flagless: bool,
+    /// The fleet's keys directory (`kitfleet keys init`) when it runs secured: every process
+    /// gets `--keys` and its own identity, and the test's session is `operator/admin`.
+    pub secured: Option<PathBuf>,
 }
 
 impl Drop for Fleet {
@@ -66,17 +69,26 @@ impl Fleet {
 
     /// kb-store, the orchestrator and `cells` sims with their agents, `router` routing.
     pub async fn start_with(cells: usize, time_scale: &str, router: Router) -> Fleet {
-        Self::start_on(cells, time_scale, router, false).await
+        Self::start_on(cells, time_scale, router, Secure::No).await
     }
 
     /// As a user on one host starts it: kb-store the router, every process without endpoint
     /// flags, each cell's world model in the default data directory.
     pub async fn start_flagless(cells: usize, time_scale: &str) -> Fleet {
-        Self::start_on(cells, time_scale, Router::KbStore, true).await
+        Self::start_on(cells, time_scale, Router::KbStore, Secure::Flagless).await
     }
 
-    async fn start_on(cells: usize, time_scale: &str, router: Router, flagless: bool) -> Fleet {
-        let mut fleet = Fleet::empty("procs", flagless).await;
+    /// As [`Fleet::start`], secured: `kitfleet keys init` first, then every process on mutual
+    /// TLS as its own identity, the router enforcing the fleet's policy.
+    pub async fn start_secured(cells: usize, time_scale: &str) -> Fleet {
+        Self::start_on(cells, time_scale, Router::KbStore, Secure::Yes).await
+    }
+
+    async fn start_on(cells: usize, time_scale: &str, router: Router, how: Secure) -> Fleet {
+        let mut fleet = Fleet::empty("procs", how == Secure::Flagless).await;
+        if how == Secure::Yes {
+            fleet.init_keys(cells);
+        }
         let router_flags = fleet.router_flags();
         match router {
             Router::KbStore => {
@@ -139,6 +151,7 @@ impl Fleet {
                 .await
                 .unwrap(),
             flagless,
+            secured: None,
         }
     }
 
@@ -148,7 +161,7 @@ impl Fleet {
         if self.flagless {
             return vec!["--fleet".into(), self.name.clone()];
         }
-        [
+        let mut flags: Vec<String> = [
             "--fleet",
             &self.name,
             "--mode",
@@ -157,7 +170,17 @@ impl Fleet {
             &self.endpoint,
         ]
         .map(String::from)
-        .to_vec()
+        .to_vec();
+        flags.extend(self.keys_flag());
+        flags
+    }
+
+    /// `--keys DIR` when the fleet is secured.
+    fn keys_flag(&self) -> Vec<String> {
+        match &self.secured {
+            Some(dir) => vec!["--keys".into(), path(dir)],
+            None => Vec::new(),
+        }
     }
 
     /// Wait until kb-store's liveliness token is on the fleet.
@@ -179,17 +202,39 @@ impl Fleet {
             .and_then(|p| p.parse().ok())
             .expect("a loopback endpoint has a port");
         self.wait_for_port("the router", port).await;
-        self.session = zenoh::open(
-            wire::ZenohArgs {
-                mode: Some(wire::Mode::Client),
-                connect: vec![self.endpoint.clone()],
-                ..Default::default()
-            }
-            .to_config()
-            .unwrap(),
-        )
-        .await
+        let me = self.secured.as_ref().map(|_| "operator/admin");
+        self.session = zenoh::open(self.client_config(me)).await.unwrap();
+    }
+
+    /// A client config for the router; on a secured fleet, mutual TLS as `identity` (which
+    /// must then be given).
+    pub fn client_config(&self, identity: Option<&str>) -> zenoh::Config {
+        let mut config = wire::ZenohArgs {
+            mode: Some(wire::Mode::Client),
+            connect: vec![self.endpoint.clone()],
+            ..Default::default()
+        }
+        .to_config()
         .unwrap();
+        if let (Some(dir), Some(who)) = (&self.secured, identity) {
+            let dir = trust::KeysDir::new(dir);
+            let tls = dir.tls(&who.parse().unwrap()).unwrap();
+            wire::tls::secure(&mut config, &tls, None).unwrap();
+        }
+        config
+    }
+
+    /// `kitfleet keys init` for this fleet and cells `cell-1..=cells`, in `<dir>/keys`.
+    fn init_keys(&mut self, cells: usize) {
+        let dir = self.dir.path().join("keys");
+        let names: Vec<String> = (1..=cells).map(|i| format!("cell-{i}")).collect();
+        let out = Command::new(KITFLEET)
+            .args(["keys", "init", &path(&dir), "--fleet", &self.name])
+            .args(["--cells", &names.join(",")])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "keys init: {}", text(&out));
+        self.secured = Some(dir);
     }
 
     /// A SQLite URL in the fleet's directory.
@@ -207,7 +252,7 @@ impl Fleet {
         if self.flagless {
             return vec!["--fleet".into(), self.name.clone()];
         }
-        [
+        let mut flags: Vec<String> = [
             "--fleet",
             &self.name,
             "--mode",
@@ -216,7 +261,9 @@ impl Fleet {
             &self.endpoint,
         ]
         .map(String::from)
-        .to_vec()
+        .to_vec();
+        flags.extend(self.keys_flag());
+        flags
     }
 
     /// Start (or restart) the orchestrator, a client of the router, as `name`.
@@ -480,6 +527,17 @@ impl Fleet {
     }
 }
 
+/// How a fleet is started.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Secure {
+    /// Explicit loopback flags, plain TCP.
+    No,
+    /// No endpoint flags (the host default), plain TCP.
+    Flagless,
+    /// Explicit flags, mutual TLS and the fleet's policy.
+    Yes,
+}
+
 /// Generous: only a hang fails on it.
 pub const WAIT: Duration = Duration::from_secs(60);
 
@@ -539,6 +597,21 @@ impl Fleet {
         // The router's port opens before kb-store's queryables are declared; its token last.
         fleet.wait_for_kb().await;
         fleet
+    }
+
+    /// SIGKILL kb-store, the router, and start it again on its store as `name`; wait for its
+    /// token.
+    pub async fn restart_kb_router(&mut self, name: &str) {
+        self.kill("kb");
+        let mut args = vec![
+            "kb".into(),
+            "serve".into(),
+            "--db".into(),
+            self.db("kb.sqlite"),
+        ];
+        args.extend(self.router_flags());
+        self.spawn_owned(name, args);
+        self.wait_for_kb().await;
     }
 
     /// `orchestrator serve` with no `--designs`: every design comes from kb-store.

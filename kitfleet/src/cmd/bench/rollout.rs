@@ -158,9 +158,9 @@ fn push_of(xml: String) -> msg::SkillPush {
         sources: vec![msg::SkillSource {
             file: "inspect-part.xml".into(),
             xml,
-            ..Default::default()
         }],
         origin: "bench-rollout".into(),
+        ..Default::default()
     }
 }
 

@@ -18,6 +18,7 @@ use sim_cell::supply::SupplyQueryable;
 use sim_cell::{FaultPlan, SimCell, SimConfig, TimeScale};
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
+use trust::Identity;
 use wire::FleetKeys;
 
 /// How one demo cell is set up.
@@ -49,8 +50,10 @@ pub struct DemoCell {
 pub struct Shared<'a> {
     /// The fleet's keys.
     pub keys: &'a FleetKeys,
-    /// The Zenoh config of a peer on the demo's fleet.
-    pub peer: &'a dyn Fn() -> anyhow::Result<zenoh::Config>,
+    /// The Zenoh config of a client of the demo's router, as an identity.
+    pub peer: &'a dyn Fn(Identity) -> anyhow::Result<zenoh::Config>,
+    /// Whose documents a cell applies (`None` when the demo runs `--insecure`).
+    pub verifier: Option<trust::Verifier>,
     /// The cell's initial workstation file and its parsed form.
     pub init_file: &'a Path,
     /// The same, parsed.
@@ -85,14 +88,16 @@ impl DemoCell {
                 match never {}
             }
         });
-        let sim_session = wire::session::open((shared.peer)()?).await?;
+        let sim_session =
+            wire::session::open((shared.peer)(Identity::Sim(plan.name.clone()))?).await?;
         let vision_key = shared.keys.cell_vision(&plan.name)?;
         let vision =
             sim_cell::queryable::serve_vision(&sim_session, &vision_key, sim.vision()).await?;
         let supply_key = shared.keys.cell_supply(&plan.name)?;
         let supply = sim_cell::supply::serve_supply(&sim_session, &supply_key, sim.clone()).await?;
 
-        let agent_session = wire::session::open((shared.peer)()?).await?;
+        let agent_session =
+            wire::session::open((shared.peer)(Identity::Cell(plan.name.clone()))?).await?;
         let url = format!(
             "sqlite://{}",
             shared.data.join(format!("{}.sqlite", plan.name)).display()
@@ -115,6 +120,7 @@ impl DemoCell {
             crcl_timeout: Duration::from_secs(30),
             config: BuildKitConfig::default(),
             local_events: Arc::new(NoSink),
+            verifier: shared.verifier.clone(),
         };
         let (agent, link) = join_fleet(&agent_session, shared.keys, spec)
             .await

@@ -20,6 +20,7 @@ use kb_store::{KbClient, KbServer, ServeOptions};
 use orchestrator::KitDesign;
 use orchestrator::service::{Orchestrator, OrchestratorConfig};
 use sim_cell::{FaultPlan, TimeScale};
+use trust::{Identity, KeysDir};
 use wire::msg::{self, KitPhase};
 use wire::{FleetKeys, Mode, ZenohArgs};
 
@@ -27,6 +28,7 @@ use self::cells::{CellPlan, DemoCell, Shared};
 use self::view::View;
 use super::failure_args::FailureArgs;
 use super::fleet_args::{FleetArgs, runtime};
+use super::security::{self, Credentials, Security};
 
 /// The skill the demo pushes partway through: the paper's own example (section 3.4).
 use super::INSPECT_PART;
@@ -94,20 +96,28 @@ fn nist_dir(args: &DemoArgs, data: &std::path::Path) -> anyhow::Result<PathBuf> 
 /// The demo's router: on `--listen` if given, else on the host's router endpoint
 /// (tcp/localhost:7447) so that `kitfleet watch` finds it with no flag, else, when another
 /// router has that port, on a free loopback port. Returns where it listens.
-async fn open_hub(fleet: &FleetArgs) -> anyhow::Result<(zenoh::Session, Vec<String>)> {
-    let hub_args = |listen: Vec<String>| ZenohArgs {
-        mode: Some(Mode::Router),
-        listen,
-        connect: fleet.connect.clone(),
-        config_file: fleet.zenoh_config.clone(),
-        multicast: false,
+async fn open_hub(
+    fleet: &FleetArgs,
+    security: &Security,
+) -> anyhow::Result<(zenoh::Session, Vec<String>)> {
+    let hub_config = |listen: Vec<String>| -> anyhow::Result<zenoh::Config> {
+        let mut config = ZenohArgs {
+            mode: Some(Mode::Router),
+            listen,
+            connect: fleet.connect.clone(),
+            config_file: fleet.zenoh_config.clone(),
+            multicast: false,
+        }
+        .to_config()?;
+        security.apply(&mut config)?;
+        Ok(config)
     };
     if !fleet.listen.is_empty() {
-        let config = hub_args(fleet.listen.clone()).to_config()?;
+        let config = hub_config(fleet.listen.clone())?;
         return Ok((wire::session::open(config).await?, fleet.listen.clone()));
     }
     let host = vec![wire::config::host_router()];
-    match wire::session::open(hub_args(host.clone()).to_config()?).await {
+    match wire::session::open(hub_config(host.clone())?).await {
         Ok(hub) => Ok((hub, host)),
         Err(e) => {
             tracing::info!(
@@ -115,10 +125,80 @@ async fn open_hub(fleet: &FleetArgs) -> anyhow::Result<(zenoh::Session, Vec<Stri
                 host[0]
             );
             let free = vec![wire::config::loopback_endpoint(free_loopback_port()?)];
-            let config = hub_args(free.clone()).to_config()?;
+            let config = hub_config(free.clone())?;
             Ok((wire::session::open(config).await?, free))
         }
     }
+}
+
+/// The demo's keys: `--keys DIR`, or new ones in its data directory (reused on a rerun with
+/// the same `--data`); `None` with `--insecure`, which says so.
+fn demo_keys(
+    args: &DemoArgs,
+    data: &std::path::Path,
+    fleet: &str,
+    cells: &[String],
+) -> anyhow::Result<Option<KeysDir>> {
+    if args.fleet.insecure {
+        eprintln!(
+            "warning: insecure: the demo's fleet runs on plain TCP, with no authentication, no \
+             access control and no signatures"
+        );
+        return Ok(None);
+    }
+    let path = args.fleet.keys.clone().unwrap_or_else(|| data.join("keys"));
+    if !KeysDir::exists(&path) {
+        KeysDir::init(&path, fleet, &super::keys::initial_identities(cells), &[])?;
+    }
+    let dir = KeysDir::new(&path);
+    let roster = dir.roster()?;
+    for id in super::keys::initial_identities(cells) {
+        if !roster.has(&id) {
+            dir.add(&id, &[])?;
+        }
+    }
+    Ok(Some(dir))
+}
+
+/// The demo's first lines: where its router is, and how a watcher or a monitor joins it.
+fn print_how_to_watch(
+    keys: &FleetKeys,
+    listen: &[String],
+    dir: Option<&KeysDir>,
+    data: &std::path::Path,
+) {
+    let mut watch = format!("kitfleet watch --fleet {}", keys.fleet());
+    let endpoint = connect_to(&listen[0]);
+    if listen[0] != wire::config::host_router() || dir.is_some() {
+        watch.push_str(&format!(" --connect {endpoint}"));
+    }
+    let Some(dir) = dir else {
+        println!(
+            "kitfleet demo: fleet `{}` on {} (watch it: {watch}); data in {}",
+            keys.fleet(),
+            listen.join(", "),
+            data.display()
+        );
+        return;
+    };
+    let tls = endpoint.replacen("tcp/", "tls/", 1);
+    let watch = format!("kitfleet watch --fleet {} --connect {tls}", keys.fleet());
+    println!(
+        "kitfleet demo: fleet `{}` on {} (mutual TLS, access control, signed skills); data in {}",
+        keys.fleet(),
+        tls,
+        data.display()
+    );
+    let monitor = security::monitor();
+    println!(
+        "  watch it: {watch} --keys {} --identity {monitor}",
+        dir.path().display()
+    );
+    let d = dir.path().display();
+    println!(
+        "  a monitor connects to {tls} with root_ca_certificate {d}/ca.pem, connect_certificate \
+         {d}/monitor/watch/cert.pem, connect_private_key {d}/monitor/watch/key.pem"
+    );
 }
 
 /// Where a process on this host connects to reach a router listening on `endpoint`.
@@ -219,37 +299,60 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
         None => FaultPlan::default(),
     };
 
+    if args.fault_cell == 0 || args.fault_cell > args.cells {
+        bail!(
+            "--fault-cell {}: the demo has cells 1 to {}",
+            args.fault_cell,
+            args.cells
+        );
+    }
+    let plans = cell_plans(args.cells, args.kits, &design, faults, args.fault_cell);
+    let names: Vec<String> = plans.iter().map(|p| p.name.clone()).collect();
+
     // The router every other session of the demo (and any outside watcher) connects to.
     let keys = args.fleet.keys()?;
-    let (hub, listen) = open_hub(&args.fleet).await?;
+    let dir = demo_keys(&args, &data, keys.fleet(), &names)?;
+    let as_identity = |identity: Identity| match &dir {
+        Some(dir) => Security::Secured(Credentials {
+            dir: dir.clone(),
+            identity,
+        }),
+        None => Security::Insecure,
+    };
+    let (hub, listen) =
+        open_hub(&args.fleet, &as_identity(Identity::Router("main".into()))).await?;
     let connect: Vec<String> = listen.iter().map(|e| connect_to(e)).collect();
     // Clients of the router: Zenoh peers that reach each other only through a router
     // without listening themselves are not routed to each other.
-    let peer = move || -> anyhow::Result<zenoh::Config> {
-        Ok(ZenohArgs {
+    let peer = |identity: Identity| -> anyhow::Result<zenoh::Config> {
+        let mut config = ZenohArgs {
             mode: Some(Mode::Client),
             connect: connect.clone(),
             ..ZenohArgs::default()
         }
-        .to_config()?)
+        .to_config()?;
+        as_identity(identity).apply(&mut config)?;
+        Ok(config)
     };
-    let mut watch = format!("kitfleet watch --fleet {}", keys.fleet());
-    if listen[0] != wire::config::host_router() {
-        watch.push_str(&format!(" --connect {}", connect_to(&listen[0])));
-    }
-    println!(
-        "kitfleet demo: fleet `{}` on {} (watch it: {watch}); data in {}",
-        keys.fleet(),
-        listen.join(", "),
-        data.display()
-    );
+    print_how_to_watch(&keys, &listen, dir.as_ref(), &data);
 
     let sqlite = |name: &str| format!("sqlite://{}", data.join(name).display());
     let kb_store = kb_store::Store::open(&sqlite("kb.sqlite")).await?;
     // NIST's workstations, so that kb-store plans each kit from the goal of its design.
     kb_store::server::register_dir(&kb_store, &xml).await?;
-    let kb = KbServer::start(hub.clone(), keys.clone(), kb_store, ServeOptions::default()).await?;
-    let orch_session = wire::session::open(peer()?).await?;
+    let kb_trust = match &dir {
+        Some(dir) => Some(std::sync::Arc::new(kb_store::server::KbTrust {
+            seal: trust::Seal::load(dir, &Identity::KbStore)?,
+            operators: trust::Verifier::live(dir)?,
+        })),
+        None => None,
+    };
+    let kb_options = ServeOptions {
+        trust: kb_trust,
+        ..ServeOptions::default()
+    };
+    let kb = KbServer::start(hub.clone(), keys.clone(), kb_store, kb_options).await?;
+    let orch_session = wire::session::open(peer(Identity::Orchestrator)?).await?;
     let orch = Orchestrator::start(
         &orch_session,
         &keys,
@@ -262,20 +365,17 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
     )
     .await?;
 
-    if args.fault_cell == 0 || args.fault_cell > args.cells {
-        bail!(
-            "--fault-cell {}: the demo has cells 1 to {}",
-            args.fault_cell,
-            args.cells
-        );
-    }
-    let plans = cell_plans(args.cells, args.kits, &design, faults, args.fault_cell);
-    let names: Vec<String> = plans.iter().map(|p| p.name.clone()).collect();
-    let watcher = wire::session::open(peer()?).await?;
+    // The demo's own view, orders and push: an operator's.
+    let watcher = wire::session::open(peer(security::operator())?).await?;
+    let seal = match &dir {
+        Some(dir) => Some(trust::Seal::load(dir, &security::operator())?),
+        None => None,
+    };
     let view = View::start(&watcher, &keys, &names, u64::from(args.kits)).await?;
     let shared = Shared {
         keys: &keys,
         peer: &peer,
+        verifier: dir.as_ref().map(trust::Verifier::pinned).transpose()?,
         init_file: &init_file,
         init: &init,
         goals: &goals,
@@ -297,16 +397,12 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
 
     let order_ids = submit_all(&watcher, &keys, &design.name, args.kits, &view).await?;
     let mut killed = None;
-    let result = drive(
-        &args,
-        &view,
-        &watcher,
-        &keys,
-        &mut cells,
-        &order_ids,
-        &mut killed,
-    )
-    .await;
+    let desk = Desk {
+        session: &watcher,
+        keys: &keys,
+        seal: seal.as_ref(),
+    };
+    let result = drive(&args, &view, &desk, &mut cells, &order_ids, &mut killed).await;
     view.finish();
 
     let snapshot = orch.snapshot().await;
@@ -382,15 +478,22 @@ async fn submit_all(
 }
 
 /// Push the skill at a third of the kits, kill a cell at half, wait for every kit to end.
+/// The demo's operator: its session, the fleet's keys, and its seal (`None` if insecure).
+struct Desk<'a> {
+    session: &'a zenoh::Session,
+    keys: &'a FleetKeys,
+    seal: Option<&'a trust::Seal>,
+}
+
 async fn drive(
     args: &DemoArgs,
     view: &View,
-    session: &zenoh::Session,
-    keys: &FleetKeys,
+    desk: &Desk<'_>,
     cells: &mut [DemoCell],
     order_ids: &[String],
     killed_cell: &mut Option<String>,
 ) -> anyhow::Result<()> {
+    let (session, keys) = (desk.session, desk.keys);
     let deadline = Instant::now() + Duration::from_secs(args.timeout);
     let mut pushed = false;
     let mut killed = args.no_kill || cells.len() < 2;
@@ -398,7 +501,7 @@ async fn drive(
     loop {
         if !pushed && view.done() >= third {
             pushed = true;
-            push_inspect_part(session, keys, view).await?;
+            push_inspect_part(session, keys, view, desk.seal).await?;
         }
         if !killed && view.done() >= (args.kits as usize) / 2 {
             // The last cell with a kit on the go, not the first: it never runs out of stock.
@@ -462,16 +565,20 @@ async fn push_inspect_part(
     session: &zenoh::Session,
     keys: &FleetKeys,
     view: &View,
+    seal: Option<&trust::Seal>,
 ) -> anyhow::Result<()> {
     let client = KbClient::new(session.clone(), keys.clone());
-    let push = msg::SkillPush {
+    let mut push = msg::SkillPush {
         sources: vec![msg::SkillSource {
             file: "inspect-part.xml".into(),
             xml: INSPECT_PART.into(),
-            ..Default::default()
         }],
         origin: "kitfleet demo".into(),
+        ..Default::default()
     };
+    if let Some(seal) = seal {
+        seal.skill_push(&mut push);
+    }
     let reply = client.push(&push).await.context("pushing inspect-part")?;
     match reply.outcome {
         Some(msg::skill_push_reply::Outcome::Accepted(a)) => {
