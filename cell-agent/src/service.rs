@@ -25,6 +25,11 @@
 //! of it, and a kit taken back (`revoked`) before it starts is dropped. The final states of
 //! recent kits are put again whenever the orchestrator's liveliness token appears, so that a
 //! restarted orchestrator hears of kits finished while it was down.
+//!
+//! A kit begun is recorded in the world model's database until the cell is clear again
+//! (restocked, or the kit given up untouched): an agent that starts after one killed mid-kit
+//! scraps the half-built kit and restocks before it takes a kit, since it starts from its
+//! workstation file.
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::sync::Arc;
@@ -210,9 +215,7 @@ impl CellService {
             stock,
             summary: ServiceSummary::default(),
         };
-        if let Some(stock) = service.supply(false).await {
-            service.stock = stock;
-        }
+        service.stock_at_start().await;
         service.publish_status().await;
         Ok(service)
     }
@@ -326,6 +329,14 @@ impl CellService {
                 .await;
             return;
         };
+        if let Err(e) = self
+            .agent
+            .world_model()
+            .mark_unfinished(&current.assignment.assignment_id)
+            .await
+        {
+            tracing::warn!("recording the kit begun: {e}");
+        }
         self.put_kit(&self.kit_state(&current, KitPhase::Building))
             .await;
         self.status_building(&current).await;
@@ -439,8 +450,12 @@ impl CellService {
                 // (scrapped) and the cell is restocked, or its next kit finds no free table.
                 if scrapped {
                     self.restock().await;
-                } else if let Some(stock) = self.supply(false).await {
-                    self.stock = stock;
+                } else {
+                    // Given up before it touched the cell.
+                    self.cleared().await;
+                    if let Some(stock) = self.supply(false).await {
+                        self.stock = stock;
+                    }
                 }
             }
             KitOutcome::Failed {
@@ -554,6 +569,43 @@ impl CellService {
     async fn restock(&mut self) {
         if let Some(stock) = self.supply(true).await {
             self.stock = stock;
+            self.cleared().await;
+        }
+    }
+
+    /// The cell's stock at start. A kit the last run began and never cleared away (the agent
+    /// was killed mid-kit while its controller kept the half-built kit) is scrapped and the
+    /// cell restocked first: the agent starts from its workstation file, so the cell must too,
+    /// or every kit it is given fails on the tray left on the table.
+    async fn stock_at_start(&mut self) {
+        let left = self
+            .agent
+            .world_model()
+            .unfinished()
+            .await
+            .unwrap_or_else(|e| {
+                tracing::warn!("reading the kit the last run left: {e}");
+                None
+            });
+        match left {
+            Some(assignment) => {
+                tracing::warn!(%assignment, "the last run left a kit unfinished: clearing the cell");
+                // Shipping "the finished kit" takes whatever is on the work table away and
+                // restocks, as after a scrapped kit.
+                self.restock().await;
+            }
+            None => {
+                if let Some(stock) = self.supply(false).await {
+                    self.stock = stock;
+                }
+            }
+        }
+    }
+
+    /// Note that the cell holds no kit of ours any more.
+    async fn cleared(&self) {
+        if let Err(e) = self.agent.world_model().clear_unfinished().await {
+            tracing::warn!("clearing the unfinished kit: {e}");
         }
     }
 

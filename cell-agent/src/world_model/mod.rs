@@ -6,6 +6,7 @@
 //! `ontology::sql`.
 
 mod late_bind;
+mod unfinished;
 
 pub use late_bind::{StoredConstant, pose_text};
 
@@ -85,7 +86,8 @@ impl WorldModel {
                 .await
                 .map_err(self.db())?;
         }
-        self.create_late_binding_schema().await
+        self.create_late_binding_schema().await?;
+        self.create_unfinished_schema().await
     }
 
     /// Replace the model's contents with a workstation, in one transaction.

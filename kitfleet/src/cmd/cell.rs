@@ -315,10 +315,17 @@ async fn run_cell(args: RunArgs) -> anyhow::Result<ExitCode> {
     let security = args
         .fleet
         .security(trust::Identity::Cell(args.cell.clone()))?;
-    let (keys, session) = args
-        .fleet
-        .open_as(wire::HostRole::Client, &security)
-        .await?;
+    // A serving cell waits for its router (it may be restarting); one kit from the command
+    // line fails at once.
+    let (keys, session) = if args.kit.is_none() {
+        args.fleet
+            .open_service(wire::HostRole::Client, &security)
+            .await?
+    } else {
+        args.fleet
+            .open_as(wire::HostRole::Client, &security)
+            .await?
+    };
     // Pinned now: the kb-store keys this cell trusts are those of the roster it started with.
     let verifier = security.pinned_verifier()?;
     // A serving cell always follows the ontology; one kit from local files needs none.

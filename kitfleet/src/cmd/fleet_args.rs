@@ -16,6 +16,9 @@ use wire::{FleetKeys, HostRole, Mode, ZenohArgs};
 
 use super::security::Security;
 
+/// How often a service that reaches no router tries again ([`FleetArgs::open_service`]).
+pub const SERVICE_RETRY: std::time::Duration = std::time::Duration::from_secs(1);
+
 /// Which fleet, and how to reach it over Zenoh.
 #[derive(Args, Debug, Clone)]
 pub struct FleetArgs {
@@ -81,6 +84,31 @@ impl FleetArgs {
     /// default.
     pub async fn open(&self, who: Identity) -> anyhow::Result<(FleetKeys, zenoh::Session)> {
         self.open_as(HostRole::Client, &self.security(who)?).await
+    }
+
+    /// As [`FleetArgs::open_as`], for a long-running service: one that connects to a router
+    /// and reaches none (the router restarting, the network cut) says so once and tries again
+    /// every [`SERVICE_RETRY`] until one answers, instead of exiting, so that a service
+    /// (re)started during an outage joins once it ends. One that listens fails at once.
+    pub async fn open_service(
+        &self,
+        role: HostRole,
+        security: &Security,
+    ) -> anyhow::Result<(FleetKeys, zenoh::Session)> {
+        let mut said = false;
+        loop {
+            match self.open_as(role, security).await {
+                Ok(opened) => return Ok(opened),
+                Err(e) if !self.zenoh_args().connect_endpoints(role).is_empty() => {
+                    if !said {
+                        eprintln!("{e:#}; retrying every {} s", SERVICE_RETRY.as_secs());
+                        said = true;
+                    }
+                    tokio::time::sleep(SERVICE_RETRY).await;
+                }
+                Err(e) => return Err(e),
+            }
+        }
     }
 
     /// The fleet's keys and a Zenoh session, taking `role` on this host when no flag is given.

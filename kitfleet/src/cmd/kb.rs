@@ -55,7 +55,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     let security = args.fleet.security(trust::Identity::KbStore)?;
     let (keys, session) = args
         .fleet
-        .open_as(wire::HostRole::Router, &security)
+        .open_service(wire::HostRole::Router, &security)
         .await?;
     let trust = match security.credentials() {
         Some(c) => Some(std::sync::Arc::new(kb_store::server::KbTrust {

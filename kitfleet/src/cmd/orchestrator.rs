@@ -99,7 +99,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     let security = args.fleet.security(trust::Identity::Orchestrator)?;
     let (keys, session) = args
         .fleet
-        .open_as(wire::HostRole::Client, &security)
+        .open_service(wire::HostRole::Client, &security)
         .await?;
     let config = OrchestratorConfig {
         redispatch: std::time::Duration::from_millis(args.redispatch_ms.max(1)),

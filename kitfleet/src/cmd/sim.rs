@@ -97,9 +97,12 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     let listener = tokio::net::TcpListener::bind(&addr)
         .await
         .with_context(|| format!("binding the CRCL port {addr}"))?;
+    let security = args
+        .fleet
+        .security(trust::Identity::Sim(args.cell.clone()))?;
     let (keys, session) = args
         .fleet
-        .open(trust::Identity::Sim(args.cell.clone()))
+        .open_service(wire::HostRole::Client, &security)
         .await?;
     let key = keys.cell_vision(&args.cell).context("--cell")?;
     let _vision = sim_cell::queryable::serve_vision(&session, &key, cell.vision()).await?;

@@ -268,9 +268,15 @@ impl Fleet {
 
     /// Start (or restart) the orchestrator, a client of the router, as `name`.
     pub fn start_orchestrator(&mut self, name: &str) {
+        let args = self.orchestrator_client_args();
+        self.spawn_owned(name, args);
+    }
+
+    /// What [`Fleet::start_orchestrator`] runs: `orchestrator serve ...` and the client flags.
+    pub fn orchestrator_client_args(&self) -> Vec<String> {
         let mut args = self.orchestrator_args();
         args.extend(self.flags());
-        self.spawn_owned(name, args);
+        args
     }
 
     /// `orchestrator serve` on the fleet's orders database, without Zenoh flags.
@@ -291,6 +297,13 @@ impl Fleet {
     /// Start (or restart, on the same database) kb-store as a client of the router, as
     /// `name`, with NIST's Goal1 workstation registered so that it serves plans.
     pub fn start_kb(&mut self, name: &str) {
+        let args = self.kb_client_args();
+        self.spawn_owned(name, args);
+    }
+
+    /// What [`Fleet::start_kb`] runs: `kb serve ...` and the client flags (the goals folder
+    /// made first).
+    pub fn kb_client_args(&self) -> Vec<String> {
         let goals = self.dir.path().join("goals");
         std::fs::create_dir_all(&goals).unwrap();
         std::fs::copy(
@@ -303,7 +316,7 @@ impl Fleet {
             .to_vec();
         args.extend(["--ontology".to_string(), path(&goals)]);
         args.extend(self.flags());
-        self.spawn_owned(name, args);
+        args
     }
 
     fn start_cell(&mut self, i: usize, time_scale: &str) {
@@ -669,5 +682,58 @@ impl Fleet {
                 panic!("kit not built and verified: {k:?}");
             }
         }
+    }
+}
+
+/// Fleets whose router is a bare `kitfleet router` process, and processes started under a
+/// wrapper (`ip netns exec NS`), for `fleet_chaos.rs`.
+impl Fleet {
+    /// `kitfleet router` as process `router`, listening on the fleet's endpoint and on each of
+    /// `extra`; nothing else yet.
+    pub async fn start_bare_router(extra: &[String]) -> Fleet {
+        let mut fleet = Fleet::empty("chaos", false).await;
+        let mut args = vec!["router".to_string()];
+        args.extend(fleet.router_flags());
+        for endpoint in extra {
+            args.extend(["--listen".to_string(), endpoint.clone()]);
+        }
+        fleet.spawn_owned("router", args);
+        fleet.attach().await;
+        fleet
+    }
+
+    /// Start `WRAPPER... kitfleet ARGS...` as `name`, its output to `name.log`, with the
+    /// environment and directory of [`Fleet::command`]; an empty wrapper runs kitfleet itself.
+    pub fn spawn_wrapped(&mut self, name: &str, wrapper: &[String], args: &[String]) {
+        let log = std::fs::File::create(self.dir.path().join(format!("{name}.log"))).unwrap();
+        let mut command = match wrapper.split_first() {
+            None => Command::new(KITFLEET),
+            Some((program, rest)) => {
+                let mut c = Command::new(program);
+                c.args(rest).arg(KITFLEET);
+                c
+            }
+        };
+        let child = command
+            .args(args)
+            .current_dir(self.dir.path())
+            .env(wire::config::HOST_ROUTER_ENV, &self.endpoint)
+            .env("KITFLEET_DATA", self.data_dir())
+            .stdout(log.try_clone().unwrap())
+            .stderr(log)
+            .stdin(Stdio::null())
+            .spawn()
+            .unwrap_or_else(|e| panic!("spawning {name}: {e}"));
+        self.children.push((name.to_string(), child));
+    }
+
+    /// How child `name` ended, if it has (without waiting): a service that died by itself.
+    pub fn exited(&mut self, name: &str) -> Option<std::process::ExitStatus> {
+        let (_, child) = self
+            .children
+            .iter_mut()
+            .find(|(n, _)| n == name)
+            .expect("a child of that name");
+        child.try_wait().ok().flatten()
     }
 }
