@@ -280,22 +280,8 @@ impl Chaos {
         self.add(Kind::Sim, &format!("sim-{i}"), wrapper.clone(), sim);
         let crcl = format!("127.0.0.1:{port}");
         let db = self.fleet.db(&format!("{cell}.sqlite"));
-        let mut agent: Vec<String> = [
-            "cell",
-            "run",
-            "--workstation",
-            &init,
-            "--goal",
-            &goal,
-            "--crcl",
-            &crcl,
-            "--cell",
-            &cell,
-            "--db",
-            &db,
-        ]
-        .map(String::from)
-        .to_vec();
+        let mut agent = common::agent_args(&init, &goal, &crcl, &cell);
+        agent.extend(["--db".to_string(), db]);
         agent.extend(flags);
         self.add(Kind::Agent, &cell, wrapper, agent);
     }

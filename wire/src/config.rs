@@ -237,7 +237,8 @@ fn json(value: impl Into<serde_json::Value>) -> String {
     value.into().to_string()
 }
 
-fn set(config: &mut zenoh::Config, key: &str, value: &str) -> Result<(), WireError> {
+/// Insert a JSON5 `value` at `key`, the error naming both.
+pub(crate) fn set(config: &mut zenoh::Config, key: &str, value: &str) -> Result<(), WireError> {
     config
         .insert_json5(key, value)
         .map_err(|source| WireError::Config {

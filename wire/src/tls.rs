@@ -10,6 +10,7 @@ use std::path::PathBuf;
 
 use serde_json::Value;
 
+use crate::config::set;
 use crate::error::WireError;
 
 /// One identity's files for mutual TLS.
@@ -66,15 +67,6 @@ fn as_tls(value: Value) -> Value {
 
 fn get(config: &zenoh::Config, key: &str) -> Option<Value> {
     serde_json::from_str(&config.get_json(key).ok()?).ok()
-}
-
-fn set(config: &mut zenoh::Config, key: &str, value: &str) -> Result<(), WireError> {
-    config
-        .insert_json5(key, value)
-        .map_err(|source| WireError::Config {
-            what: format!("{key} = {value}"),
-            source,
-        })
 }
 
 #[cfg(test)]

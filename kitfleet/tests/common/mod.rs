@@ -89,18 +89,14 @@ impl Fleet {
         if how == Secure::Yes {
             fleet.init_keys(cells);
         }
-        let router_flags = fleet.router_flags();
         match router {
             Router::KbStore => {
-                let mut args: Vec<String> = ["kb", "serve", "--db", &fleet.db("kb.sqlite")]
-                    .map(String::from)
-                    .to_vec();
-                args.extend(router_flags);
+                let args = fleet.kb_router_args();
                 fleet.spawn_owned("kb", args);
             }
             Router::Orchestrator => {
                 let mut args = fleet.orchestrator_args();
-                args.extend(router_flags);
+                args.extend(fleet.router_flags());
                 fleet.spawn_owned("orchestrator", args);
             }
         }
@@ -328,20 +324,7 @@ impl Fleet {
         let crcl_port = test_peers::free_port();
         self.spawn_sim(&format!("sim-{i}"), &cell, &init, crcl_port, time_scale);
         let crcl = format!("127.0.0.1:{crcl_port}");
-        let mut agent: Vec<String> = [
-            "cell",
-            "run",
-            "--workstation",
-            &init,
-            "--goal",
-            &goal,
-            "--crcl",
-            &crcl,
-            "--cell",
-            &cell,
-        ]
-        .map(String::from)
-        .to_vec();
+        let mut agent = agent_args(&init, &goal, &crcl, &cell);
         if !self.flagless {
             agent.extend(["--db".into(), self.db(&format!("{cell}.sqlite"))]);
         }
@@ -540,6 +523,25 @@ impl Fleet {
     }
 }
 
+/// `cell run` of `cell` from `init` towards `goal`, commanding the sim at `crcl`, without
+/// `--db` or fleet flags.
+pub fn agent_args(init: &str, goal: &str, crcl: &str, cell: &str) -> Vec<String> {
+    [
+        "cell",
+        "run",
+        "--workstation",
+        init,
+        "--goal",
+        goal,
+        "--crcl",
+        crcl,
+        "--cell",
+        cell,
+    ]
+    .map(String::from)
+    .to_vec()
+}
+
 /// How a fleet is started.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Secure {
@@ -598,13 +600,7 @@ impl Fleet {
     /// kb-store as the router on an empty store, and nothing else yet.
     pub async fn start_kb_router() -> Fleet {
         let mut fleet = Fleet::empty("onto", false).await;
-        let mut args = vec![
-            "kb".into(),
-            "serve".into(),
-            "--db".into(),
-            fleet.db("kb.sqlite"),
-        ];
-        args.extend(fleet.router_flags());
+        let args = fleet.kb_router_args();
         fleet.spawn_owned("kb", args);
         fleet.attach().await;
         // The router's port opens before kb-store's queryables are declared; its token last.
@@ -612,17 +608,20 @@ impl Fleet {
         fleet
     }
 
+    /// `kb serve` on the fleet's store as its router.
+    fn kb_router_args(&self) -> Vec<String> {
+        let mut args: Vec<String> = ["kb", "serve", "--db", &self.db("kb.sqlite")]
+            .map(String::from)
+            .to_vec();
+        args.extend(self.router_flags());
+        args
+    }
+
     /// SIGKILL kb-store, the router, and start it again on its store as `name`; wait for its
     /// token.
     pub async fn restart_kb_router(&mut self, name: &str) {
         self.kill("kb");
-        let mut args = vec![
-            "kb".into(),
-            "serve".into(),
-            "--db".into(),
-            self.db("kb.sqlite"),
-        ];
-        args.extend(self.router_flags());
+        let args = self.kb_router_args();
         self.spawn_owned(name, args);
         self.wait_for_kb().await;
     }
