@@ -1,14 +1,22 @@
-//! Write a benchmark-family domain and problem: `cargo run --example family strips|numeric N DIR`.
+//! Write a generated domain and problem: `cargo run --example family FAMILY strips|numeric N DIR [SEED]`
+//! (FAMILY: tied, slots, many, gripper, logistics, blocksworld, depots, miconic, childsnack).
 
-fn main() -> std::io::Result<()> {
+use planner::families::{Family, Variant};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
-    let v = if args[1] == "numeric" {
-        planner::bench_family::Variant::Numeric
-    } else {
-        planner::bench_family::Variant::Strips
+    let [_, family, variant, n, dir, rest @ ..] = &args[..] else {
+        return Err("usage: family FAMILY strips|numeric N DIR [SEED]".into());
     };
-    let n: usize = args[2].parse().unwrap_or(4);
-    let (d, p) = planner::bench_family::generate(v, n);
-    std::fs::write(format!("{}/domain.pddl", args[3]), d)?;
-    std::fs::write(format!("{}/problem.pddl", args[3]), p)
+    let family = Family::from_name(family).ok_or("unknown family")?;
+    let variant = if variant == "numeric" {
+        Variant::Numeric
+    } else {
+        Variant::Strips
+    };
+    let seed = rest.first().map_or(Ok(1), |s| s.parse())?;
+    let inst = family.generate(variant, n.parse()?, seed);
+    std::fs::write(format!("{dir}/domain.pddl"), inst.domain)?;
+    std::fs::write(format!("{dir}/problem.pddl"), inst.problem)?;
+    Ok(())
 }

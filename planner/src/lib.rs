@@ -13,6 +13,7 @@ pub mod ast;
 pub mod bench_family;
 pub mod error;
 pub mod external;
+pub mod families;
 pub mod ground;
 pub mod heuristic;
 pub mod lexer;

@@ -1,0 +1,45 @@
+//! Every generated family at small sizes: solved, VAL-valid, and optimal where the family
+//! knows its optimum.
+
+mod common;
+
+use common::*;
+use planner::SearchOptions;
+use planner::families::Family;
+
+#[test]
+fn every_family_at_small_sizes_is_solved_and_val_valid() {
+    for family in Family::ALL {
+        for &variant in family.variants() {
+            for &size in family.small_sizes() {
+                let inst = family.generate(variant, size, 1);
+                let what = format!("{} {variant:?} {size}", family.name());
+                let f = files(&inst.domain, &inst.problem);
+                let (d, p) = load(&f.domain, &f.problem);
+                let plan = plan_of(&d, &p, &SearchOptions::default());
+                val_verdict(&f.domain, &f.problem, &plan)
+                    .unwrap_or_else(|e| panic!("{what}: VAL rejects: {e}"));
+                if let Some(opt) = inst.optimal_length {
+                    assert_eq!(plan.len(), opt, "{what}: not optimal");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_interchangeable_family_optimum_is_what_optimal_search_finds() {
+    for parts in [4, 9] {
+        let inst = Family::Slots.generate(planner::families::Variant::Strips, parts, 1);
+        let (d, p) = load_text(&inst.domain, &inst.problem);
+        let opts = SearchOptions {
+            optimal: true,
+            ..Default::default()
+        };
+        assert_eq!(
+            Some(plan_of(&d, &p, &opts).len()),
+            inst.optimal_length,
+            "{parts}"
+        );
+    }
+}
