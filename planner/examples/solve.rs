@@ -1,12 +1,19 @@
-//! Solve a domain and problem and print the IPC plan: `cargo run --example solve D P [--optimal]`.
+//! Solve a domain and problem and print the IPC plan:
+//! `cargo run --example solve D P [--optimal] [--lookahead] [--no-landmarks] [--no-preferred] [--no-symmetry]`
+//! (the `--no-` flags switch off one search feature each, to measure what it buys).
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let (d, p) = (&args[1], &args[2]);
+    let flag = |f: &str| args.iter().any(|a| a == f);
     let domain = planner::parse_domain(d, &std::fs::read_to_string(d)?)?;
     let problem = planner::parse_problem(p, &std::fs::read_to_string(p)?, &domain)?;
     let opts = planner::SearchOptions {
-        optimal: args.iter().any(|a| a == "--optimal"),
+        optimal: flag("--optimal"),
+        lookahead: flag("--lookahead"),
+        landmarks: !flag("--no-landmarks"),
+        preferred_operators: !flag("--no-preferred"),
+        symmetry: !flag("--no-symmetry"),
         ..Default::default()
     };
     let (out, stats) = planner::solve_with_stats(&domain, &problem, &opts)?;

@@ -15,6 +15,7 @@ use crate::task::Task;
 
 const INF: f64 = f64::INFINITY;
 const NONE: u32 = u32::MAX;
+const ADD_SUPPORTERS: bool = true;
 
 /// Which value to compute.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -52,8 +53,16 @@ pub struct Estimate {
 pub struct Heuristic<'t> {
     task: &'t Task,
     kind: Kind,
-    ops: Vec<ROp>,
+    /// Per relaxed operator: its action, cost, preconditions, adds and numeric moves, stored
+    /// flat (one array each) because the exploration touches every operator per evaluation.
+    op_action: Vec<u32>,
+    op_cost: Vec<f64>,
+    op_pre: Csr<u32>,
+    op_add: Csr<u32>,
+    op_moves: Csr<(u32, Option<f64>)>,
     /// Operators having each node as precondition.
+    /// Per fact: the operators adding it.
+    achievers: Csr<u32>,
     node_ops_start: Vec<u32>,
     node_ops_list: Vec<u32>,
     /// Initial precondition counters, copied in at each evaluation.
@@ -70,7 +79,8 @@ pub struct Heuristic<'t> {
     cost: Vec<f64>,
     supp: Vec<(u32, u32)>,
     counter: Vec<u32>,
-    acc: Vec<f64>,
+    /// Per operator: the sum of its preconditions' costs so far (h_add, for [`Kind::Ff`]).
+    sum: Vec<f64>,
     level: Vec<f64>,
     queue: Queue,
     mark: Vec<u32>,
@@ -153,6 +163,13 @@ impl<'t> Heuristic<'t> {
         }
         node_ops_start.push(node_ops_list.len() as u32);
         drop(node_ops);
+        let mut adders = vec![Vec::new(); n_facts];
+        for (i, op) in ops.iter().enumerate() {
+            for &f in &op.add {
+                adders[f as usize].push(i as u32);
+            }
+        }
+        let achievers = Csr::new(adders.iter().map(|l| &l[..]));
         let mut best_step = vec![(0.0f64, 0.0f64, INF); task.num_conds.len()];
         for op in &ops {
             for &(c, d) in &op.moves {
@@ -182,7 +199,12 @@ impl<'t> Heuristic<'t> {
             settled_goal: vec![false; n_nodes],
             task,
             kind,
-            ops,
+            op_action: ops.iter().map(|o| o.action).collect(),
+            op_cost: ops.iter().map(|o| o.cost).collect(),
+            op_pre: Csr::new(ops.iter().map(|o| &o.pre_nodes[..])),
+            op_add: Csr::new(ops.iter().map(|o| &o.add[..])),
+            op_moves: Csr::new(ops.iter().map(|o| &o.moves[..])),
+            achievers,
             node_ops_start,
             node_ops_list,
             pre_count,
@@ -194,7 +216,7 @@ impl<'t> Heuristic<'t> {
             cost: vec![INF; n_nodes],
             supp: vec![(NONE, 0); n_nodes],
             counter: vec![0; n_ops],
-            acc: vec![0.0; n_ops],
+            sum: vec![0.0; n_ops],
             level: vec![INF; n_ops],
             queue: Queue::default(),
             mark: vec![0; n_nodes],
@@ -257,7 +279,9 @@ impl<'t> Heuristic<'t> {
         self.level.fill(INF);
         self.queue.clear();
         self.counter.copy_from_slice(&self.pre_count);
-        self.acc.fill(0.0);
+        if self.kind == Kind::Ff && ADD_SUPPORTERS {
+            self.sum.fill(0.0);
+        }
         for f in s.true_facts() {
             if (f as usize) < self.n_facts {
                 self.push(f, 0.0);
@@ -295,11 +319,18 @@ impl<'t> Heuristic<'t> {
             );
             for k in from..to {
                 let op = self.node_ops_list[k] as usize;
-                // Levels as in FF's planning graph: an operator is as deep as its deepest precondition.
-                self.acc[op] = self.acc[op].max(c);
                 self.counter[op] -= 1;
+                if self.kind == Kind::Ff && ADD_SUPPORTERS {
+                    self.sum[op] += c;
+                }
+                // Nodes come out in order of cost, so the last precondition reached is the
+                // deepest: an operator is as deep as that (levels of FF's planning graph).
                 if self.counter[op] == 0 {
-                    let base = self.acc[op];
+                    let base = if self.kind == Kind::Ff && ADD_SUPPORTERS {
+                        self.sum[op]
+                    } else {
+                        c
+                    };
                     self.trigger(op as u32, base, s);
                 }
             }
@@ -307,18 +338,21 @@ impl<'t> Heuristic<'t> {
     }
 
     fn trigger(&mut self, op_i: u32, base: f64, s: &State) {
-        let op = &self.ops[op_i as usize];
-        self.level[op_i as usize] = base;
-        let through = base + op.cost;
-        for k in 0..op.add.len() {
-            let f = self.ops[op_i as usize].add[k];
+        let o = op_i as usize;
+        self.level[o] = base;
+        let op_cost = self.op_cost[o];
+        let through = base + op_cost;
+        let (from, to) = self.op_add.range(o);
+        for k in from..to {
+            let f = self.op_add.items[k];
             if through < self.cost[f as usize] {
                 self.push(f, through);
                 self.supp[f as usize] = (op_i, 1);
             }
         }
-        for k in 0..self.ops[op_i as usize].moves.len() {
-            let (c, step) = self.ops[op_i as usize].moves[k];
+        let (from, to) = self.op_moves.range(o);
+        for k in from..to {
+            let (c, step) = self.op_moves.items[k];
             let node = self.n_facts as u32 + c;
             if self.cost[node as usize] == 0.0 {
                 continue;
@@ -326,7 +360,6 @@ impl<'t> Heuristic<'t> {
             let Some(reps) = self.repetitions(c, step, s) else {
                 continue;
             };
-            let op_cost = self.ops[op_i as usize].cost;
             let value = match self.kind {
                 Kind::Ff => base + reps as f64 * op_cost,
                 Kind::Max => {
@@ -406,7 +439,8 @@ impl<'t> Heuristic<'t> {
             if op == NONE {
                 continue;
             }
-            let a = self.ops[op as usize].action as usize;
+            let op = self.reusing_supporter(n, op);
+            let a = self.op_action[op as usize] as usize;
             if self.mult[a] == 0 {
                 chosen.push(a as u32);
                 levels.push((self.level[op as usize].to_bits(), a as u32));
@@ -415,7 +449,7 @@ impl<'t> Heuristic<'t> {
             if self.level[op as usize] == 0.0 {
                 preferred.push(a as u32);
             }
-            stack.extend(self.ops[op as usize].pre_nodes.iter().copied());
+            stack.extend_from_slice(self.op_pre.get(op as usize));
         }
         let mut h = 0.0;
         for &a in &chosen {
@@ -438,6 +472,41 @@ impl<'t> Heuristic<'t> {
         }
     }
 }
+
+impl Heuristic<'_> {
+    /// Among the cheapest achievers of fact `n`, one whose preconditions are already in the
+    /// relaxed plan (marked) or true, else `op`. Ties between achievers are otherwise broken by
+    /// the order the exploration met them, which in families of interchangeable objects makes
+    /// the relaxed plan use a different part for each slot and count several needless steps.
+    fn reusing_supporter(&self, n: u32, op: u32) -> u32 {
+        if n as usize >= self.n_facts || self.satisfied(op) {
+            return op;
+        }
+        let target = self.cost[n as usize];
+        let candidates = self.achievers.get(n as usize);
+        // A long achiever list is scanned only in part: the search is per relaxed-plan fact.
+        candidates
+            .iter()
+            .take(REUSE_SCAN)
+            .copied()
+            .find(|&o| {
+                let l = self.level[o as usize];
+                l.is_finite() && l + self.op_cost[o as usize] <= target && self.satisfied(o)
+            })
+            .unwrap_or(op)
+    }
+
+    /// Whether every precondition of `op` holds in the state or is in the relaxed plan so far.
+    fn satisfied(&self, op: u32) -> bool {
+        self.op_pre
+            .get(op as usize)
+            .iter()
+            .all(|&p| self.cost[p as usize] == 0.0 || self.mark[p as usize] == self.epoch)
+    }
+}
+
+/// How many achievers of a fact [`Heuristic::reusing_supporter`] looks at.
+const REUSE_SCAN: usize = 256;
 
 fn steps_needed(d: f64, step: f64, strict: bool) -> u32 {
     if step <= 0.0 {
@@ -518,6 +587,38 @@ fn vars_of(e: &crate::task::GExpr, out: &mut Vec<u32>) {
             vars_of(a, out);
             vars_of(b, out);
         }
+    }
+}
+
+/// Lists of lists in one array: list `i` is `items[start[i]..start[i + 1]]`.
+struct Csr<T> {
+    start: Vec<u32>,
+    items: Vec<T>,
+}
+
+impl<T: Copy> Csr<T> {
+    fn new<'a>(lists: impl Iterator<Item = &'a [T]>) -> Csr<T>
+    where
+        T: 'a,
+    {
+        let mut csr = Csr {
+            start: vec![0],
+            items: Vec::new(),
+        };
+        for l in lists {
+            csr.items.extend_from_slice(l);
+            csr.start.push(csr.items.len() as u32);
+        }
+        csr
+    }
+
+    fn range(&self, i: usize) -> (usize, usize) {
+        (self.start[i] as usize, self.start[i + 1] as usize)
+    }
+
+    fn get(&self, i: usize) -> &[T] {
+        let (a, b) = self.range(i);
+        &self.items[a..b]
     }
 }
 

@@ -16,11 +16,14 @@ pub mod external;
 pub mod families;
 pub mod ground;
 pub mod heuristic;
+pub mod landmarks;
+mod lazy;
 pub mod lexer;
 pub mod parser;
 pub mod plan_format;
 pub mod search;
 pub mod state;
+pub mod symmetry;
 pub mod task;
 pub mod validate;
 

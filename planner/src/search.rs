@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 
 use crate::heuristic::{Heuristic, Kind};
 use crate::state::State;
+use crate::symmetry::Symmetry;
 use crate::task::Task;
 
 /// How to search.
@@ -26,6 +27,13 @@ pub struct SearchOptions {
     /// Give up as soon as this is set (checked with the timeout, every 128 expansions): how
     /// a caller whose asker has gone stops a search running on another thread.
     pub cancel: Option<Arc<AtomicBool>>,
+    /// Prune successors that differ only by interchangeable objects (complete: see
+    /// [`crate::symmetry`]).
+    pub symmetry: bool,
+    /// In greedy search, alternate h^FF with the landmark count (as LAMA does).
+    pub landmarks: bool,
+    /// In greedy search, keep preferred operators (helpful actions) in boosted queues of their own.
+    pub preferred_operators: bool,
 }
 
 impl Default for SearchOptions {
@@ -36,6 +44,9 @@ impl Default for SearchOptions {
             max_states: 20_000_000,
             lookahead: false,
             cancel: None,
+            symmetry: true,
+            landmarks: false,
+            preferred_operators: true,
         }
     }
 }
@@ -64,13 +75,18 @@ pub struct SearchStats {
 
 /// Which actions can be applicable where: each action is listed under one of its precondition
 /// facts, so a state only tests actions whose listed fact it has.
-struct Successors {
+pub(crate) struct Successors {
     by_fact: Vec<Vec<u32>>,
     always: Vec<u32>,
+    /// Interchangeable objects, when pruning them.
+    symmetry: Option<Symmetry>,
+    /// Per symmetry member, its representative in the last expanded state.
+    rep: Vec<u32>,
+    scratch: Vec<(u32, u32)>,
 }
 
 impl Successors {
-    fn new(task: &Task) -> Self {
+    pub(crate) fn new(task: &Task, symmetry: bool) -> Self {
         let mut uses = vec![0u32; task.facts.len()];
         for a in &task.actions {
             for &f in &a.pre.pos {
@@ -86,10 +102,37 @@ impl Successors {
                 None => always.push(i as u32),
             }
         }
-        Successors { by_fact, always }
+        Successors {
+            by_fact,
+            always,
+            symmetry: symmetry.then(|| Symmetry::new(task)).flatten(),
+            rep: Vec::new(),
+            scratch: Vec::new(),
+        }
     }
 
-    fn applicable(&self, task: &Task, s: &State, out: &mut Vec<u32>) {
+    /// The actions applicable in `s`, less those symmetric to a kept one.
+    pub(crate) fn applicable(&mut self, task: &Task, s: &State, out: &mut Vec<u32>) {
+        self.all_applicable(task, s, out);
+        if let Some(sym) = &self.symmetry {
+            sym.representatives(s, &mut self.rep, &mut self.scratch);
+            out.retain(|&a| sym.keeps(a, &self.rep));
+        }
+    }
+
+    /// Preferred operators of the last state given to [`Self::applicable`], each replaced by
+    /// the kept action it is symmetric to.
+    pub(crate) fn kept_preferred(&self, preferred: &mut Vec<u32>) {
+        if let Some(sym) = &self.symmetry {
+            for p in preferred.iter_mut() {
+                *p = sym.image(*p, &self.rep).unwrap_or(*p);
+            }
+            preferred.sort_unstable();
+            preferred.dedup();
+        }
+    }
+
+    fn all_applicable(&self, task: &Task, s: &State, out: &mut Vec<u32>) {
         out.clear();
         for &a in &self.always {
             if task.applicable(&task.actions[a as usize], s) {
@@ -134,14 +177,14 @@ impl std::hash::Hasher for WordHasher {
 
 type WordMap<V> = HashMap<Box<[u64]>, V, std::hash::BuildHasherDefault<WordHasher>>;
 
-struct Registry {
-    keys: Vec<Box<[u64]>>,
+pub(crate) struct Registry {
+    pub(crate) keys: Vec<Box<[u64]>>,
     index: WordMap<u32>,
     n_words: usize,
 }
 
 impl Registry {
-    fn new(n_words: usize) -> Self {
+    pub(crate) fn new(n_words: usize) -> Self {
         Registry {
             keys: Vec::new(),
             index: WordMap::default(),
@@ -150,7 +193,7 @@ impl Registry {
     }
 
     /// The state's id and whether it is new.
-    fn insert(&mut self, s: &State) -> (u32, bool) {
+    pub(crate) fn insert(&mut self, s: &State) -> (u32, bool) {
         let key = s.key();
         if let Some(&id) = self.index.get(&key) {
             return (id, false);
@@ -161,7 +204,7 @@ impl Registry {
         (id, true)
     }
 
-    fn get(&self, id: u32) -> State {
+    pub(crate) fn get(&self, id: u32) -> State {
         let k = &self.keys[id as usize];
         State {
             bits: k[..self.n_words].to_vec(),
@@ -173,7 +216,7 @@ impl Registry {
     }
 }
 
-struct Clock {
+pub(crate) struct Clock {
     start: Instant,
     timeout: Option<Duration>,
     cancel: Option<Arc<AtomicBool>>,
@@ -181,7 +224,7 @@ struct Clock {
 }
 
 impl Clock {
-    fn new(opts: &SearchOptions) -> Clock {
+    pub(crate) fn new(opts: &SearchOptions) -> Clock {
         Clock {
             start: Instant::now(),
             timeout: opts.timeout,
@@ -192,7 +235,7 @@ impl Clock {
 
     /// Past the timeout, or cancelled; checked on the first call and every 128th after, so a
     /// search cancelled before it starts stops at once.
-    fn expired(&mut self) -> bool {
+    pub(crate) fn expired(&mut self) -> bool {
         self.ticks = self.ticks.wrapping_add(1);
         self.ticks % 128 == 1
             && (self.timeout.is_some_and(|t| self.start.elapsed() >= t) || self.cancelled())
@@ -205,7 +248,7 @@ impl Clock {
     }
 
     /// Why the search stopped: `what` within the timeout, or cancelled.
-    fn reason(&self, what: &str) -> String {
+    pub(crate) fn reason(&self, what: &str) -> String {
         if self.cancelled() {
             format!("cancelled: no {what} found before the caller gave up")
         } else {
@@ -225,7 +268,7 @@ pub fn search(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
     if opts.optimal {
         astar(task, opts)
     } else {
-        gbfs(task, opts)
+        crate::lazy::lazy_gbfs(task, opts)
     }
 }
 
@@ -234,7 +277,7 @@ fn extract(parent: &[(u32, u32)], id: u32) -> Vec<u32> {
 }
 
 /// The actions from the root to `id`; an action index `>= n_actions` is a lookahead macro.
-fn extract_macro(
+pub(crate) fn extract_macro(
     parent: &[(u32, u32)],
     macros: &[Vec<u32>],
     n_actions: u32,
@@ -255,7 +298,7 @@ fn extract_macro(
 }
 
 /// Cut every stretch of a plan that returns to a state visited before (lookahead can make them).
-fn remove_cycles(task: &Task, plan: Vec<u32>) -> Vec<u32> {
+pub(crate) fn remove_cycles(task: &Task, plan: Vec<u32>) -> Vec<u32> {
     use std::hash::{Hash, Hasher};
     let fingerprint = |s: &State| {
         let key = s.key();
@@ -296,7 +339,7 @@ const ELIMINATION_LIMIT: usize = 1500;
 
 /// Greedy action elimination: drop a step, then every later step that no longer applies; keep
 /// the shorter plan if it still reaches the goal.
-fn eliminate(task: &Task, mut plan: Vec<u32>) -> Vec<u32> {
+pub(crate) fn eliminate(task: &Task, mut plan: Vec<u32>) -> Vec<u32> {
     if plan.len() > ELIMINATION_LIMIT {
         return plan;
     }
@@ -324,7 +367,7 @@ fn eliminate(task: &Task, mut plan: Vec<u32>) -> Vec<u32> {
 }
 
 /// Apply relaxed-plan actions in level order while one applies (YAHSP-style lookahead).
-fn lookahead(task: &Task, s: &State, relaxed_plan: &[u32]) -> Vec<u32> {
+pub(crate) fn lookahead(task: &Task, s: &State, relaxed_plan: &[u32]) -> Vec<u32> {
     let mut cur = s.clone();
     let mut left: Vec<u32> = relaxed_plan
         .iter()
@@ -350,7 +393,7 @@ fn lookahead(task: &Task, s: &State, relaxed_plan: &[u32]) -> Vec<u32> {
     path
 }
 
-fn relaxed_dead_end(task: &Task, kind: Kind) -> RawOutcome {
+pub(crate) fn relaxed_dead_end(task: &Task, kind: Kind) -> RawOutcome {
     let mut h = Heuristic::new(task, kind, true);
     let goal = h
         .unreachable_goal(&task.init)
@@ -360,129 +403,11 @@ fn relaxed_dead_end(task: &Task, kind: Kind) -> RawOutcome {
     ))
 }
 
-fn gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
-    let mut stats = SearchStats::default();
-    let mut clock = Clock::new(opts);
-    let mut h = Heuristic::new(task, Kind::Ff, true);
-    h.want_order = opts.lookahead;
-    let succ = Successors::new(task);
-    let mut reg = Registry::new(task.init.bits.len());
-    let (root, _) = reg.insert(&task.init);
-    let mut parent: Vec<(u32, u32)> = vec![(u32::MAX, u32::MAX)];
-    // Entries: (h of parent, insertion order, parent id, action).
-    type Queue = BinaryHeap<Reverse<(u64, u64, u32, u32)>>;
-    let (mut all, mut pref): (Queue, Queue) = (BinaryHeap::new(), BinaryHeap::new());
-    let mut seq = u64::MAX;
-    let mut best = f64::INFINITY;
-    let mut boost = 0u32;
-    let mut turn = false;
-    let mut apps = Vec::new();
-    let mut pending: Option<(u32, u32, u32)> = Some((root, u32::MAX, u32::MAX));
-    let n_actions = task.actions.len() as u32;
-    let mut macros: Vec<Vec<u32>> = Vec::new();
-    loop {
-        let (id, from, act) = match pending.take() {
-            Some(x) => x,
-            None => {
-                if clock.expired() {
-                    return (RawOutcome::Timeout(clock.reason("plan")), stats);
-                }
-                let use_pref = !pref.is_empty() && (boost > 0 || turn || all.is_empty());
-                turn = !turn;
-                let entry = if use_pref { pref.pop() } else { all.pop() };
-                boost = boost.saturating_sub(u32::from(use_pref));
-                let Some(Reverse((_, _, p, a))) = entry else {
-                    if all.is_empty() && pref.is_empty() {
-                        return (
-                            RawOutcome::Unsolvable(format!(
-                                "explored all {} reachable states (pruning only relaxed dead ends); none satisfies the goal",
-                                reg.keys.len()
-                            )),
-                            stats,
-                        );
-                    }
-                    continue;
-                };
-                let mut s = reg.get(p);
-                if a >= n_actions {
-                    for &m in &macros[(a - n_actions) as usize] {
-                        s = task.apply(&task.actions[m as usize], &s);
-                    }
-                } else {
-                    s = task.apply(&task.actions[a as usize], &s);
-                }
-                let (id, new) = reg.insert(&s);
-                if !new {
-                    continue;
-                }
-                parent.push((p, a));
-                if reg.keys.len() > opts.max_states {
-                    return (
-                        RawOutcome::Timeout(format!(
-                            "stored {} states, the limit",
-                            opts.max_states
-                        )),
-                        stats,
-                    );
-                }
-                (id, p, a)
-            }
-        };
-        let _ = (from, act);
-        let s = reg.get(id);
-        if task.is_goal(&s) {
-            stats.stored = reg.keys.len() as u64;
-            let plan = extract_macro(&parent, &macros, n_actions, id);
-            return (
-                RawOutcome::Plan(eliminate(task, remove_cycles(task, plan))),
-                stats,
-            );
-        }
-        stats.evaluated += 1;
-        let Some(est) = h.eval(&s) else {
-            if id == root {
-                return (relaxed_dead_end(task, Kind::Ff), stats);
-            }
-            continue;
-        };
-        stats.expanded += 1;
-        if est.h < best {
-            tracing::debug!(
-                h = est.h,
-                expanded = stats.expanded,
-                "new best heuristic value"
-            );
-            best = est.h;
-            boost += 1000;
-        }
-        succ.applicable(task, &s, &mut apps);
-        let key = est.h as u64;
-        for &a in &apps {
-            // Newest first among equals: plateaus are walked depth-first from the latest state.
-            seq = seq.wrapping_sub(1);
-            if est.preferred.binary_search(&a).is_ok() {
-                pref.push(Reverse((key, seq, id, a)));
-            } else {
-                all.push(Reverse((key, seq, id, a)));
-            }
-        }
-        if opts.lookahead {
-            let path = lookahead(task, &s, &est.relaxed_plan);
-            if path.len() >= 2 {
-                seq = seq.wrapping_sub(1);
-                pref.push(Reverse((key, seq, id, n_actions + macros.len() as u32)));
-                macros.push(path);
-            }
-        }
-        stats.stored = reg.keys.len() as u64;
-    }
-}
-
 fn astar(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
     let mut stats = SearchStats::default();
     let mut clock = Clock::new(opts);
     let mut h = Heuristic::new(task, Kind::Max, false);
-    let succ = Successors::new(task);
+    let mut succ = Successors::new(task, opts.symmetry);
     let mut reg = Registry::new(task.init.bits.len());
     let (root, _) = reg.insert(&task.init);
     let Some(h0) = h.eval(&task.init) else {
