@@ -1,6 +1,6 @@
 //! Solve a domain and problem and print the IPC plan:
-//! `cargo run --example solve D P [--optimal] [--lookahead] [--no-landmarks] [--no-preferred] [--no-symmetry]`
-//! (the `--no-` flags switch off one search feature each, to measure what it buys).
+//! `cargo run --example solve D P [--optimal] [--lookahead] [--landmarks] [--no-preferred] [--no-symmetry]`
+//! (each flag turns one search feature from its default, to measure what it buys).
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
@@ -11,7 +11,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let opts = planner::SearchOptions {
         optimal: flag("--optimal"),
         lookahead: flag("--lookahead"),
-        landmarks: !flag("--no-landmarks"),
+        landmarks: flag("--landmarks"),
         preferred_operators: !flag("--no-preferred"),
         symmetry: !flag("--no-symmetry"),
         ..Default::default()

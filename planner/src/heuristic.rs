@@ -15,7 +15,6 @@ use crate::task::Task;
 
 const INF: f64 = f64::INFINITY;
 const NONE: u32 = u32::MAX;
-const ADD_SUPPORTERS: bool = true;
 
 /// Which value to compute.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -73,6 +72,8 @@ pub struct Heuristic<'t> {
     free_ops: Vec<u32>,
     goal_nodes: Vec<u32>,
     n_facts: usize,
+    /// Nodes standing for facts being false, for negative conditions.
+    neg: NegNodes,
     /// Per numeric condition: the largest constant step up and down, and the cheapest mover.
     best_step: Vec<(f64, f64, f64)>,
     // scratch
@@ -81,6 +82,11 @@ pub struct Heuristic<'t> {
     counter: Vec<u32>,
     /// Per operator: the sum of its preconditions' costs so far (h_add, for [`Kind::Ff`]).
     sum: Vec<f64>,
+    /// Choose relaxed-plan supporters by h_add (Fast Downward's h^FF) rather than by planning
+    /// graph level (FF's): on numeric tasks only. Measured: on numeric interchangeable-part
+    /// kitting h_add's relaxed plans lead to optimal plans (577 steps at 256 parts, against
+    /// 605 by levels); on STRIPS Logistics-40 they cost 9x the evaluations (138k against 15k).
+    add_supporters: bool,
     level: Vec<f64>,
     queue: Queue,
     mark: Vec<u32>,
@@ -94,7 +100,8 @@ impl<'t> Heuristic<'t> {
     /// Prepare the relaxed operators of a task. `unit` makes every real action cost 1.
     pub fn new(task: &'t Task, kind: Kind, unit: bool) -> Self {
         let n_facts = task.facts.len();
-        let n_nodes = n_facts + task.num_conds.len();
+        let neg = NegNodes::new(task);
+        let n_nodes = neg.base + neg.facts.len();
         let mut var_conds: Vec<Vec<u32>> = vec![Vec::new(); task.vars.len()];
         for (c, nc) in task.num_conds.iter().enumerate() {
             let mut vs = Vec::new();
@@ -121,18 +128,20 @@ impl<'t> Heuristic<'t> {
                 .iter()
                 .copied()
                 .chain(a.pre.num.iter().map(|&c| (n_facts as u32) + c))
+                .chain(a.pre.neg.iter().map(|&f| neg.node[f as usize]))
                 .collect();
             let mut push = |extra: &crate::task::Conj, eff: &crate::task::CondEffect| {
                 let mut pre = base.clone();
                 pre.extend(extra.pos.iter().copied());
                 pre.extend(extra.num.iter().map(|&c| n_facts as u32 + c));
+                pre.extend(extra.neg.iter().map(|&f| neg.node[f as usize]));
                 pre.sort_unstable();
                 pre.dedup();
                 let moves = moved_conds(task, eff, &var_conds);
                 ops.push(ROp {
                     action: ai as u32,
                     pre_nodes: pre,
-                    add: eff.add.clone(),
+                    add: neg.adds(eff),
                     moves,
                     cost,
                 });
@@ -165,7 +174,7 @@ impl<'t> Heuristic<'t> {
         drop(node_ops);
         let mut adders = vec![Vec::new(); n_facts];
         for (i, op) in ops.iter().enumerate() {
-            for &f in &op.add {
+            for &f in op.add.iter().filter(|&&f| (f as usize) < n_facts) {
                 adders[f as usize].push(i as u32);
             }
         }
@@ -188,6 +197,7 @@ impl<'t> Heuristic<'t> {
             .iter()
             .copied()
             .chain(task.goal.num.iter().map(|&c| n_facts as u32 + c))
+            .chain(task.goal.neg.iter().map(|&f| neg.node[f as usize]))
             .collect();
         let n_ops = ops.len();
         let mut is_goal_node = vec![false; n_nodes];
@@ -212,11 +222,13 @@ impl<'t> Heuristic<'t> {
             free_ops,
             goal_nodes,
             n_facts,
+            neg,
             best_step,
             cost: vec![INF; n_nodes],
             supp: vec![(NONE, 0); n_nodes],
             counter: vec![0; n_ops],
             sum: vec![0.0; n_ops],
+            add_supporters: kind == Kind::Ff && !task.num_conds.is_empty(),
             level: vec![INF; n_ops],
             queue: Queue::default(),
             mark: vec![0; n_nodes],
@@ -261,7 +273,10 @@ impl<'t> Heuristic<'t> {
 
     fn node_name(&self, n: u32) -> String {
         let n = n as usize;
-        if n < self.n_facts {
+        if n >= self.neg.base {
+            let f = self.neg.facts[n - self.neg.base];
+            format!("(not {})", self.task.facts[f as usize])
+        } else if n < self.n_facts {
             self.task.facts[n].clone()
         } else {
             self.task.num_conds[n - self.n_facts].text.clone()
@@ -279,13 +294,20 @@ impl<'t> Heuristic<'t> {
         self.level.fill(INF);
         self.queue.clear();
         self.counter.copy_from_slice(&self.pre_count);
-        if self.kind == Kind::Ff && ADD_SUPPORTERS {
+        if self.add_supporters {
             self.sum.fill(0.0);
         }
         for f in s.true_facts() {
             if (f as usize) < self.n_facts {
                 self.push(f, 0.0);
                 self.supp[f as usize] = (NONE, 0);
+            }
+        }
+        for k in 0..self.neg.facts.len() {
+            if !s.has(self.neg.facts[k]) {
+                let n = (self.neg.base + k) as u32;
+                self.push(n, 0.0);
+                self.supp[n as usize] = (NONE, 0);
             }
         }
         for (c, nc) in self.task.num_conds.iter().enumerate() {
@@ -320,17 +342,13 @@ impl<'t> Heuristic<'t> {
             for k in from..to {
                 let op = self.node_ops_list[k] as usize;
                 self.counter[op] -= 1;
-                if self.kind == Kind::Ff && ADD_SUPPORTERS {
+                if self.add_supporters {
                     self.sum[op] += c;
                 }
                 // Nodes come out in order of cost, so the last precondition reached is the
                 // deepest: an operator is as deep as that (levels of FF's planning graph).
                 if self.counter[op] == 0 {
-                    let base = if self.kind == Kind::Ff && ADD_SUPPORTERS {
-                        self.sum[op]
-                    } else {
-                        c
-                    };
+                    let base = if self.add_supporters { self.sum[op] } else { c };
                     self.trigger(op as u32, base, s);
                 }
             }
@@ -587,6 +605,52 @@ fn vars_of(e: &crate::task::GExpr, out: &mut Vec<u32>) {
             vars_of(a, out);
             vars_of(b, out);
         }
+    }
+}
+
+/// Negative conditions as nodes of their own (as Fast Downward's binary variables have a false
+/// value): "f is false" holds where `f` does not and is reached by actions deleting `f`.
+/// Ignoring them instead let a relaxed plan take a part while the gripper is full, so every
+/// part of a later kit looked one step closer to the goal.
+struct NegNodes {
+    /// Index of the first such node (after facts and numeric conditions).
+    base: usize,
+    /// Per node: its fact.
+    facts: Vec<u32>,
+    /// Per fact: its node, or [`NONE`].
+    node: Vec<u32>,
+}
+
+impl NegNodes {
+    fn new(task: &Task) -> NegNodes {
+        let base = task.facts.len() + task.num_conds.len();
+        let mut neg = NegNodes {
+            base,
+            facts: Vec::new(),
+            node: vec![NONE; task.facts.len()],
+        };
+        let conds = task
+            .actions
+            .iter()
+            .flat_map(|a| std::iter::once(&a.pre).chain(a.cond_effs.iter().flat_map(|c| &c.when)));
+        for f in conds.flat_map(|c| &c.neg).chain(&task.goal.neg) {
+            if neg.node[*f as usize] == NONE {
+                neg.node[*f as usize] = (base + neg.facts.len()) as u32;
+                neg.facts.push(*f);
+            }
+        }
+        neg
+    }
+
+    /// The nodes an effect reaches: its adds, and "false" of what it deletes (and not re-adds).
+    fn adds(&self, eff: &crate::task::CondEffect) -> Vec<u32> {
+        let deleted = eff
+            .del
+            .iter()
+            .filter(|f| !eff.add.contains(f))
+            .map(|&f| self.node[f as usize])
+            .filter(|&n| n != NONE);
+        eff.add.iter().copied().chain(deleted).collect()
     }
 }
 

@@ -109,12 +109,14 @@ struct Lazy<'t> {
     macros: Vec<Vec<u32>>,
     stats: SearchStats,
     apps: Vec<u32>,
+    /// `KF_TRACE` set: print every evaluated state (2: with its relaxed plan), for debugging.
+    trace: u8,
 }
 
 /// Lazy greedy search for any plan.
 pub(crate) fn lazy_gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
     let mut ff = Heuristic::new(task, Kind::Ff, true);
-    ff.want_order = opts.lookahead;
+    ff.want_order = opts.lookahead || std::env::var_os("KF_TRACE").is_some();
     let lm = opts
         .landmarks
         .then(|| Landmarks::new(task))
@@ -137,6 +139,11 @@ pub(crate) fn lazy_gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, Searc
         macros: Vec::new(),
         stats: SearchStats::default(),
         apps: Vec::new(),
+        trace: match std::env::var("KF_TRACE").as_deref() {
+            Ok("2") => 2,
+            Ok(_) => 1,
+            Err(_) => 0,
+        },
     };
     let outcome = search.run();
     search.stats.stored = search.reg.keys.len() as u64;
@@ -224,7 +231,7 @@ impl Lazy<'_> {
         };
         self.stats.expanded += 1;
         let values: Vec<u64> = std::iter::once(est.h as u64).chain(lm_value).collect();
-        if std::env::var("KF_TRACE").is_ok() {
+        if self.trace > 0 {
             let a = self.parent[id as usize].1;
             let name = self
                 .task
@@ -236,7 +243,7 @@ impl Lazy<'_> {
                 "{id} <- {} {name} h={values:?}",
                 self.parent[id as usize].0 as i64
             );
-            if std::env::var("KF_TRACE").is_ok_and(|v| v == "2") {
+            if self.trace > 1 {
                 for &a in &est.relaxed_plan {
                     eprintln!("      rp {}", self.task.actions[a as usize].display());
                 }
