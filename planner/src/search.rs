@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use crate::heuristic::{Heuristic, Kind};
 use crate::state::State;
-use crate::symmetry::Symmetry;
+use crate::symmetry::{RepScratch, Symmetry};
 use crate::task::Task;
 
 /// How to search.
@@ -82,7 +82,7 @@ pub(crate) struct Successors {
     symmetry: Option<Symmetry>,
     /// Per symmetry member, its representative in the last expanded state.
     rep: Vec<u32>,
-    scratch: Vec<(u32, u32)>,
+    scratch: RepScratch,
 }
 
 impl Successors {
@@ -107,7 +107,7 @@ impl Successors {
             always,
             symmetry: symmetry.then(|| Symmetry::new(task)).flatten(),
             rep: Vec::new(),
-            scratch: Vec::new(),
+            scratch: RepScratch::default(),
         }
     }
 

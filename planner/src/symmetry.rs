@@ -258,6 +258,25 @@ fn split_into_classes(task: &Task, g: &Ground, mut group: Vec<u32>) -> Vec<Vec<u
     classes
 }
 
+/// Reusable buffers of [`Symmetry::representatives`].
+#[derive(Default)]
+pub struct RepScratch {
+    entries: Vec<(u32, u32)>,
+    start: Vec<u32>,
+    keys: Vec<(u32, u64, u32)>,
+}
+
+/// A hash of a member's profile (its templates, in order).
+fn profile_hash(entries: &[(u32, u32)]) -> u64 {
+    entries.iter().fold(entries.len() as u64, |h, &(_, t)| {
+        (h.rotate_left(5) ^ u64::from(t)).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95)
+    })
+}
+
+fn same_profile(a: &[(u32, u32)], b: &[(u32, u32)]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.1 == y.1)
+}
+
 impl Symmetry {
     /// The task's classes of interchangeable objects; `None` when there is none.
     pub fn new(task: &Task) -> Option<Symmetry> {
@@ -346,31 +365,54 @@ impl Symmetry {
     }
 
     /// Per member, the lowest member of its class with the same profile in `s`.
-    pub fn representatives(&self, s: &State, rep: &mut Vec<u32>, scratch: &mut Vec<(u32, u32)>) {
-        scratch.clear();
+    pub fn representatives(&self, s: &State, rep: &mut Vec<u32>, scratch: &mut RepScratch) {
+        let RepScratch {
+            entries,
+            start,
+            keys,
+        } = scratch;
+        entries.clear();
         for f in s.true_facts() {
-            scratch.extend_from_slice(&self.fact_entries[f as usize]);
+            entries.extend_from_slice(&self.fact_entries[f as usize]);
         }
-        scratch.sort_unstable();
-        let mut start = vec![scratch.len(); self.members() + 1];
-        for (i, &(m, _)) in scratch.iter().enumerate().rev() {
-            start[m as usize] = i;
+        entries.sort_unstable();
+        let n = self.members();
+        start.clear();
+        start.resize(n + 1, entries.len() as u32);
+        for (i, &(m, _)) in entries.iter().enumerate().rev() {
+            start[m as usize] = i as u32;
         }
-        for m in (0..self.members()).rev() {
+        for m in (0..n).rev() {
             start[m] = start[m].min(start[m + 1]);
         }
-        let mut groups: HashMap<(u32, Vec<u32>), u32> = HashMap::new();
+        let profile = |m: usize| &entries[start[m] as usize..start[m + 1] as usize];
+        // Group by (class, profile hash), then compare profiles within a group, so a hash
+        // collision never merges different profiles.
+        keys.clear();
+        keys.extend((0..n).map(|m| (self.class_of[m], profile_hash(profile(m)), m as u32)));
+        keys.sort_unstable();
         rep.clear();
-        for m in 0..self.members() {
-            let profile: Vec<u32> = scratch[start[m]..start[m + 1]]
-                .iter()
-                .map(|e| e.1)
-                .collect();
-            rep.push(
-                *groups
-                    .entry((self.class_of[m], profile))
-                    .or_insert(m as u32),
-            );
+        rep.resize(n, 0);
+        let mut i = 0;
+        while i < keys.len() {
+            let mut j = i;
+            while j < keys.len() && keys[j].0 == keys[i].0 && keys[j].1 == keys[i].1 {
+                j += 1;
+            }
+            for k in i..j {
+                let m = keys[k].2;
+                // The lowest earlier member of the run with an equal profile, else itself.
+                let leader = keys[i..k]
+                    .iter()
+                    .map(|e| e.2)
+                    .find(|&l| {
+                        rep[l as usize] == l
+                            && same_profile(profile(l as usize), profile(m as usize))
+                    })
+                    .unwrap_or(m);
+                rep[m as usize] = leader;
+            }
+            i = j;
         }
     }
 
