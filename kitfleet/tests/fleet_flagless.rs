@@ -60,7 +60,12 @@ fn a_command_that_finds_no_router_says_so_with_the_fix() {
     assert!(stderr.contains(&line), "{stderr}");
     assert!(stderr.contains("kitfleet kb serve"), "{stderr}");
     assert!(stderr.contains("--connect"), "{stderr}");
-    assert_eq!(stderr.trim().lines().count(), 1, "one line:\n{stderr}");
+    // Besides the warning every insecure command starts with.
+    let said = stderr
+        .lines()
+        .filter(|l| !l.starts_with("warning: insecure"))
+        .count();
+    assert_eq!(said, 1, "one line:\n{stderr}");
 }
 
 #[test]
@@ -89,11 +94,12 @@ fn the_demo_takes_a_free_port_when_the_host_router_port_is_taken() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{}", common::text(&out));
+    // Secured by default: the endpoint is TLS on the free port, and the watch line says so.
     let first = stdout.lines().next().unwrap_or_default();
     assert!(
-        first.contains("on tcp/127.0.0.1:") && !first.contains(&format!(":{port} ")),
+        first.contains("on tls/127.0.0.1:") && !first.contains(&format!(":{port} ")),
         "the demo says where it listens instead:\n{first}"
     );
-    assert!(first.contains("--connect tcp/127.0.0.1:"), "{first}");
+    assert!(stdout.contains("--connect tls/127.0.0.1:"), "{stdout}");
     drop(taken);
 }

@@ -20,6 +20,7 @@
 //! [`child`]) after it has applied the set and one push.
 
 mod child;
+mod secured;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
@@ -72,6 +73,10 @@ pub struct RolloutBenchArgs {
     /// Skip the one-agent resident memory measurement.
     #[arg(long)]
     no_memory: bool,
+    /// Run it as a secured fleet does: mutual TLS, each cell with its own certificate, the
+    /// operator's pushes and kb-store's documents signed and checked (no memory figure).
+    #[arg(long)]
+    secured: bool,
     /// Internal: run as the one-agent child, joined through this endpoint.
     #[arg(long, hide = true, value_name = "ENDPOINT")]
     agent_child: Option<String>,
@@ -164,9 +169,13 @@ fn push_of(xml: String) -> msg::SkillPush {
     }
 }
 
-/// Push and return the new inspect-part version.
-async fn push(client: &KbClient, xml: String) -> anyhow::Result<u64> {
-    let reply = client.push(&push_of(xml)).await?;
+/// Push (sealed by `seal` when given) and return the new inspect-part version.
+async fn push(client: &KbClient, seal: Option<&trust::Seal>, xml: String) -> anyhow::Result<u64> {
+    let mut request = push_of(xml);
+    if let Some(seal) = seal {
+        seal.skill_push(&mut request);
+    }
+    let reply = client.push(&request).await?;
     match reply.outcome {
         Some(msg::skill_push_reply::Outcome::Accepted(a)) => a
             .skills
@@ -184,6 +193,8 @@ async fn push(client: &KbClient, xml: String) -> anyhow::Result<u64> {
 /// The bench's pushes, each a new version of inspect-part: a comment names the push.
 struct Pusher<'a> {
     client: &'a KbClient,
+    /// The operator's seal, on a secured run.
+    seal: Option<&'a trust::Seal>,
     base: &'a str,
     count: usize,
 }
@@ -198,7 +209,7 @@ impl Pusher<'_> {
     /// Push the next document, labelled `what`; its version.
     async fn push_next(&mut self, what: &str) -> anyhow::Result<u64> {
         let xml = self.next_xml(what);
-        push(self.client, xml).await
+        push(self.client, self.seal, xml).await
     }
 }
 
@@ -209,6 +220,8 @@ struct Hub<'a> {
     endpoint: &'a str,
     keys: &'a FleetKeys,
     kb: &'a KbServer,
+    /// The fleet's keys, on a secured run.
+    secured: Option<&'a secured::Secured>,
 }
 
 /// One ack as seen on kb-store's session, with when it arrived.
@@ -245,10 +258,17 @@ async fn acks_of(
 }
 
 /// Open `n` cell sessions connected to `endpoint`, concurrently (each open waits on scouting).
-async fn open_cells(n: usize, endpoint: &str) -> anyhow::Result<Vec<Session>> {
+async fn open_cells(
+    n: usize,
+    endpoint: &str,
+    secured: Option<&secured::Secured>,
+) -> anyhow::Result<Vec<Session>> {
     let mut set = tokio::task::JoinSet::new();
     for i in 0..n {
-        let config = wire::config::loopback(None, &[endpoint.to_string()])?;
+        let config = match secured {
+            Some(s) => s.cell_config(i, endpoint)?,
+            None => wire::config::loopback(None, &[endpoint.to_string()])?,
+        };
         set.spawn(async move { (i, wire::session::open(config).await) });
     }
     let mut sessions = Vec::with_capacity(n);
@@ -527,11 +547,15 @@ async fn start_links(
     sessions: &[Session],
     keys: &FleetKeys,
     hash: &str,
+    secured: Option<&secured::Secured>,
 ) -> anyhow::Result<Vec<FleetLink>> {
     let mut links = Vec::new();
     for (i, session) in sessions.iter().enumerate() {
         let handle: SkillHandle = Arc::new(RwLock::new(Arc::new(SkillSet::default())));
-        links.push(FleetLink::start(session, keys, &format!("cell{i:03}"), handle).await?);
+        let verifier = secured.map(|s| s.verifier()).transpose()?;
+        let link =
+            FleetLink::start_verified(session, keys, &secured::cell(i), handle, verifier).await?;
+        links.push(link);
     }
     for link in &links {
         let mut applied = link.watch_applied();
@@ -566,7 +590,7 @@ async fn measure(
 ) -> anyhow::Result<Row> {
     let keys = hub.keys;
     eprintln!("{n} cells: opening sessions");
-    let sessions = open_cells(n, hub.endpoint).await?;
+    let sessions = open_cells(n, hub.endpoint, hub.secured).await?;
     let current = hub.kb.current().await;
     let doc = current
         .documents
@@ -577,7 +601,7 @@ async fn measure(
     eprintln!("{n} cells: raw subscribers ({size} B payload), joining the fleet");
     let mut oneway = Fanout::start(hub.session, &sessions, keys, size, false).await?;
     let mut echo = Fanout::start(hub.session, &sessions, keys, size, true).await?;
-    let links = start_links(&sessions, keys, &current.hash).await?;
+    let links = start_links(&sessions, keys, &current.hash, hub.secured).await?;
     let names: BTreeSet<String> = links.iter().map(|l| l.cell().to_string()).collect();
     // One unmeasured push, so the ack subscription has reached every cell and the first
     // measured push is like the others.
@@ -602,7 +626,7 @@ async fn measure(
         }
         if round <= rounds {
             let xml = pusher.next_xml("measured");
-            push_round(pusher.client, &mut seen, &names, xml, &mut row).await?;
+            push_round(pusher, &mut seen, &names, xml, &mut row).await?;
             tokio::time::sleep(SETTLE).await;
         }
     }
@@ -621,14 +645,14 @@ async fn measure(
 
 /// One measured push: until every cell in `names` acked it, with each stage's time.
 async fn push_round(
-    client: &KbClient,
+    pusher: &Pusher<'_>,
     seen: &mut Seen<'_>,
     names: &BTreeSet<String>,
     xml: String,
     row: &mut Row,
 ) -> anyhow::Result<()> {
     let start = Instant::now();
-    let version = push(client, xml).await?;
+    let version = push(pusher.client, pusher.seal, xml).await?;
     row.push_reply.0.push(start.elapsed());
     let acked = acks_of(seen.acks, names, version).await?;
     for at in acked.values() {
@@ -731,13 +755,27 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
     let db: PathBuf = std::env::temp_dir().join(format!("kitfleet-bench-rollout-{pid}.db"));
     let port = free_port()?;
     let endpoint = wire::config::loopback_endpoint(port);
-    let hub = wire::session::open(wire::config::loopback(Some(port), &[])?).await?;
+    let secured = if args.secured {
+        let most = args.cells.iter().copied().max().unwrap_or(0);
+        Some(secured::Secured::init(keys.fleet(), most)?)
+    } else {
+        None
+    };
+    let hub_config = match &secured {
+        Some(s) => s.hub_config(port)?,
+        None => wire::config::loopback(Some(port), &[])?,
+    };
+    let hub = wire::session::open(hub_config).await?;
     let url = args
         .db
         .clone()
         .unwrap_or_else(|| format!("sqlite://{}", db.display()));
     let store = Store::open(&url).await?;
-    let kb = KbServer::start(hub.clone(), keys.clone(), store, ServeOptions::default()).await?;
+    let options = ServeOptions {
+        trust: secured.as_ref().map(|s| s.kb_trust()).transpose()?,
+        ..ServeOptions::default()
+    };
+    let kb = KbServer::start(hub.clone(), keys.clone(), store, options).await?;
     let client = KbClient::new(hub.clone(), keys.clone());
     let (ack_tx, mut acks) = mpsc::unbounded_channel::<SeenAck>();
     let _ack_sub = hub
@@ -770,6 +808,7 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("reading {}", base_path.display()))?;
     let mut pusher = Pusher {
         client: &client,
+        seal: secured.as_ref().map(|s| &s.operator),
         base: &base,
         count: 0,
     };
@@ -781,6 +820,7 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         endpoint: &endpoint,
         keys: &keys,
         kb: &kb,
+        secured: secured.as_ref(),
     };
     let mut rows = Vec::new();
     for &n in &args.cells {
@@ -790,7 +830,19 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         };
         rows.push(measure(n, args.pushes, args.raw_puts, &kb_side, seen, &mut pusher).await?);
     }
-    let memory = if args.no_memory {
+    let signatures = match &secured {
+        Some(s) => {
+            let current = kb.current().await;
+            let doc = current
+                .documents
+                .get("inspect-part")
+                .context("inspect-part is not in the served set")?;
+            Some(s.seal_and_check(doc)?)
+        }
+        None => None,
+    };
+    // The child agent joins without keys; a secured fleet would refuse it.
+    let memory = if args.no_memory || args.secured {
         None
     } else {
         eprintln!("one agent process: resident memory");
@@ -803,6 +855,9 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         .and_then(|l| l.split_whitespace().next().map(str::to_string))
         .unwrap_or_else(|| "unknown".into());
     kb.stop().await;
+    if let Some(s) = secured {
+        s.remove();
+    }
     hub.close()
         .await
         .map_err(|e| anyhow::anyhow!("closing the Zenoh session: {e}"))?;
@@ -830,8 +885,23 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         }
     );
     println!(
-        "    each cell: FleetLink + SkillHandle on its own Zenoh peer session, tcp/127.0.0.1 to kb-store's session, where the acks are seen"
+        "    each cell: FleetLink + SkillHandle on its own Zenoh peer session, {} to kb-store's session, where the acks are seen",
+        if args.secured {
+            "mutual TLS (its own certificate) on 127.0.0.1"
+        } else {
+            "tcp/127.0.0.1"
+        }
     );
+    if let Some((seal, check)) = signatures {
+        println!(
+            "  secured: the operator seals each push, kb-store checks it and seals each document, every cell checks it against its pinned roster; one document: seal {:.3} ms, check {:.3} ms (target: both < 0.1 ms)",
+            ms(seal),
+            ms(check)
+        );
+        println!(
+            "    compare with the same run without --secured for what TLS and the signatures cost (target: 100-cell p99 within 1.5x)"
+        );
+    }
     println!(
         "  raw: {} puts of the same size from kb-store's session to one plain subscriber on each of the same sessions (one way; echo: until each subscriber's put comes back), interleaved with the pushes",
         args.raw_puts
