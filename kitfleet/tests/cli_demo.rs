@@ -13,6 +13,12 @@ fn the_demo_builds_every_kit_with_a_skill_pushed_and_a_cell_killed() {
         .arg(test_peers::nist(""))
         .arg("--data")
         .arg(data.path())
+        // Its own "host router" port: another demo on this machine holding 7447 would take
+        // this one's clients (and under TLS refuse them).
+        .env(
+            wire::config::HOST_ROUTER_ENV,
+            wire::config::loopback_endpoint(test_peers::free_port()),
+        )
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);

@@ -1,8 +1,9 @@
 //! How a command proves who it is on the bus: `--keys DIR` (or `$KITFLEET_KEYS`) with
 //! `--identity`, for mutual TLS and signatures; or plain TCP, with a warning on every start.
 
+use std::collections::BTreeSet;
 use std::path::PathBuf;
-use std::sync::OnceLock;
+use std::sync::Mutex;
 
 use anyhow::Context;
 use trust::{Identity, KeysDir, Seal, Verifier};
@@ -23,8 +24,9 @@ pub struct Credentials {
     pub identity: Identity,
 }
 
-/// The identity this process opened its session as, for error messages.
-static OPENED_AS: OnceLock<String> = OnceLock::new();
+/// The identities this process opened sessions as (the demo opens several), for error
+/// messages.
+static OPENED_AS: Mutex<BTreeSet<String>> = Mutex::new(BTreeSet::new());
 
 impl Security {
     /// From the flags: `keys` and `identity` (or `default`), or insecure.
@@ -75,7 +77,9 @@ impl Security {
             None
         };
         wire::tls::secure(config, &c.dir.tls(&c.identity)?, policy.as_ref())?;
-        let _ = OPENED_AS.set(c.identity.to_string());
+        if let Ok(mut opened) = OPENED_AS.lock() {
+            opened.insert(c.identity.to_string());
+        }
         Ok(())
     }
 
@@ -102,13 +106,24 @@ impl Security {
 /// A line to add to an error that may be a silent denial: Zenoh drops a query or put the
 /// routers' policy does not allow without a word, so the asker only sees a timeout.
 fn denial_hint(error: &str) -> Option<String> {
-    let who = OPENED_AS.get()?;
+    let (was, who) = {
+        let opened = OPENED_AS.lock().ok()?;
+        let all: Vec<&str> = opened.iter().map(String::as_str).collect();
+        match all.as_slice() {
+            [] => return None,
+            [one] => (format!("was {one}"), one.to_string()),
+            many => (
+                format!("ran as {}", many.join(", ")),
+                "the one that asked".into(),
+            ),
+        }
+    };
     let timed_out = ["timed out", "timeout", "no reply", "no answer", "answered"]
         .iter()
         .any(|w| error.contains(w));
     timed_out.then(|| {
         format!(
-            "this process was {who}: if the fleet's policy does not let {who} do this, the \
+            "this process {was}: if the fleet's policy does not let {who} do this, the \
              router dropped it silently (see `kitfleet keys policy DIR`)"
         )
     })
