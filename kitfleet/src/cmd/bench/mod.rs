@@ -3,6 +3,7 @@
 mod faults;
 mod orchestrate;
 mod planner;
+mod planner_runs;
 mod rollout;
 mod verify;
 
