@@ -1,9 +1,10 @@
 //! Lazy greedy best-first search as in LAMA's first iteration: a state is evaluated when it is
-//! taken from an open list, its successors enter with the parent's value; h^FF and the
-//! landmark count each order a regular list (every successor) and a preferred list (helpful
-//! actions only); the list used least goes next, and the preferred lists are boosted by 1,000
-//! turns whenever either heuristic improves. Ties are first-in first-out, which keeps plateau
-//! walks from wandering deep (depth-first ties made Logistics plans 100× too long).
+//! taken from an open list, its successors enter with the parent's value; h^FF (and the
+//! landmark count, when [`SearchOptions::landmarks`]) each order a regular list (every
+//! successor) and a preferred list (helpful actions only); the list used least goes next, and
+//! the preferred lists are boosted by 1,000 turns whenever a heuristic improves. Ties are
+//! first-in first-out on STRIPS tasks, which keeps plateau walks from wandering deep, and
+//! newest first on numeric ones (see [`lifo_ties`]).
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -30,17 +31,20 @@ struct OpenLists {
     priority: Vec<i64>,
     preferred_only: Vec<bool>,
     seq: u64,
+    /// Ties newest first (depth-first on plateaus) instead of first-in first-out.
+    lifo: bool,
 }
 
 impl OpenLists {
     /// Lists for `heuristics` heuristics, each with a preferred twin when `preferred`.
-    fn new(heuristics: usize, preferred: bool) -> OpenLists {
+    fn new(heuristics: usize, preferred: bool, lifo: bool) -> OpenLists {
         let per = if preferred { 2 } else { 1 };
         OpenLists {
             queues: (0..heuristics * per).map(|_| BinaryHeap::new()).collect(),
             priority: vec![0; heuristics * per],
             preferred_only: (0..heuristics * per).map(|q| q % per == 1).collect(),
             seq: 0,
+            lifo,
         }
     }
 
@@ -50,7 +54,12 @@ impl OpenLists {
         let per = self.queues.len() / values.len();
         for (q, queue) in self.queues.iter_mut().enumerate() {
             if !self.preferred_only[q] || preferred {
-                queue.push(Reverse((values[q / per], self.seq, parent, action)));
+                let order = if self.lifo {
+                    u64::MAX - self.seq
+                } else {
+                    self.seq
+                };
+                queue.push(Reverse((values[q / per], order, parent, action)));
             }
         }
     }
@@ -113,6 +122,14 @@ struct Lazy<'t> {
     trace: u8,
 }
 
+/// Whether ties go newest first: on numeric tasks only. Measured on the numeric kitting
+/// families: 1.5-5x fewer evaluations, plans as long or shorter (the project's own family at
+/// 1,024 parts: 7.7k evaluations against 42k). On STRIPS, newest-first ties made Logistics-20
+/// plans 1.6x and Miconic-60 plans 9x longer, so STRIPS ties stay first-in first-out.
+fn lifo_ties(task: &Task) -> bool {
+    !task.num_conds.is_empty()
+}
+
 /// Lazy greedy search for any plan.
 pub(crate) fn lazy_gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
     let mut ff = Heuristic::new(task, Kind::Ff, true);
@@ -127,7 +144,7 @@ pub(crate) fn lazy_gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, Searc
         opts,
         reg: Registry::new(task.init.bits.len()),
         parent: vec![(u32::MAX, u32::MAX)],
-        open: OpenLists::new(heuristics, opts.preferred_operators),
+        open: OpenLists::new(heuristics, opts.preferred_operators, lifo_ties(task)),
         succ: Successors::new(task, opts.symmetry),
         ff,
         accepted: lm.map(|lm| Accepted {
@@ -293,7 +310,7 @@ mod tests {
 
     #[test]
     fn the_least_used_list_goes_next_and_boosts_favour_preferred_lists() {
-        let mut open = OpenLists::new(1, true);
+        let mut open = OpenLists::new(1, true, false);
         open.push(&[5], true, 0, 1);
         open.push(&[3], false, 0, 2);
         // Both lists have priority 0: the regular list (first) gives its best, action 2.
