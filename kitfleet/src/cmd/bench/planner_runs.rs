@@ -155,7 +155,11 @@ impl Peers {
             row.status = if row.unsolvable {
                 format!("unsolvable: {}", unsolvable_reason(&stats.output_tail))
             } else {
-                format!("no plan (exit {:?})", stats.exit_code)
+                format!(
+                    "no plan (exit {:?}): {}",
+                    stats.exit_code,
+                    last_error_line(&stats.output_tail)
+                )
             };
             return row;
         };
@@ -201,4 +205,18 @@ fn unsolvable_reason(output: &str) -> String {
         .chars()
         .take(90)
         .collect()
+}
+
+/// The planner's last line that reads like an error (Fast Downward's "Error in requirements."),
+/// else its last line, shortened.
+fn last_error_line(output: &str) -> String {
+    let lines: Vec<&str> = output.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+    let line = lines
+        .iter()
+        .rev()
+        .find(|l| l.to_lowercase().contains("error"))
+        .or(lines.last())
+        .copied()
+        .unwrap_or("");
+    line.chars().take(90).collect()
 }
