@@ -406,7 +406,7 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
     view.finish();
 
     let snapshot = orch.snapshot().await;
-    let listing = orchestrator::client::list(&watcher, &keys, None, Duration::from_secs(5)).await;
+    let listing = list_kits(&watcher, &keys).await;
     // Each cell's circuit breaker, for the state column: a cell whose kits kept failing says so.
     let health: BTreeMap<String, msg::CellHealth> =
         orchestrator::client::cells(&watcher, &keys, Duration::from_secs(5))
@@ -485,6 +485,29 @@ struct Desk<'a> {
     seal: Option<&'a trust::Seal>,
 }
 
+/// How long the demo waits for the orchestrator's list of kits, and how many unanswered asks
+/// in a row end it.
+const LIST_WAIT: Duration = Duration::from_secs(5);
+const LIST_TRIES: u32 = 4;
+
+/// The orchestrator's list of kits. One late answer on a loaded machine is no reason to end
+/// the demo (warned, asked again); [`LIST_TRIES`] in a row are.
+async fn list_kits(
+    session: &zenoh::Session,
+    keys: &FleetKeys,
+) -> Result<msg::OrderListing, orchestrator::client::ClientError> {
+    let mut tries = 1;
+    loop {
+        match orchestrator::client::list(session, keys, None, LIST_WAIT).await {
+            Err(e) if tries < LIST_TRIES => {
+                tracing::warn!("asking the orchestrator for its kits: {e}; asking again");
+                tries += 1;
+            }
+            done => return done,
+        }
+    }
+}
+
 async fn drive(
     args: &DemoArgs,
     view: &View,
@@ -520,8 +543,7 @@ async fn drive(
                 ));
             }
         }
-        let listing =
-            orchestrator::client::list(session, keys, None, Duration::from_secs(5)).await?;
+        let listing = list_kits(session, keys).await?;
         let ours = listing.orders.iter().filter(|o| {
             o.order
                 .as_ref()
