@@ -210,7 +210,11 @@ fn unsolvable_reason(output: &str) -> String {
 /// The planner's last line that reads like an error (Fast Downward's "Error in requirements."),
 /// else its last line, shortened.
 fn last_error_line(output: &str) -> String {
-    let lines: Vec<&str> = output.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+    let lines: Vec<&str> = output
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
     let line = lines
         .iter()
         .rev()
