@@ -34,8 +34,8 @@ pub struct PlanArgs {
     /// Give up after this many seconds.
     #[arg(long)]
     pub timeout: Option<f64>,
-    /// Greedy search also applies relaxed plans ahead (much faster on large problems, plans
-    /// may be longer).
+    /// Greedy search also applies relaxed plans ahead: fewer states on some domains, but
+    /// longer plans on others (planner/README.md measures it); off by default.
     #[arg(long)]
     pub lookahead: bool,
 }
