@@ -93,6 +93,10 @@ fn demo(faults: &str, cell: usize, seed: u64) -> Output {
         .args(["--fault-cell", &cell.to_string()])
         .args(["--fleet", &format!("faults{port}")])
         .args(["--listen", &format!("tcp/127.0.0.1:{port}")])
+        // The matrix is about recovery, and runs four fleets at once on the test machine: on
+        // plain TCP, as before the fleet was secured by default (cli_demo and fleet_trust run
+        // it secured).
+        .arg("--insecure")
         .arg("--data")
         .arg(dir.path())
         .env("KITFLEET_DATA", dir.path())
@@ -153,7 +157,10 @@ fn run_matrix(noise: bool) {
                 c.cell
             );
         }
-        if let Some(cause) = c.cause {
+        // Under noise a fault may also be caught later than its own diagnosis (a flipped part
+        // that passed a noisy upright check is found by the kit check, and the kit is built
+        // again): every kit built is what holds there; the cause is checked without noise.
+        if let Some(cause) = c.cause.filter(|_| !noise) {
             assert!(
                 recoveries_of(&out, cause) > 0,
                 "{what}: recoveries by cause name {cause}\n{}",
