@@ -374,8 +374,7 @@ impl Fleet {
     }
 
     fn spawn_owned(&mut self, name: &str, args: Vec<String>) {
-        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
-        self.spawn(name, &refs);
+        self.spawn_wrapped(name, &[], &args);
     }
 
     /// The data directory the fleet's processes default to (`$KITFLEET_DATA`).
@@ -385,7 +384,19 @@ impl Fleet {
 
     /// `kitfleet` in the fleet's directory, with its host router and data directory.
     pub fn command(&self) -> Command {
-        let mut command = Command::new(KITFLEET);
+        self.command_under(&[])
+    }
+
+    /// [`Fleet::command`] run under `wrapper` (`ip netns exec NS`); none runs kitfleet itself.
+    fn command_under(&self, wrapper: &[String]) -> Command {
+        let mut command = match wrapper.split_first() {
+            None => Command::new(KITFLEET),
+            Some((program, rest)) => {
+                let mut c = Command::new(program);
+                c.args(rest).arg(KITFLEET);
+                c
+            }
+        };
         command
             .current_dir(self.dir.path())
             .env(wire::config::HOST_ROUTER_ENV, &self.endpoint)
@@ -395,16 +406,8 @@ impl Fleet {
 
     /// Start `kitfleet ARGS...` as `name`, its output to `name.log`.
     pub fn spawn(&mut self, name: &str, args: &[&str]) {
-        let log = std::fs::File::create(self.dir.path().join(format!("{name}.log"))).unwrap();
-        let child = self
-            .command()
-            .args(args)
-            .stdout(log.try_clone().unwrap())
-            .stderr(log)
-            .stdin(Stdio::null())
-            .spawn()
-            .unwrap_or_else(|e| panic!("spawning {name}: {e}"));
-        self.children.push((name.to_string(), child));
+        let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+        self.spawn_wrapped(name, &[], &args);
     }
 
     /// SIGKILL a child: no goodbye, no token undeclared.
@@ -705,19 +708,9 @@ impl Fleet {
     /// environment and directory of [`Fleet::command`]; an empty wrapper runs kitfleet itself.
     pub fn spawn_wrapped(&mut self, name: &str, wrapper: &[String], args: &[String]) {
         let log = std::fs::File::create(self.dir.path().join(format!("{name}.log"))).unwrap();
-        let mut command = match wrapper.split_first() {
-            None => Command::new(KITFLEET),
-            Some((program, rest)) => {
-                let mut c = Command::new(program);
-                c.args(rest).arg(KITFLEET);
-                c
-            }
-        };
-        let child = command
+        let child = self
+            .command_under(wrapper)
             .args(args)
-            .current_dir(self.dir.path())
-            .env(wire::config::HOST_ROUTER_ENV, &self.endpoint)
-            .env("KITFLEET_DATA", self.data_dir())
             .stdout(log.try_clone().unwrap())
             .stderr(log)
             .stdin(Stdio::null())
