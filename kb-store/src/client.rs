@@ -19,6 +19,7 @@ pub(crate) async fn query_all<M>(
 where
     M: prost::Message + prost::Name + Default,
 {
+    let selector = &wire::admission::ask_as(selector, session);
     let mut get = session
         .get(selector)
         .consolidation(ConsolidationMode::None)

@@ -22,6 +22,8 @@ use crate::error::ClientError;
 
 /// How long a feed waits for kb-store to answer a resync query.
 const RESYNC_TIMEOUT: Duration = Duration::from_secs(10);
+/// Answers a resync waits for when kb-store refuses it as busy or rate limited.
+const RESYNC_TRIES: u32 = 6;
 
 /// What a feed keeps of the documents it has seen, and what it yields from them.
 pub(crate) trait Follower: Send + 'static {
@@ -145,7 +147,7 @@ fn on_put<F: Follower>(state: &mut Admitted<F>, sample: &Sample) -> bool {
 
 /// Query everything under `key` and merge it; true when anything newer arrived.
 async fn resync<F: Follower>(session: &Session, key: &str, state: &mut Admitted<F>) -> bool {
-    match query_all::<F::Doc>(session, key, None, RESYNC_TIMEOUT).await {
+    match resync_query::<F>(session, key).await {
         Ok(docs) => {
             // Every document is merged, so no short-circuiting `any`.
             let mut newer = state.state.wants_first_answer();
@@ -158,5 +160,34 @@ async fn resync<F: Follower>(session: &Session, key: &str, state: &mut Admitted<
             tracing::warn!("querying every {} document: {e}", F::WHAT);
             false
         }
+    }
+}
+
+/// Ask a few times: when kb-store starts, every cell of the fleet resyncs at once, and kb-store
+/// refuses those past its bound on queries in flight as busy. The pause doubles from a start
+/// spread by the session's id, so that the askers do not come back all together.
+async fn resync_query<F: Follower>(
+    session: &Session,
+    key: &str,
+) -> Result<Vec<F::Doc>, ClientError> {
+    let spread = session
+        .zid()
+        .to_string()
+        .bytes()
+        .map(u64::from)
+        .sum::<u64>()
+        % 100;
+    let mut pause = Duration::from_millis(100 + spread);
+    let mut tries = 1;
+    loop {
+        match query_all::<F::Doc>(session, key, None, RESYNC_TIMEOUT).await {
+            Err(ClientError::Refused { reason, .. }) if tries < RESYNC_TRIES => {
+                tracing::debug!("resync of {key} refused ({reason}); asking again in {pause:?}");
+            }
+            done => return done,
+        }
+        tokio::time::sleep(pause).await;
+        pause *= 2;
+        tries += 1;
     }
 }

@@ -18,6 +18,7 @@ use std::time::Duration;
 use ontology::skill;
 use tokio::sync::{Mutex, RwLock};
 use tokio::task::JoinHandle;
+use wire::admission::{self, GateLimits, QueryGate};
 use wire::{FleetKey, FleetKeys, WireError, msg};
 use zenoh::Session;
 use zenoh::liveliness::LivelinessToken;
@@ -31,6 +32,9 @@ use crate::publish;
 use crate::push;
 use crate::skillset::{ParsedDocs, VersionedSet, content_hash};
 use crate::store::{NewVersion, Store, StoredSkill};
+
+/// Skill and ontology pushes that may be in flight at once; past them a push is refused busy.
+const MAX_PUSHES_IN_FLIGHT: usize = 8;
 
 /// Settings of a kb-store.
 #[derive(Debug, Clone)]
@@ -47,6 +51,8 @@ pub struct ServeOptions {
     /// In a secured fleet: pushes must be signed by an operator, and every document
     /// published is signed with kb-store's key. `None` accepts unsigned pushes (`--insecure`).
     pub trust: Option<Arc<KbTrust>>,
+    /// Each queryable's bound on queries in flight and per-asker rate.
+    pub admission: GateLimits,
 }
 
 /// kb-store's part in a secured fleet.
@@ -67,6 +73,7 @@ impl Default for ServeOptions {
             plan_queue: plan_jobs::DEFAULT_QUEUE,
             solve_hook: None,
             trust: None,
+            admission: GateLimits::default(),
         }
     }
 }
@@ -237,14 +244,28 @@ impl KbServer {
             ontology_lock: Mutex::new(()),
             push_lock: Mutex::new(parsed),
         });
+        // Pushes are applied one at a time behind the push lock; a few may wait, each holding
+        // its payload (up to 16 MiB), so they get a tighter bound than the reads.
+        let reads = inner.options.admission;
+        let pushes = GateLimits {
+            in_flight: reads.in_flight.min(MAX_PUSHES_IN_FLIGHT),
+            ..reads
+        };
         let tasks = vec![
-            Self::serve(&inner, inner.keys.push(), Inner::on_push).await?,
-            Self::serve(&inner, inner.keys.skills_all(), Inner::on_skills).await?,
-            Self::serve(&inner, inner.keys.plans_all(), Inner::on_plan).await?,
-            Self::serve(&inner, inner.keys.ontology_push(), Inner::on_ontology_push).await?,
+            Self::serve(&inner, inner.keys.push(), pushes, Inner::on_push).await?,
+            Self::serve(&inner, inner.keys.skills_all(), reads, Inner::on_skills).await?,
+            Self::serve(&inner, inner.keys.plans_all(), reads, Inner::on_plan).await?,
+            Self::serve(
+                &inner,
+                inner.keys.ontology_push(),
+                pushes,
+                Inner::on_ontology_push,
+            )
+            .await?,
             Self::serve(
                 &inner,
                 inner.keys.ontology_workstations(),
+                reads,
                 Inner::on_ontology,
             )
             .await?,
@@ -263,11 +284,12 @@ impl KbServer {
         })
     }
 
-    /// Declare a queryable on `key` and answer each query with `handle` in its own task, so a
-    /// slow plan does not hold up a push.
+    /// Declare a queryable on `key` and answer each admitted query with `handle` in its own
+    /// task, so a slow plan does not hold up a push; past the gate's bounds a query is refused.
     async fn serve<F, Fut>(
         inner: &Arc<Inner>,
         key: String,
+        limits: GateLimits,
         handle: F,
     ) -> Result<JoinHandle<()>, ServeError>
     where
@@ -279,12 +301,13 @@ impl KbServer {
             .declare_queryable(&key)
             .await
             .map_err(zenoh_err(format!("queryable on {key}")))?;
+        let gate = QueryGate::new(key, limits);
         let inner = Arc::clone(inner);
-        Ok(tokio::spawn(async move {
-            while let Ok(query) = queryable.recv_async().await {
-                tokio::spawn(handle(Arc::clone(&inner), query));
-            }
-        }))
+        Ok(tokio::spawn(admission::serve(
+            queryable,
+            gate,
+            move |query| handle(Arc::clone(&inner), query),
+        )))
     }
 
     /// The set being served now.

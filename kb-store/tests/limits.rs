@@ -1,6 +1,8 @@
 //! Hostile sizes at kb-store's doors, on real Zenoh and SQLite: an oversized plan request and
 //! skill push get a clear refusal naming the limit, and kb-store answers a normal request
-//! after; past its planner slots and queue, a plan asker is told "busy" at once.
+//! after; past its planner slots and queue, a plan asker is told "busy" at once; past a
+//! queryable's queries in flight or an asker's rate, a query is refused at once and other
+//! askers are still served.
 
 mod common;
 
@@ -11,6 +13,7 @@ use std::time::Duration;
 use common::*;
 use kb_store::plan_jobs::SolveHook;
 use kb_store::{KbClient, KbServer, PlanClient, ServeOptions, Store};
+use wire::admission::GateLimits;
 use wire::limits::{MAX_WORKSTATION_BYTES, MessageKind};
 use wire::msg;
 
@@ -113,6 +116,7 @@ async fn held_kb(
     session: &zenoh::Session,
     keys: &wire::FleetKeys,
     url: &str,
+    admission: GateLimits,
 ) -> (KbServer, Arc<AtomicBool>) {
     let store = Store::open(url).await.unwrap();
     kb_store::server::register_dir(&store, &workstations_dir())
@@ -128,6 +132,7 @@ async fn held_kb(
                 std::thread::sleep(Duration::from_millis(10));
             }
         }))),
+        admission,
         ..ServeOptions::default()
     };
     let kb = KbServer::start(session.clone(), keys.clone(), store, options)
@@ -161,7 +166,13 @@ async fn past_its_planner_slots_and_queue_kb_store_answers_busy() {
     let dir = tempfile::tempdir().unwrap();
     let keys = keys("limits-busy");
     let (kb_session, endpoint) = listener().await;
-    let (kb, release) = held_kb(&kb_session, &keys, &sqlite_url(dir.path())).await;
+    let (kb, release) = held_kb(
+        &kb_session,
+        &keys,
+        &sqlite_url(dir.path()),
+        GateLimits::default(),
+    )
+    .await;
     let _release_on_failure = Release(Arc::clone(&release));
     let cell = connector(&endpoint).await;
     let plans = PlanClient::new(cell.clone(), keys.clone()).with_timeout(WAIT);
@@ -193,7 +204,13 @@ async fn a_plan_job_whose_asker_has_gone_is_cancelled_and_stores_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let keys = keys("limits-gone");
     let (kb_session, endpoint) = listener().await;
-    let (kb, release) = held_kb(&kb_session, &keys, &sqlite_url(dir.path())).await;
+    let (kb, release) = held_kb(
+        &kb_session,
+        &keys,
+        &sqlite_url(dir.path()),
+        GateLimits::default(),
+    )
+    .await;
     let _release_on_failure = Release(Arc::clone(&release));
     let cell = connector(&endpoint).await;
     let impatient =
@@ -219,6 +236,74 @@ async fn a_plan_job_whose_asker_has_gone_is_cancelled_and_stores_nothing() {
     );
     still_plans(&PlanClient::new(cell.clone(), keys.clone()).with_timeout(WAIT)).await;
     kb.stop().await;
+    cell.close().await.unwrap();
+    kb_session.close().await.unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn past_a_queryables_queries_in_flight_a_query_is_busy_and_past_its_rate_an_asker_is_held_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let keys = keys("limits-admission");
+    let (kb_session, endpoint) = listener().await;
+    let limits = GateLimits {
+        in_flight: 2,
+        per_second: 4.0,
+        burst: 4.0,
+        askers: 16,
+    };
+    let (kb, release) = held_kb(&kb_session, &keys, &sqlite_url(dir.path()), limits).await;
+    let _release_on_failure = Release(Arc::clone(&release));
+    let cell = connector(&endpoint).await;
+    let plans = PlanClient::new(cell.clone(), keys.clone()).with_timeout(WAIT);
+    let ask = || {
+        let plans = plans.clone();
+        tokio::spawn(async move { plans.plan_for_workstation("c1", DESIGN, &init1(), "").await })
+    };
+
+    // Two held plans fill the plan queryable's two places: a third is refused before it waits.
+    let first = ask();
+    until_load(&kb, (1, 0)).await;
+    let second = ask();
+    until_load(&kb, (1, 1)).await;
+    let why = refusal(&plans, &init1()).await;
+    assert_eq!(
+        why,
+        format!("busy: 2 queries in flight on {}; try again", keys.plans_all())
+    );
+    release.store(true, Ordering::Relaxed);
+    for asked in [first, second] {
+        within("a held plan", asked).await.unwrap().unwrap();
+    }
+
+    // One asker listing in a loop is held to its rate; another asker is served meanwhile.
+    let flooder = KbClient::new(cell.clone(), keys.clone());
+    let mut limited = None;
+    for _ in 0..40 {
+        match within("a list", flooder.list()).await {
+            Ok(_) => {}
+            Err(kb_store::ClientError::Refused { reason, .. }) => {
+                limited = Some(reason);
+                break;
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+    let reason = limited.expect("40 lists in a row from one asker were never rate limited");
+    assert!(
+        reason.starts_with("rate limited: asker ") && reason.contains("try again in"),
+        "{reason}"
+    );
+    let operator = connector(&endpoint).await;
+    let other = KbClient::new(operator.clone(), keys.clone());
+    within("another asker's list", other.list()).await.unwrap();
+    // And the flooder, once it slows down, is served again.
+    tokio::time::sleep(Duration::from_millis(600)).await;
+    within("the flooder's list after a pause", flooder.list())
+        .await
+        .unwrap();
+
+    kb.stop().await;
+    operator.close().await.unwrap();
     cell.close().await.unwrap();
     kb_session.close().await.unwrap();
 }

@@ -68,7 +68,7 @@ async fn ask(
         .saturating_sub(started.elapsed())
         .max(Duration::from_millis(500));
     let replies = session
-        .get(key)
+        .get(wire::admission::ask_as(key, session))
         .payload(payload)
         .timeout(timeout)
         .await

@@ -31,6 +31,7 @@ use std::time::{Duration, Instant};
 
 use tokio::sync::Mutex;
 use tokio::task::JoinHandle;
+use wire::admission::{self, GateLimits, QueryGate};
 use wire::{FleetKey, FleetKeys, WireError, msg};
 use zenoh::Session;
 use zenoh::liveliness::LivelinessToken;
@@ -61,6 +62,8 @@ pub struct OrchestratorConfig {
     /// The most kits one order may ask for; a larger order is refused before anything is
     /// written ([`MAX_ORDER_QUANTITY`] unless set).
     pub max_order_quantity: u32,
+    /// Each queryable's bound on queries in flight and per-asker rate.
+    pub admission: GateLimits,
 }
 
 /// The default cap on kits per order: one order writes a row per kit in one transaction and
@@ -75,6 +78,7 @@ impl Default for OrchestratorConfig {
             restore_grace: Duration::from_secs(3),
             failures: FailurePolicy::default(),
             max_order_quantity: MAX_ORDER_QUANTITY,
+            admission: GateLimits::default(),
         }
     }
 }
@@ -450,19 +454,22 @@ impl Orchestrator {
                 .await
                 .map_err(zenoh_err(format!("queryable on {key}")))?;
             let me = Arc::clone(&inner);
-            tasks.push(tokio::spawn(async move {
-                while let Ok(query) = queryable.recv_async().await {
+            let gate = QueryGate::new(key, inner.config.admission);
+            tasks.push(tokio::spawn(admission::serve(
+                queryable,
+                gate,
+                move |query| {
                     let me = Arc::clone(&me);
-                    tokio::spawn(async move {
+                    async move {
                         match kind {
                             Ask::Submit => me.on_submit(query).await,
                             Ask::List => me.on_list(query).await,
                             Ask::Cells => me.on_cells(query).await,
                             Ask::Reset => me.on_reset(query).await,
                         }
-                    });
-                }
-            }));
+                    }
+                },
+            )));
         }
         let me = Arc::clone(&inner);
         tasks.push(tokio::spawn(async move {

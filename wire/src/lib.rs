@@ -1,5 +1,6 @@
 //! Zenoh key expressions and protobuf messages shared by every kitfleet service.
 //!
+//! - [`admission`]: a bound on queries in flight and a token bucket per asker, per queryable.
 //! - [`keys`]: the `kitfleet/<fleet>/...` key scheme, builders and parsers.
 //! - [`msg`]: the `kitfleet.v1` protobuf messages (`proto/kitfleet.proto`) and codecs.
 //! - [`limits`]: Zenoh's largest message and each message kind's size limits, checked before
@@ -7,6 +8,7 @@
 //! - [`config`]: Zenoh config from file and flags; the loopback config for tests and demo.
 //! - [`session`]: opening a session and waiting for subscribers or liveliness tokens.
 
+pub mod admission;
 pub mod config;
 pub mod error;
 pub mod keys;

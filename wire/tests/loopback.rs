@@ -249,3 +249,81 @@ async fn late_subscriber_gets_every_cached_skill_under_the_fleet_config() {
     kb.close().await.unwrap();
     cell.close().await.unwrap();
 }
+
+/// Past Zenoh's `max_message_size` (issue "Hostile and heavy input", a payload over 32 MiB):
+/// the receiver drops the message, not the link or the process, and the next message arrives.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_put_and_a_query_past_the_transport_limit_are_dropped_and_the_link_carries_the_next() {
+    let (a, b, _) = pair().await;
+    let keys = FleetKeys::new("oversize-test").unwrap();
+    let key = keys.cell_status("c1").unwrap();
+    let subscriber = a.declare_subscriber(&key).await.unwrap();
+    let queryable = a.declare_queryable(keys.orchestrator_kits()).await.unwrap();
+    let publisher = b.declare_publisher(&key).await.unwrap();
+    session::wait_for_subscribers(&publisher, WAIT)
+        .await
+        .unwrap();
+    let huge = vec![0x5a_u8; wire::limits::MAX_MESSAGE_SIZE + (8 << 20)];
+
+    publisher.put(huge.clone()).await.unwrap();
+    // A put's congestion control is Drop: while the huge one fills the sender's queue a small
+    // one may be dropped there, so it is put again until one arrives.
+    let first = within("a put after the huge one", async {
+        loop {
+            publisher.put(b"small".to_vec()).await.unwrap();
+            if let Ok(Ok(sample)) =
+                tokio::time::timeout(Duration::from_millis(500), subscriber.recv_async()).await
+            {
+                return sample;
+            }
+        }
+    })
+    .await;
+    assert_eq!(
+        first.payload().to_bytes().as_ref(),
+        b"small",
+        "the huge put was delivered"
+    );
+
+    let answer = tokio::spawn(async move {
+        let mut sizes = Vec::new();
+        while let Ok(query) = queryable.recv_async().await {
+            let size = query.payload().map_or(0, |p| p.len());
+            sizes.push(size);
+            query
+                .reply(query.key_expr().clone(), size.to_string())
+                .await
+                .unwrap();
+            if size < 1024 {
+                return sizes;
+            }
+        }
+        sizes
+    });
+    let replies = b
+        .get(keys.orchestrator_kits())
+        .payload(huge)
+        .timeout(Duration::from_secs(2))
+        .await
+        .unwrap();
+    // Zenoh ends a query nobody answered with a timeout error reply.
+    while let Ok(reply) = replies.recv_async().await {
+        assert!(reply.result().is_err(), "the huge query was answered");
+    }
+    let replies = b
+        .get(keys.orchestrator_kits())
+        .payload(b"small".to_vec())
+        .timeout(WAIT)
+        .await
+        .unwrap();
+    let reply = within("the answer to the small query", replies.recv_async())
+        .await
+        .unwrap();
+    assert_eq!(
+        reply.result().unwrap().payload().try_to_string().unwrap(),
+        "5"
+    );
+    assert_eq!(within("the queryable", answer).await.unwrap(), vec![5]);
+    b.close().await.unwrap();
+    a.close().await.unwrap();
+}

@@ -7,6 +7,7 @@ use std::time::Duration;
 use clap::{Args, Subcommand};
 use kb_store::{KbServer, ServeOptions, Store};
 
+use super::admission_args::AdmissionArgs;
 use super::fleet_args::{FleetArgs, runtime, shutdown};
 
 /// Knowledge-base commands.
@@ -29,6 +30,15 @@ pub struct ServeArgs {
     /// How long the planner may search for one plan, in seconds.
     #[arg(long, value_name = "SECS", default_value_t = 120)]
     pub plan_timeout: u64,
+    /// Plan jobs run at once (default: one per core).
+    #[arg(long, value_name = "N")]
+    pub plan_slots: Option<usize>,
+    /// Plan requests that may wait for a slot; past them the asker is told "busy".
+    #[arg(long, value_name = "N", default_value_t = kb_store::plan_jobs::DEFAULT_QUEUE)]
+    pub plan_queue: usize,
+    /// Bounds on the queries kb-store takes.
+    #[command(flatten)]
+    pub admission: AdmissionArgs,
     /// Which fleet and how to reach it.
     #[command(flatten)]
     pub fleet: FleetArgs,
@@ -66,6 +76,11 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     };
     let options = ServeOptions {
         plan_timeout: Duration::from_secs(args.plan_timeout),
+        plan_slots: args
+            .plan_slots
+            .unwrap_or_else(kb_store::plan_jobs::default_slots),
+        plan_queue: args.plan_queue,
+        admission: args.admission.limits(),
         trust,
         ..ServeOptions::default()
     };

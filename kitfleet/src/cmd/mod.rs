@@ -4,6 +4,7 @@
 /// the demo pushes it, and the faults benchmark runs with it.
 pub const INSPECT_PART: &str = include_str!("../../../ontology/skills/extra/inspect-part.xml");
 
+pub mod admission_args;
 pub mod bench;
 pub mod cell;
 pub mod cell_reset;

@@ -14,6 +14,7 @@ use orchestrator::KitDesign;
 use orchestrator::service::{Orchestrator, OrchestratorConfig};
 use orchestrator::store::Store;
 
+use super::admission_args::AdmissionArgs;
 use super::failure_args::FailureArgs;
 use super::fleet_args::{FleetArgs, runtime, shutdown};
 
@@ -42,6 +43,9 @@ pub struct ServeArgs {
     /// The most kits one order may ask for; a larger order is refused and nothing written.
     #[arg(long, value_name = "N", default_value_t = orchestrator::service::MAX_ORDER_QUANTITY)]
     pub max_order_quantity: u32,
+    /// Bounds on the queries the orchestrator takes.
+    #[command(flatten)]
+    pub admission: AdmissionArgs,
     /// Attempts per kit and the cells' circuit breaker.
     #[command(flatten)]
     pub failures: FailureArgs,
@@ -105,6 +109,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         redispatch: std::time::Duration::from_millis(args.redispatch_ms.max(1)),
         failures: args.failures.policy(),
         max_order_quantity: args.max_order_quantity,
+        admission: args.admission.limits(),
         ..OrchestratorConfig::default()
     };
     let names: Vec<String> = designs.iter().map(|d| d.name.clone()).collect();
