@@ -108,7 +108,7 @@ impl StatusPublisher {
             status.skill_versions = set.versions().into_iter().collect();
             status.skill_set_hash = set.hash.clone();
         }
-        status.updated_at_ms = kb_store::store::now_ms();
+        status.updated_at_ms = sql_store::now_ms();
         let key = self.publisher.key_expr().to_string();
         self.publisher
             .put(msg::encode(&*status))

@@ -33,7 +33,7 @@
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::sync::Arc;
-use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use std::time::Duration;
 
 use ontology::skill::SkillSet;
 use ontology::workstation::{ObjectClass, Workstation};
@@ -142,13 +142,6 @@ pub struct CellService {
     stock: BTreeMap<String, u32>,
     status: CellStatus,
     summary: ServiceSummary,
-}
-
-/// Milliseconds since the Unix epoch.
-fn now_ms() -> i64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_millis() as i64)
 }
 
 /// Every event to the sink the agent had and to the service, which follows the actions.
@@ -314,7 +307,7 @@ impl CellService {
         let mut current = Current {
             assignment,
             action: String::new(),
-            started_ms: now_ms(),
+            started_ms: sql_store::now_ms(),
             plan_source: PlanSource::Unspecified,
         };
         let design = current.assignment.kit_design.clone();
@@ -744,7 +737,7 @@ fn kit_state(cell: &str, current: &Current, phase: KitPhase) -> msg::KitState {
         phase: phase as i32,
         current_action: current.action.clone(),
         kit_design: a.kit_design.clone(),
-        updated_at_ms: now_ms().max(current.started_ms),
+        updated_at_ms: sql_store::now_ms().max(current.started_ms),
         plan_source: current.plan_source as i32,
         ..msg::KitState::default()
     }

@@ -158,7 +158,7 @@ pub fn acks(
     set: &VersionedSet,
     before: Option<&VersionedSet>,
 ) -> Vec<msg::SkillApplied> {
-    let at = crate::store::now_ms();
+    let at = sql_store::now_ms();
     set.documents
         .values()
         .filter(|d| {

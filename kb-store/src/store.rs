@@ -12,7 +12,8 @@ use sqlx::{AnyPool, Row, SqlSafeStr};
 use wire::msg;
 
 use crate::error::StoreError;
-pub use sql_store::{Dialect, now_ms};
+pub use sql_store::Dialect;
+use sql_store::now_ms;
 
 mod ontology;
 pub use ontology::{NewOntologyVersion, StoredOntology};

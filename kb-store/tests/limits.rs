@@ -241,7 +241,8 @@ async fn a_plan_job_whose_asker_has_gone_is_cancelled_and_stores_nothing() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn past_a_queryables_queries_in_flight_a_query_is_busy_and_past_its_rate_an_asker_is_held_back() {
+async fn past_a_queryables_queries_in_flight_a_query_is_busy_and_past_its_rate_an_asker_is_held_back()
+ {
     let dir = tempfile::tempdir().unwrap();
     let keys = keys("limits-admission");
     let (kb_session, endpoint) = listener().await;
@@ -268,7 +269,10 @@ async fn past_a_queryables_queries_in_flight_a_query_is_busy_and_past_its_rate_a
     let why = refusal(&plans, &init1()).await;
     assert_eq!(
         why,
-        format!("busy: 2 queries in flight on {}; try again", keys.plans_all())
+        format!(
+            "busy: 2 queries in flight on {}; try again",
+            keys.plans_all()
+        )
     );
     release.store(true, Ordering::Relaxed);
     for asked in [first, second] {

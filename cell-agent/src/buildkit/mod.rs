@@ -9,7 +9,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::{Arc, RwLock};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 
 use nalgebra::Isometry3;
 use ontology::pddl::ast::{Atom, Problem};
@@ -169,13 +169,6 @@ pub struct CellAgent {
     kit: Option<(String, u32)>,
     /// The last kit's final check, whatever its outcome.
     last_report: Option<KitReport>,
-}
-
-/// Milliseconds since the Unix epoch.
-fn now_ms() -> i64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_millis() as i64)
 }
 
 /// The cell an agent runs: its robot, its vision, and the execution world model the caller
@@ -424,7 +417,7 @@ impl CellAgent {
             args: step.args.clone(),
             phase: phase as i32,
             skill_set_hash: skill_hash(skills),
-            at_ms: now_ms(),
+            at_ms: sql_store::now_ms(),
             ..BuildKitEvent::default()
         }
     }

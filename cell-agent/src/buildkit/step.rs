@@ -292,7 +292,7 @@ impl CellAgent {
         step: &PlanStep,
     ) -> Result<(), StepFailure> {
         let t0 = Instant::now();
-        let started_at_ms = now_ms();
+        let started_at_ms = sql_store::now_ms();
         let Some(sig) = skills.action(&step.action).cloned() else {
             let why = format!("no skill document defines action {}", step.action);
             let mut ev = self.event(job, index, step, EventPhase::Failed, skills);

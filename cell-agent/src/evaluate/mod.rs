@@ -594,7 +594,7 @@ fn relation_values(r: &Relation, a: &str, b: &str) -> Vec<RelationValue> {
         .iter()
         .map(|(plane, rel)| RelationValue {
             relation: rel.as_str().to_string(),
-            plane: plane.name().to_string(),
+            plane: plane.paper_name().to_string(),
             objects: vec![a.to_string(), b.to_string()],
             holds: true,
         })
@@ -606,7 +606,7 @@ fn describe(r: &Relation) -> String {
     let planes: Vec<String> = r
         .per_plane
         .iter()
-        .map(|(p, rel)| format!("{}-{}", p.name(), rel.as_str()))
+        .map(|(p, rel)| format!("{}-{}", p.paper_name(), rel.as_str()))
         .collect();
     let dirs: Vec<&str> = r.cardinal.iter().map(|d| d.name()).collect();
     format!("{} [{}]", planes.join(" "), dirs.join(" "))

@@ -6,33 +6,13 @@ use ontology::skill::SpatialExpr;
 use ontology::skill::basis;
 
 use super::band::Bands;
-use super::rcc8::{Axis, CardinalDirection, Plane, Rcc8};
+use super::rcc8::{CardinalDirection, Rcc8};
 use super::relation::Relation;
-
-impl From<basis::Plane> for Plane {
-    fn from(p: basis::Plane) -> Plane {
-        match p {
-            basis::Plane::Xy => Plane::Xy,
-            basis::Plane::Xz => Plane::Xz,
-            basis::Plane::Yz => Plane::Yz,
-        }
-    }
-}
-
-impl From<basis::Axis> for Axis {
-    fn from(a: basis::Axis) -> Axis {
-        match a {
-            basis::Axis::X => Axis::X,
-            basis::Axis::Y => Axis::Y,
-            basis::Axis::Z => Axis::Z,
-        }
-    }
-}
 
 impl CardinalDirection {
     /// The direction a skill document writes as an axis and a sign (`z +` is `Greater-Z`).
     pub fn from_skill(axis: basis::Axis, sign: basis::Sign) -> CardinalDirection {
-        CardinalDirection::along(axis.into(), sign == basis::Sign::Plus)
+        CardinalDirection::along(axis, sign == basis::Sign::Plus)
     }
 }
 
@@ -114,13 +94,13 @@ fn reach_signed(expr: &SpatialExpr, positive: bool, e: &[[f64; 2]; 3], bands: Ba
                 return Reach::EVERYWHERE;
             }
             let mut r = Reach::EVERYWHERE;
-            for i in Plane::from(*plane).axes() {
+            for i in plane.axes() {
                 r.0[i] = [e[i][0] - bands.boundary, e[i][1] + bands.boundary];
             }
             r
         }
         SpatialExpr::Direction { axis, sign, .. } if positive => {
-            let i = Axis::from(*axis).index();
+            let i = axis.index();
             let centre = (e[i][0] + e[i][1]) / 2.0;
             let mut r = Reach::EVERYWHERE;
             // The reference on the + side: the target's centre, so its lower end, is below.

@@ -117,13 +117,13 @@ pub fn in_contact_with(r: &Relation) -> bool {
 
 /// `(X-TPP ∨ X-NTPP) ∧ (Y-TPP ∨ Y-NTPP) ∧ (Z-TPP ∨ Z-NTPP)`.
 pub fn contained_in(r: &Relation) -> bool {
-    Axis::ALL.into_iter().all(|axis| proper_part(r.axis(axis)))
+    Axis::XYZ.into_iter().all(|axis| proper_part(r.axis(axis)))
 }
 
 /// Inside along two of the three axes, overlapping along the third, and not `Contained_In`.
 pub fn partially_in(r: &Relation) -> bool {
-    let inside = Axis::ALL.map(|axis| proper_part(r.axis(axis)));
-    let overlapping = Axis::ALL.map(|axis| r.axis(axis).overlaps());
+    let inside = Axis::XYZ.map(|axis| proper_part(r.axis(axis)));
+    let overlapping = Axis::XYZ.map(|axis| r.axis(axis).overlaps());
     let count = inside.iter().filter(|&&i| i).count();
     count == 2 && overlapping.iter().all(|&o| o)
 }

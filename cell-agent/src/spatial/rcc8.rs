@@ -2,91 +2,9 @@
 
 use std::fmt;
 
-/// The RCC-8 relations are the ontology's own, so that what a skill names is what is measured.
-pub use ontology::skill::basis::Rcc8;
-
-/// A world coordinate plane onto which both regions are projected.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Plane {
-    /// The horizontal plane (seen from above): footprints.
-    Xy,
-    /// The vertical plane seen along y.
-    Xz,
-    /// The vertical plane seen along x.
-    Yz,
-}
-
-impl Plane {
-    /// All three planes, in the order `Relation::per_plane` holds them.
-    pub const ALL: [Plane; 3] = [Plane::Xy, Plane::Xz, Plane::Yz];
-
-    /// The world axes (0 = x, 1 = y, 2 = z) spanning this plane.
-    pub fn axes(self) -> [usize; 2] {
-        match self {
-            Plane::Xy => [0, 1],
-            Plane::Xz => [0, 2],
-            Plane::Yz => [1, 2],
-        }
-    }
-
-    /// The name used in the paper, e.g. `x-y`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Plane::Xy => "x-y",
-            Plane::Xz => "x-z",
-            Plane::Yz => "y-z",
-        }
-    }
-}
-
-impl fmt::Display for Plane {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// A world axis onto which both regions are projected as intervals.
-///
-/// SOAP's `X-EC`, `Y-TPP`, ... name RCC-8 between the extents of the two objects along that
-/// axis; its ISRs (`On_Top_Of`, `Contained_In`, ...) are written over these.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Axis {
-    /// World x.
-    X,
-    /// World y.
-    Y,
-    /// World z (up).
-    Z,
-}
-
-impl Axis {
-    /// All three axes, in the order `Relation::per_axis` holds them.
-    pub const ALL: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
-
-    /// The coordinate index (0 = x, 1 = y, 2 = z).
-    pub fn index(self) -> usize {
-        match self {
-            Axis::X => 0,
-            Axis::Y => 1,
-            Axis::Z => 2,
-        }
-    }
-
-    /// The SOAP prefix letter, e.g. `X`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Axis::X => "X",
-            Axis::Y => "Y",
-            Axis::Z => "Z",
-        }
-    }
-}
-
-impl fmt::Display for Axis {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
+/// The RCC-8 relations, planes and axes are the ontology's own, so that what a skill names is
+/// what is measured.
+pub use ontology::skill::basis::{Axis, Plane, Rcc8};
 
 /// SOAP's cardinal direction relations of `a` relative to `b`: `Greater-Z(a, b)` says `a`'s
 /// centre lies more than the tolerance above `b`'s (skill documents write it `z +`).

@@ -17,7 +17,7 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-3;
 /// Everything measured about body `a` relative to body `b`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Relation {
-    /// RCC-8 of the projections of `a` and `b` onto each world plane, in `Plane::ALL` order.
+    /// RCC-8 of the projections of `a` and `b` onto each world plane, in `Plane::XY_XZ_YZ` order.
     pub per_plane: [(Plane, Rcc8); 3],
     /// RCC-8 of the extents of `a` and `b` along each world axis (SOAP's `X-EC`, ...).
     pub per_axis: [(Axis, Rcc8); 3],
@@ -75,7 +75,7 @@ pub fn relate(a: &Body, b: &Body, bands: impl Into<Bands>) -> Relation {
 pub(crate) struct Projection {
     /// Extent along each world axis.
     extents: [[f64; 2]; 3],
-    /// Region on each plane, in `Plane::ALL` order.
+    /// Region on each plane, in `Plane::XY_XZ_YZ` order.
     regions: [ConvexRegion; 3],
     /// Whether each region is exactly the rectangle of the extents.
     rectangles: [bool; 3],
@@ -86,8 +86,8 @@ impl Projection {
     pub(crate) fn of(body: &Body) -> Projection {
         Projection {
             extents: body.extents(),
-            regions: Plane::ALL.map(|plane| body.region(plane)),
-            rectangles: Plane::ALL.map(|plane| body.is_rectangle_on(plane)),
+            regions: Plane::XY_XZ_YZ.map(|plane| body.region(plane)),
+            rectangles: Plane::XY_XZ_YZ.map(|plane| body.is_rectangle_on(plane)),
         }
     }
 }
@@ -98,8 +98,8 @@ pub(crate) fn relate_projections(a: &Projection, b: &Projection, bands: Bands) -
     let tol = bands.boundary;
     let (ea, eb) = (&a.extents, &b.extents);
     let measures: [Measures; 3] = std::array::from_fn(|i| Measures::of_intervals(ea[i], eb[i]));
-    let per_axis = Axis::ALL.map(|axis| (axis, measures[axis.index()].classify(tol)));
-    let per_plane = Plane::ALL.map(|plane| {
+    let per_axis = Axis::XYZ.map(|axis| (axis, measures[axis.index()].classify(tol)));
+    let per_plane = Plane::XY_XZ_YZ.map(|plane| {
         let [u, v] = plane.axes();
         let k = plane as usize;
         // Extents apart by more than `tol` along an axis of the plane put the regions apart
@@ -135,7 +135,7 @@ fn cardinal_directions(
     eb: &[[f64; 2]; 3],
     band: f64,
 ) -> Vec<CardinalDirection> {
-    Axis::ALL
+    Axis::XYZ
         .into_iter()
         .filter_map(|axis| {
             let i = axis.index();

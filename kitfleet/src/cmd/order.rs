@@ -131,12 +131,6 @@ fn failed(e: &ClientError) -> ExitCode {
     ExitCode::FAILURE
 }
 
-fn now_ms() -> i64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| i64::try_from(d.as_millis()).unwrap_or(i64::MAX))
-}
-
 async fn submit(args: SubmitArgs) -> anyhow::Result<ExitCode> {
     let (keys, session) = args.fleet.open(security::operator()).await?;
     let priority = match args.priority {
@@ -152,7 +146,7 @@ async fn submit(args: SubmitArgs) -> anyhow::Result<ExitCode> {
         priority: priority as i32,
         due_at_ms: args
             .due_at
-            .or(due_in_ms.map(|ms| now_ms().saturating_add(ms)))
+            .or(due_in_ms.map(|ms| sql_store::now_ms().saturating_add(ms)))
             .unwrap_or(0),
         ..Default::default()
     };

@@ -169,6 +169,52 @@ vocabulary! {
     }
 }
 
+impl Plane {
+    /// The three planes, in the order a measured relation holds them.
+    pub const XY_XZ_YZ: [Plane; 3] = [Plane::Xy, Plane::Xz, Plane::Yz];
+
+    /// The world axes (0 = x, 1 = y, 2 = z) spanning this plane.
+    pub fn axes(self) -> [usize; 2] {
+        match self {
+            Plane::Xy => [0, 1],
+            Plane::Xz => [0, 2],
+            Plane::Yz => [1, 2],
+        }
+    }
+
+    /// The name the paper and the cells' events use, e.g. `x-y`.
+    pub fn paper_name(self) -> &'static str {
+        match self {
+            Plane::Xy => "x-y",
+            Plane::Xz => "x-z",
+            Plane::Yz => "y-z",
+        }
+    }
+}
+
+impl Axis {
+    /// The three axes, in coordinate order.
+    pub const XYZ: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
+
+    /// The coordinate index (0 = x, 1 = y, 2 = z).
+    pub fn index(self) -> usize {
+        match self {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+        }
+    }
+
+    /// SOAP's prefix letter, the `X` of `X-EC`.
+    pub fn letter(self) -> &'static str {
+        match self {
+            Axis::X => "X",
+            Axis::Y => "Y",
+            Axis::Z => "Z",
+        }
+    }
+}
+
 vocabulary! {
     /// The sign of a cardinal direction: the first object lies on the + or - side of the second.
     Sign {

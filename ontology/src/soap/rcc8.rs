@@ -1,20 +1,7 @@
 //! The RCC-8 sets of SOAP state relations (`X-EC or Y-EC or Z-EC`, `Z-EC and Z-Minus and (...)`),
 //! parsed into expressions.
 
-use std::fmt;
-
-pub use crate::skill::basis::Rcc8;
-
-/// A coordinate axis of the projection an RCC-8 relation is evaluated on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Axis {
-    /// x
-    X,
-    /// y
-    Y,
-    /// z
-    Z,
-}
+pub use crate::skill::basis::{Axis, Rcc8};
 
 /// One term of an RCC-8 set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -137,16 +124,6 @@ fn term(t: &str) -> Result<Rcc8Term, String> {
         _ => None,
     };
     found.ok_or_else(|| format!("`{t}` is not an RCC-8 term"))
-}
-
-impl fmt::Display for Axis {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Axis::X => "X",
-            Axis::Y => "Y",
-            Axis::Z => "Z",
-        })
-    }
 }
 
 #[cfg(test)]
