@@ -1,28 +1,6 @@
 //! The errors of the store, the server and the client side, each with what was being done.
 
-/// A store error.
-#[derive(Debug, thiserror::Error)]
-pub enum StoreError {
-    /// The database could not be opened or migrated.
-    #[error(transparent)]
-    Open(#[from] sql_store::OpenError),
-    /// A query failed.
-    #[error("{what}: {source}")]
-    Query {
-        /// What the store was doing.
-        what: String,
-        /// The driver's error.
-        source: sqlx::Error,
-    },
-    /// A row the store cannot read back.
-    #[error("corrupt row in {table}: {detail}")]
-    Corrupt {
-        /// The table.
-        table: &'static str,
-        /// What is wrong.
-        detail: String,
-    },
-}
+pub use sql_store::StoreError;
 
 /// Why kb-store could not start or keep serving.
 #[derive(Debug, thiserror::Error)]

@@ -8,7 +8,7 @@
 
 use sqlx::any::AnyRow;
 use sqlx::migrate::{Migration, MigrationType, Migrator};
-use sqlx::{AnyPool, Row, SqlSafeStr};
+use sqlx::{Row, SqlSafeStr};
 use wire::msg;
 
 use crate::error::StoreError;
@@ -20,10 +20,7 @@ pub use ontology::{NewOntologyVersion, StoredOntology};
 
 type Result<T> = std::result::Result<T, StoreError>;
 
-fn query_err(what: impl Into<String>) -> impl FnOnce(sqlx::Error) -> StoreError {
-    let what = what.into();
-    move |source| StoreError::Query { what, source }
-}
+use sql_store::{Database, query_err};
 
 /// One stored version of one skill document.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -80,8 +77,7 @@ pub struct StoredPlan {
 /// The kb-store's durable state.
 #[derive(Clone, Debug)]
 pub struct Store {
-    pool: AnyPool,
-    dialect: Dialect,
+    db: Database,
 }
 
 fn migrator(_: Dialect) -> Migrator {
@@ -160,18 +156,20 @@ impl Store {
     /// Open (creating if needed) and migrate the store at `url`.
     pub async fn open(url: &str) -> Result<Store> {
         // One migration serves both dialects (portable SQL).
-        let (pool, dialect) = sql_store::open(url, migrator).await?;
-        Ok(Store { pool, dialect })
+        let db = Database::open(url, migrator)
+            .await
+            .map_err(StoreError::from)?;
+        Ok(Store { db })
     }
 
     /// The dialect the URL selected.
     pub fn dialect(&self) -> Dialect {
-        self.dialect
+        self.db.dialect
     }
 
     /// Close the pool, waiting for connections to finish.
     pub async fn close(&self) {
-        self.pool.close().await;
+        self.db.close().await;
     }
 
     /// The latest version of every skill, by name.
@@ -182,7 +180,7 @@ impl Store {
              (SELECT name, MAX(version) AS v FROM skill_versions GROUP BY name) m \
              ON s.name = m.name AND s.version = m.v ORDER BY s.name",
         )
-        .fetch_all(&self.pool)
+        .fetch_all(&self.db.pool)
         .await
         .map_err(query_err("reading the latest skill versions"))?;
         rows.iter().map(skill_row).collect()
@@ -194,7 +192,7 @@ impl Store {
             format!("SELECT {SKILL_COLUMNS} FROM skill_versions WHERE name = $1 ORDER BY version");
         let rows = sqlx::query(sqlx::AssertSqlSafe(sql))
             .bind(name)
-            .fetch_all(&self.pool)
+            .fetch_all(&self.db.pool)
             .await
             .map_err(query_err(format!("reading the versions of {name}")))?;
         rows.iter().map(skill_row).collect()
@@ -207,7 +205,7 @@ impl Store {
         let row = sqlx::query(sqlx::AssertSqlSafe(sql))
             .bind(name)
             .bind(i64::try_from(version).unwrap_or(i64::MAX))
-            .fetch_optional(&self.pool)
+            .fetch_optional(&self.db.pool)
             .await
             .map_err(query_err(format!("reading {name} version {version}")))?;
         row.as_ref().map(skill_row).transpose()
@@ -223,7 +221,7 @@ impl Store {
         members: &[(String, u64)],
     ) -> Result<Vec<StoredSkill>> {
         let what = "storing pushed skills";
-        let mut tx = self.pool.begin().await.map_err(query_err(what))?;
+        let mut tx = self.db.pool.begin().await.map_err(query_err(what))?;
         let pushed_ms = now_ms();
         let mut stored = Vec::new();
         for doc in docs {
@@ -283,7 +281,7 @@ impl Store {
     pub async fn skill_set(&self, set_hash: &str) -> Result<Option<Vec<(String, u64)>>> {
         let row = sqlx::query("SELECT members FROM skill_sets WHERE set_hash = $1")
             .bind(set_hash)
-            .fetch_optional(&self.pool)
+            .fetch_optional(&self.db.pool)
             .await
             .map_err(query_err(format!("reading skill set {set_hash}")))?;
         let Some(row) = row else { return Ok(None) };
@@ -303,7 +301,7 @@ impl Store {
         .bind(name)
         .bind(xml)
         .bind(now_ms())
-        .execute(&self.pool)
+        .execute(&self.db.pool)
         .await
         .map_err(query_err(format!("registering workstation {name}")))?;
         Ok(())
@@ -312,7 +310,7 @@ impl Store {
     /// Every registered workstation as (name, xml), by name.
     pub async fn workstations(&self) -> Result<Vec<(String, String)>> {
         let rows = sqlx::query("SELECT name, xml FROM workstations ORDER BY name")
-            .fetch_all(&self.pool)
+            .fetch_all(&self.db.pool)
             .await
             .map_err(query_err("reading workstations"))?;
         rows.iter()
@@ -343,7 +341,7 @@ impl Store {
         .bind(design)
         .bind(state_hash)
         .bind(set_hash)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.db.pool)
         .await
         .map_err(query_err(&what))?;
         let Some(row) = row else { return Ok(None) };
@@ -374,7 +372,7 @@ impl Store {
         .bind(steps_text(&plan.steps))
         .bind(i64::try_from(plan.planner_us).unwrap_or(i64::MAX))
         .bind(now_ms())
-        .execute(&self.pool)
+        .execute(&self.db.pool)
         .await
         .map_err(query_err(format!("storing a plan for {design}")))?;
         Ok(())
@@ -383,7 +381,7 @@ impl Store {
     /// How many plans the library holds (all skill sets), for tests and status output.
     pub async fn plan_count(&self) -> Result<u64> {
         let row = sqlx::query("SELECT COUNT(*) AS n FROM plans")
-            .fetch_one(&self.pool)
+            .fetch_one(&self.db.pool)
             .await
             .map_err(query_err("counting plans"))?;
         let n: i64 = row.try_get("n").map_err(query_err("counting plans"))?;

@@ -20,22 +20,14 @@ use crate::attempt::{Attempt, Outcome};
 use crate::order::{CellId, Kit, KitId, KitState, Order, OrderId, OrderRequest, Priority};
 use sqlx::any::AnyRow;
 use sqlx::migrate::{Migration, MigrationType, Migrator};
-use sqlx::{AnyPool, Row, SqlSafeStr};
+use sqlx::{Row, SqlSafeStr};
 
 /// A store error, with what was being done.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
-    /// The database could not be opened or migrated.
+    /// Opening, a query or reading a row back failed.
     #[error(transparent)]
-    Open(#[from] sql_store::OpenError),
-    /// A query failed.
-    #[error("{what}: {source}")]
-    Query {
-        /// What the store was doing.
-        what: String,
-        /// The driver's error.
-        source: sqlx::Error,
-    },
+    Sql(#[from] sql_store::StoreError),
     /// A request id was reused for a different order.
     #[error(
         "request id {request_id:?} was already used for order {order} ({design} x{quantity}), not this one"
@@ -53,22 +45,17 @@ pub enum StoreError {
     /// No such kit.
     #[error("unknown kit {0}")]
     UnknownKit(KitId),
-    /// A row the store cannot read back.
-    #[error("corrupt row in {table}: {detail}")]
-    Corrupt {
-        /// The table.
-        table: &'static str,
-        /// What is wrong.
-        detail: String,
-    },
+}
+
+impl From<sql_store::OpenError> for StoreError {
+    fn from(e: sql_store::OpenError) -> Self {
+        StoreError::Sql(e.into())
+    }
 }
 
 type Result<T> = std::result::Result<T, StoreError>;
 
-fn query_err(what: impl Into<String>) -> impl FnOnce(sqlx::Error) -> StoreError {
-    let what = what.into();
-    move |source| StoreError::Query { what, source }
-}
+use sql_store::{Database, query_err};
 
 pub use sql_store::Dialect;
 
@@ -119,8 +106,7 @@ pub struct CompletionRecord {
 /// The orchestrator's durable state.
 #[derive(Clone, Debug)]
 pub struct Store {
-    pool: AnyPool,
-    dialect: Dialect,
+    db: Database,
 }
 
 fn migrator(dialect: Dialect) -> Migrator {
@@ -157,18 +143,20 @@ use sql_store::now_ms;
 impl Store {
     /// Open (creating if needed) and migrate the store at `url`.
     pub async fn open(url: &str) -> Result<Store> {
-        let (pool, dialect) = sql_store::open(url, migrator).await?;
-        Ok(Store { pool, dialect })
+        let db = Database::open(url, migrator)
+            .await
+            .map_err(StoreError::from)?;
+        Ok(Store { db })
     }
 
     /// The dialect the URL selected.
     pub fn dialect(&self) -> Dialect {
-        self.dialect
+        self.db.dialect
     }
 
     /// Close the pool, waiting for connections to finish.
     pub async fn close(&self) {
-        self.pool.close().await;
+        self.db.close().await;
     }
 
     /// Accept an order and create its queued kits, or return the order first submitted with the
@@ -210,7 +198,7 @@ impl Store {
 
     async fn insert_order(&self, request: &OrderRequest) -> Result<Submitted> {
         let what = format!("submitting request {}", request.request_id);
-        let mut tx = self.pool.begin().await.map_err(query_err(&what))?;
+        let mut tx = self.db.pool.begin().await.map_err(query_err(&what))?;
         let submitted_ms = now_ms();
         let row = sqlx::query(
             "INSERT INTO orders (request_id, design, quantity, priority, due_ms, submitted_ms) \
@@ -264,7 +252,7 @@ impl Store {
              FROM orders WHERE request_id = $1",
         )
         .bind(request_id)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.db.pool)
         .await
         .map_err(query_err(format!("looking up request {request_id}")))?;
         row.as_ref().map(order_from_row).transpose()
@@ -277,7 +265,7 @@ impl Store {
              FROM orders WHERE id = $1",
         )
         .bind(id.0)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.db.pool)
         .await
         .map_err(query_err(format!("reading order {id}")))?;
         row.as_ref().map(order_from_row).transpose()
@@ -289,7 +277,7 @@ impl Store {
             "SELECT id, request_id, design, quantity, priority, due_ms, submitted_ms \
              FROM orders ORDER BY id",
         )
-        .fetch_all(&self.pool)
+        .fetch_all(&self.db.pool)
         .await
         .map_err(query_err("listing orders"))?;
         rows.iter().map(order_from_row).collect()
@@ -302,7 +290,7 @@ impl Store {
              FROM kits WHERE order_id = $1 ORDER BY idx",
         )
         .bind(order.0)
-        .fetch_all(&self.pool)
+        .fetch_all(&self.db.pool)
         .await
         .map_err(query_err(format!("reading kits of order {order}")))?;
         rows.iter().map(kit_from_row).collect()
@@ -314,7 +302,7 @@ impl Store {
             "SELECT order_id, idx, design, priority, state, cell, action, reason, verified, epoch \
              FROM kits ORDER BY order_id, idx",
         )
-        .fetch_all(&self.pool)
+        .fetch_all(&self.db.pool)
         .await
         .map_err(query_err("reading kits"))?;
         rows.iter().map(kit_from_row).collect()
@@ -328,7 +316,7 @@ impl Store {
         )
         .bind(id.order.0)
         .bind(i64::from(id.index))
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.db.pool)
         .await
         .map_err(query_err(format!("reading kit {id}")))?;
         row.as_ref().map(kit_from_row).transpose()
@@ -355,7 +343,7 @@ impl Store {
         .bind(now_ms())
         .bind(kit.id.order.0)
         .bind(i64::from(kit.id.index))
-        .execute(&self.pool)
+        .execute(&self.db.pool)
         .await
         .map_err(query_err(format!("saving kit {}", kit.id)))?;
         Ok(done.rows_affected() == 1)
@@ -364,7 +352,7 @@ impl Store {
     /// Persist the schedule's changes (revocations are messages, not state, and are skipped).
     pub async fn apply(&self, changes: &[Change]) -> Result<()> {
         let what = "persisting schedule changes";
-        let mut tx = self.pool.begin().await.map_err(query_err(what))?;
+        let mut tx = self.db.pool.begin().await.map_err(query_err(what))?;
         let now = now_ms();
         for change in changes {
             let (kit, state, cell, reason, epoch): (KitId, &str, Option<&str>, Option<&str>, _) =
@@ -411,7 +399,7 @@ impl Store {
         verified: bool,
     ) -> Result<Completed> {
         let what = format!("completing kit {kit}");
-        let mut tx = self.pool.begin().await.map_err(query_err(&what))?;
+        let mut tx = self.db.pool.begin().await.map_err(query_err(&what))?;
         let row = sqlx::query("SELECT epoch FROM kits WHERE order_id = $1 AND idx = $2")
             .bind(kit.order.0)
             .bind(i64::from(kit.index))
@@ -478,7 +466,7 @@ impl Store {
         .bind(attempt.outcome.as_str())
         .bind(attempt.reason.as_str())
         .bind(attempt.at_ms)
-        .execute(&self.pool)
+        .execute(&self.db.pool)
         .await
         .map_err(query_err(format!(
             "recording attempt {number} of kit {kit}"
@@ -492,7 +480,7 @@ impl Store {
             "SELECT order_id, kit_index, cell, epoch, outcome, reason, at_ms FROM kit_attempts \
              ORDER BY order_id, kit_index, attempt",
         )
-        .fetch_all(&self.pool)
+        .fetch_all(&self.db.pool)
         .await
         .map_err(query_err("reading kit attempts"))?;
         rows.iter().map(attempt_from_row).collect()
@@ -506,7 +494,7 @@ impl Store {
         )
         .bind(kit.order.0)
         .bind(i64::from(kit.index))
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.db.pool)
         .await
         .map_err(query_err(format!("reading completion of kit {kit}")))?;
         row.as_ref().map(completion_from_row).transpose()
@@ -518,7 +506,7 @@ impl Store {
             "SELECT order_id, idx, cell, epoch, verified, reconciled FROM completions \
              ORDER BY order_id, idx",
         )
-        .fetch_all(&self.pool)
+        .fetch_all(&self.db.pool)
         .await
         .map_err(query_err("listing completions"))?;
         rows.iter().map(completion_from_row).collect()
@@ -538,10 +526,11 @@ fn state_columns(state: &KitState) -> (Option<&str>, Option<&str>, Option<&str>)
 }
 
 fn corrupt(table: &'static str, detail: impl Into<String>) -> StoreError {
-    StoreError::Corrupt {
+    sql_store::StoreError::Corrupt {
         table,
         detail: detail.into(),
     }
+    .into()
 }
 
 fn get<'r, T>(row: &'r AnyRow, table: &'static str, column: &str) -> Result<T>

@@ -289,9 +289,9 @@ async fn urls_select_the_dialect_and_unknown_schemes_are_refused() {
     let refused = Store::open("mysql://localhost/x").await;
     assert!(matches!(
         refused,
-        Err(StoreError::Open(
+        Err(StoreError::Sql(sql_store::StoreError::Open(
             sql_store::OpenError::UnsupportedUrl { .. }
-        ))
+        )))
     ));
 }
 

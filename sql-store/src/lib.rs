@@ -43,6 +43,61 @@ pub enum OpenError {
     },
 }
 
+/// What every kitfleet store can fail with, and what it was doing.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// The database could not be opened or migrated.
+    #[error(transparent)]
+    Open(#[from] OpenError),
+    /// A query failed.
+    #[error("{what}: {source}")]
+    Query {
+        /// What the store was doing.
+        what: String,
+        /// The driver's error.
+        source: sqlx::Error,
+    },
+    /// A row the store cannot read back.
+    #[error("corrupt row in {table}: {detail}")]
+    Corrupt {
+        /// The table.
+        table: &'static str,
+        /// What is wrong.
+        detail: String,
+    },
+}
+
+/// The error of a failed query, saying what the store was doing (for `map_err`).
+pub fn query_err(what: impl Into<String>) -> impl FnOnce(sqlx::Error) -> StoreError {
+    let what = what.into();
+    move |source| StoreError::Query { what, source }
+}
+
+/// An open, migrated pool and the dialect its URL selected: what every store is built on.
+#[derive(Debug, Clone)]
+pub struct Database {
+    /// The connections.
+    pub pool: AnyPool,
+    /// The database the URL selected.
+    pub dialect: Dialect,
+}
+
+impl Database {
+    /// Open (creating a SQLite file if needed) and migrate the database at `url` ([`open`]).
+    pub async fn open(
+        url: &str,
+        migrator: impl FnOnce(Dialect) -> Migrator,
+    ) -> Result<Database, OpenError> {
+        let (pool, dialect) = open(url, migrator).await?;
+        Ok(Database { pool, dialect })
+    }
+
+    /// Close the pool, waiting for connections to finish.
+    pub async fn close(&self) {
+        self.pool.close().await;
+    }
+}
+
 /// The URL sqlx should connect to, and its dialect: bare paths become `sqlite://` URLs and
 /// SQLite files are opened read-write-create.
 pub fn normalise(url: &str) -> Result<(String, Dialect), OpenError> {

@@ -107,7 +107,7 @@ impl Store {
              (SELECT name, MAX(version) AS v FROM ontology_versions GROUP BY name) m \
              ON o.name = m.name AND o.version = m.v ORDER BY o.name",
         )
-        .fetch_all(&self.pool)
+        .fetch_all(&self.db.pool)
         .await
         .map_err(query_err("reading the latest ontology versions"))?;
         rows.iter().map(ontology_row).collect()
@@ -119,7 +119,7 @@ impl Store {
             format!("SELECT {COLUMNS} FROM ontology_versions WHERE name = $1 ORDER BY version");
         let rows = sqlx::query(sqlx::AssertSqlSafe(sql))
             .bind(name)
-            .fetch_all(&self.pool)
+            .fetch_all(&self.db.pool)
             .await
             .map_err(query_err(format!(
                 "reading the versions of workstation {name}"
@@ -138,7 +138,7 @@ impl Store {
         let row = sqlx::query(sqlx::AssertSqlSafe(sql))
             .bind(name)
             .bind(i64::try_from(version).unwrap_or(i64::MAX))
-            .fetch_optional(&self.pool)
+            .fetch_optional(&self.db.pool)
             .await
             .map_err(query_err(format!(
                 "reading workstation {name} version {version}"
@@ -150,7 +150,7 @@ impl Store {
     pub async fn cell_bindings(&self) -> Result<BTreeMap<String, String>> {
         let what = "reading the cells' workstations";
         let rows = sqlx::query("SELECT cell, name FROM ontology_cells ORDER BY cell")
-            .fetch_all(&self.pool)
+            .fetch_all(&self.db.pool)
             .await
             .map_err(query_err(what))?;
         rows.iter()
@@ -171,7 +171,7 @@ impl Store {
         bind: &[(String, String)],
     ) -> Result<Vec<StoredOntology>> {
         let what = "storing pushed workstations";
-        let mut tx = self.pool.begin().await.map_err(query_err(what))?;
+        let mut tx = self.db.pool.begin().await.map_err(query_err(what))?;
         let pushed_ms = now_ms();
         let mut stored = Vec::new();
         for doc in docs {
