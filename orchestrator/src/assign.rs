@@ -25,6 +25,7 @@ use crate::cell::CellReport;
 use crate::cost::{self, Ineligible};
 use crate::design::KitDesign;
 use crate::order::{CellId, Kit, KitId, KitState, Priority};
+use crate::policy::{AssignPolicy, Candidate, PolicyName};
 use std::collections::{BTreeSet, HashMap};
 
 /// A state change the caller persists (and, for assignments, tells the cell when dispatching).
@@ -275,6 +276,16 @@ impl KitSlot {
     }
 }
 
+/// The assignment policy a schedule places kits with; quickest finish unless set.
+#[derive(Debug)]
+struct Placement(Box<dyn AssignPolicy>);
+
+impl Default for Placement {
+    fn default() -> Self {
+        Placement(PolicyName::default().build())
+    }
+}
+
 /// The assignment state: designs, cells, kits and per-cell queues.
 #[derive(Default)]
 pub struct Schedule {
@@ -287,6 +298,8 @@ pub struct Schedule {
     /// Kits queued or blocked, awaiting placement.
     pending: BTreeSet<Rank>,
     policy: FailurePolicy,
+    /// Which eligible cell takes a kit.
+    placement: Placement,
     /// A probe was built since the last [`Schedule::tick`]: waiting kits may go to its cell.
     probe_built: bool,
 }
@@ -299,6 +312,16 @@ impl Schedule {
             schedule.add_design(design);
         }
         schedule
+    }
+
+    /// Set which eligible cell takes each kit placed from now on.
+    pub fn set_assign_policy(&mut self, policy: Box<dyn AssignPolicy>) {
+        self.placement = Placement(policy);
+    }
+
+    /// The assignment policy's name.
+    pub fn assign_policy(&self) -> &'static str {
+        self.placement.0.name()
     }
 
     /// Set how failed kits are retried and when a cell is quarantined (default: 3 attempts, a
@@ -614,32 +637,32 @@ impl Schedule {
         }
     }
 
-    /// Place one pending kit on the quickest-finishing eligible cell, or mark it blocked.
+    /// Place one pending kit on the eligible cell the assignment policy chooses, or mark it
+    /// blocked.
     fn place(&mut self, id: KitId, changes: &mut Vec<Change>) {
         let Some(slot) = self.kits.get(&id) else {
             return;
         };
         let needs = &self.designs[slot.design].needs;
-        // (cell, failed it before, finish, secs): a cell that failed the kit only if none other can.
-        let mut best: Option<(usize, bool, f64, f64)> = None;
+        let mut candidates = Vec::new();
         for (ci, cell) in self.cells.iter().enumerate() {
             let Some(secs) = cell.secs[slot.design] else {
                 continue;
             };
-            if !cell.takes_kits() || !cell.has_free(needs) {
+            if !cell.takes_kits() || !cell.has_free(needs) || slot.blocked_on(ci, cell.revision) {
                 continue;
             }
-            if slot.blocked_on(ci, cell.revision) {
-                continue;
-            }
-            let avoided = slot.failed_on(&cell.id);
-            let finish = cell.ahead(slot.kit.priority) + secs;
-            if best.is_none_or(|(_, a, f, _)| (avoided, finish) < (a, f)) {
-                best = Some((ci, avoided, finish, secs));
-            }
+            candidates.push(Candidate {
+                cell: ci,
+                failed_here: slot.failed_on(&cell.id),
+                finish_secs: cell.ahead(slot.kit.priority) + secs,
+            });
         }
-        match best {
-            Some((ci, _, _, secs)) => self.enqueue(id, ci, secs, changes),
+        let chosen = (!candidates.is_empty())
+            .then(|| candidates[self.placement.0.choose(&candidates)].cell)
+            .and_then(|ci| Some((ci, self.cells[ci].secs[slot.design]?)));
+        match chosen {
+            Some((ci, secs)) => self.enqueue(id, ci, secs, changes),
             None if !self.cells.iter().any(|c| c.alive) => {
                 let was_queued = matches!(slot.kit.state, KitState::Queued);
                 self.set_state(id, KitState::Queued);
@@ -772,6 +795,9 @@ impl Schedule {
     /// design on another cell is tried. Moved kits get a new epoch; nothing had been sent to the
     /// cell. Stops when neither shortens the makespan. Call it when a burst of orders is placed.
     pub fn rebalance(&mut self) -> Vec<Change> {
+        if !self.placement.0.levels_finish_times() {
+            return Vec::new();
+        }
         let mut moved: Vec<Change> = Vec::new();
         // Greedy placement leaves each cell at most about one kit off level, so a few moves per
         // cell do the work; the cap keeps a burst of 10,000 kits well inside a second.

@@ -23,6 +23,7 @@ use crate::cell::{CellReport, EndEffector};
 use crate::cost;
 use crate::design::{KitDesign, PlanStep};
 use crate::order::{CellId, Kit, KitId, KitState, Order, OrderId, Priority};
+use crate::policy::PolicyName;
 use std::cmp::{Ordering, Reverse};
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 use std::time::Instant;
@@ -271,19 +272,8 @@ pub fn run(cells: usize, order_count: usize) -> Report {
         .map(|(d, _)| (d.name.clone(), d))
         .collect();
 
-    let mut schedule = Schedule::new(designs.values().cloned());
-    for report in &fleet {
-        schedule.report_cell(report.clone());
-    }
     let started = Instant::now();
-    for order in &orders {
-        if schedule.check(&order.design, order.quantity).is_ok() {
-            // Designs are known, so submit cannot refuse.
-            let _ = schedule.submit(Kit::of_order(order));
-        }
-    }
-    // The burst is over: level the cells' finish times, as the service does when its inbox drains.
-    schedule.rebalance();
+    let mut schedule = placed(&fleet, &orders, &designs, PolicyName::QuickestFinish);
     let assign_secs = started.elapsed().as_secs_f64();
     let blocked = schedule
         .kits()
@@ -292,7 +282,8 @@ pub fn run(cells: usize, order_count: usize) -> Report {
 
     let lower_bound_secs = lower_bound(&fleet, &orders, &designs);
     let (makespan, high, normal) = execute(&mut schedule, &fleet);
-    let round_robin = round_robin(&fleet, &orders, &designs);
+    let mut baseline = placed(&fleet, &orders, &designs, PolicyName::RoundRobin);
+    let (round_robin, _, _) = execute(&mut baseline, &fleet);
     let outcome = |makespan_secs: f64| Outcome {
         makespan_secs,
         ratio: makespan_secs / lower_bound_secs.max(f64::MIN_POSITIVE),
@@ -308,6 +299,30 @@ pub fn run(cells: usize, order_count: usize) -> Report {
         high_mean_finish_secs: high,
         normal_mean_finish_secs: normal,
     }
+}
+
+/// A schedule of `fleet` under `policy` with every order placed, as the service places a burst:
+/// each order submitted, then the finish times levelled once the burst is over (a policy that
+/// does not place by finish time skips that).
+fn placed(
+    fleet: &[CellReport],
+    orders: &[Order],
+    designs: &BTreeMap<String, KitDesign>,
+    policy: PolicyName,
+) -> Schedule {
+    let mut schedule = Schedule::new(designs.values().cloned());
+    schedule.set_assign_policy(policy.build());
+    for report in fleet {
+        schedule.report_cell(report.clone());
+    }
+    for order in orders {
+        if schedule.check(&order.design, order.quantity).is_ok() {
+            // Designs are known, so submit cannot refuse.
+            let _ = schedule.submit(Kit::of_order(order));
+        }
+    }
+    schedule.rebalance();
+    schedule
 }
 
 /// Seconds of simulated time, ordered for the event queue.
@@ -361,40 +376,6 @@ fn execute(schedule: &mut Schedule, fleet: &[CellReport]) -> (f64, f64, f64) {
     }
     let mean = |(sum, n): (f64, usize)| if n == 0 { 0.0 } else { sum / n as f64 };
     (makespan, mean(finish[0]), mean(finish[1]))
-}
-
-/// Each kit to the next eligible cell in turn, skipping cells that cannot take it.
-fn round_robin(
-    fleet: &[CellReport],
-    orders: &[Order],
-    designs: &BTreeMap<String, KitDesign>,
-) -> f64 {
-    let mut load = vec![0.0; fleet.len()];
-    let mut used: Vec<BTreeMap<String, u32>> = vec![BTreeMap::new(); fleet.len()];
-    let mut next = 0;
-    for order in orders {
-        let Some(design) = designs.get(&order.design) else {
-            continue;
-        };
-        for step in 0..fleet.len() {
-            let ci = (next + step) % fleet.len();
-            let cell = &fleet[ci];
-            let fits = cost::capable(design, cell)
-                .and_then(|()| {
-                    cost::stocked(design, cell, |s| used[ci].get(s).copied().unwrap_or(0))
-                })
-                .is_ok();
-            if fits {
-                for (sku, n) in design.needs() {
-                    *used[ci].entry(sku.to_string()).or_insert(0) += n;
-                }
-                load[ci] += cost::estimate_secs(design, cell);
-                next = ci + 1;
-                break;
-            }
-        }
-    }
-    load.into_iter().fold(0.0, f64::max)
 }
 
 /// The makespan lower bound: the best of the fluid (LP) bound and the longest kit.

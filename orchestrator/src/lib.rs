@@ -4,6 +4,7 @@
 //! - [`design`], [`cell`]: what a kit design needs and what a cell reports it has.
 //! - [`cost`]: eligibility and the quickest-finish cost function.
 //! - [`assign`]: the pure, synchronous assignment core ([`Schedule`]).
+//! - [`policy`]: which eligible cell takes a kit: quickest finish, or round-robin.
 //! - [`attempt`], [`breaker`]: a kit's attempts and a cell's circuit breaker, for the core.
 //! - [`store`]: durable orders and kit states in SQL (SQLite or PostgreSQL).
 //! - [`bench`]: `kitfleet bench orchestrate` in simulated time, against round-robin.
@@ -20,6 +21,7 @@ pub mod client;
 pub mod cost;
 pub mod design;
 pub mod order;
+pub mod policy;
 pub mod service;
 pub mod store;
 
@@ -29,3 +31,4 @@ pub use breaker::{BreakerConfig, Health};
 pub use cell::{CellReport, EndEffector};
 pub use design::{DesignError, KitDesign, PlanStep};
 pub use order::{CellId, Kit, KitId, KitState, Order, OrderId, OrderRequest, Priority};
+pub use policy::{AssignPolicy, PolicyName};

@@ -44,6 +44,7 @@ use crate::breaker::Health;
 use crate::cell::{CellReport, EndEffector};
 use crate::design::KitDesign;
 use crate::order::{CellId, Kit, KitId, KitState, OrderId, OrderRequest, Priority};
+use crate::policy::PolicyName;
 use crate::store::{Completed, Store, StoreError};
 
 /// Settings of a running orchestrator.
@@ -64,6 +65,8 @@ pub struct OrchestratorConfig {
     pub max_order_quantity: u32,
     /// Each queryable's bound on queries in flight and per-asker rate.
     pub admission: GateLimits,
+    /// Which eligible cell takes a kit.
+    pub assign: PolicyName,
 }
 
 /// The default cap on kits per order: one order writes a row per kit in one transaction and
@@ -79,6 +82,7 @@ impl Default for OrchestratorConfig {
             failures: FailurePolicy::default(),
             max_order_quantity: MAX_ORDER_QUANTITY,
             admission: GateLimits::default(),
+            assign: PolicyName::default(),
         }
     }
 }
@@ -355,6 +359,7 @@ impl Orchestrator {
         }
         let mut schedule = Schedule::new(designs);
         schedule.set_policy(config.failures);
+        schedule.set_assign_policy(config.assign.build());
         let kits = store.kits().await?;
         let restored = kits.len();
         schedule.restore(kits);

@@ -407,3 +407,30 @@ fn rebalance_never_moves_dispatched_kits_nor_lengthens_the_makespan() {
     // Rebalanced twice, nothing moves.
     assert!(s.rebalance().is_empty());
 }
+
+#[test]
+fn one_schedule_places_by_either_policy_and_round_robin_takes_the_cells_in_turn() {
+    let cells: Vec<CellId> = (0..3).map(|i| CellId(format!("c{i}"))).collect();
+    let placed = |policy: orchestrator::PolicyName| {
+        let mut s = Schedule::new([m2l1()]);
+        s.set_assign_policy(policy.build());
+        for c in &cells {
+            s.report_cell(cell(&c.0, 100));
+        }
+        let mut on = Vec::new();
+        for id in 1..=6 {
+            let changes = s.submit(order(id, "kit-m2l1", Priority::Normal)).unwrap();
+            on.push(assigned_to(&changes, kit(id)).unwrap().0.0);
+        }
+        (s.assign_policy(), on)
+    };
+    let (name, on) = placed(orchestrator::PolicyName::RoundRobin);
+    assert_eq!(name, "round-robin");
+    assert_eq!(on, ["c0", "c1", "c2", "c0", "c1", "c2"]);
+    // Equal cells: quickest finish spreads the kits too, always onto the least loaded cell.
+    let (name, on) = placed(orchestrator::PolicyName::QuickestFinish);
+    assert_eq!(name, "quickest-finish");
+    for c in &cells {
+        assert_eq!(on.iter().filter(|x| **x == c.0).count(), 2, "{on:?}");
+    }
+}

@@ -10,9 +10,9 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Args, Subcommand};
 use kb_store::{Catalog, OntologyFeed};
-use orchestrator::KitDesign;
 use orchestrator::service::{Orchestrator, OrchestratorConfig};
 use orchestrator::store::Store;
+use orchestrator::{KitDesign, PolicyName};
 
 use super::admission_args::AdmissionArgs;
 use super::failure_args::FailureArgs;
@@ -43,6 +43,10 @@ pub struct ServeArgs {
     /// The most kits one order may ask for; a larger order is refused and nothing written.
     #[arg(long, value_name = "N", default_value_t = orchestrator::service::MAX_ORDER_QUANTITY)]
     pub max_order_quantity: u32,
+    /// Which eligible cell takes a kit: `quickest-finish` (the paper's cost function) or
+    /// `round-robin` (each kit to the next cell that can take it).
+    #[arg(long, value_name = "POLICY", default_value = "quickest-finish", value_parser = policy)]
+    pub policy: PolicyName,
     /// Bounds on the queries the orchestrator takes.
     #[command(flatten)]
     pub admission: AdmissionArgs,
@@ -110,6 +114,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         failures: args.failures.policy(),
         max_order_quantity: args.max_order_quantity,
         admission: args.admission.limits(),
+        assign: args.policy,
         ..OrchestratorConfig::default()
     };
     let names: Vec<String> = designs.iter().map(|d| d.name.clone()).collect();
@@ -140,4 +145,12 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         .await
         .map_err(|e| anyhow::anyhow!("closing the Zenoh session: {e}"))?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// An assignment policy by its name.
+fn policy(name: &str) -> Result<PolicyName, String> {
+    PolicyName::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = PolicyName::ALL.iter().map(|p| p.as_str()).collect();
+        format!("no assignment policy {name:?}; one of {}", names.join(", "))
+    })
 }
