@@ -29,7 +29,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use tokio::sync::Mutex;
+use tokio::sync::{Mutex, mpsc};
 use tokio::task::JoinHandle;
 use wire::admission::{self, GateLimits, QueryGate};
 use wire::{FleetKey, FleetKeys, WireError, msg};
@@ -156,7 +156,6 @@ pub struct ServiceStats {
 }
 
 struct Inner {
-    session: Session,
     keys: FleetKeys,
     store: Store,
     config: OrchestratorConfig,
@@ -165,7 +164,15 @@ struct Inner {
     /// Unique per run: request ids of orders submitted through this run.
     run: String,
     seq: AtomicU64,
+    /// Assignments and revocations for the sender task, in the order the state lock decided
+    /// them: the lock is never held across a Zenoh put.
+    outbox: mpsc::Sender<(CellId, msg::KitAssignment)>,
 }
+
+/// Assignments waiting for the sender task. Past it, whoever holds the state lock waits for
+/// room (back-pressure, nothing dropped): a fleet's puts are small and the sender is never far
+/// behind unless the link is.
+const OUTBOX: usize = 4096;
 
 /// A running orchestrator; [`Orchestrator::stop`] (or dropping it) stops its tasks.
 pub struct Orchestrator {
@@ -389,8 +396,8 @@ impl Orchestrator {
             building = outstanding.len(),
             "orchestrator starting"
         );
+        let (outbox, to_send) = mpsc::channel(OUTBOX);
         let inner = Arc::new(Inner {
-            session: session.clone(),
             keys: keys.clone(),
             store,
             state: Mutex::new(State {
@@ -408,6 +415,7 @@ impl Orchestrator {
             run: format!("{}-{}", session.zid(), sql_store::now_ms()),
             seq: AtomicU64::new(0),
             config,
+            outbox,
         });
 
         // Tasks go straight into the service, so a failure half-way stops those already running.
@@ -417,6 +425,11 @@ impl Orchestrator {
             token: None,
         };
         let tasks = &mut service.tasks;
+        tasks.push(tokio::spawn(send_assignments(
+            session.clone(),
+            keys.clone(),
+            to_send,
+        )));
         let alive_key = keys.alive_cells();
         let alive = session
             .liveliness()
@@ -572,19 +585,38 @@ enum Ask {
     Reset,
 }
 
-impl Inner {
-    // --- sending -----------------------------------------------------------------------------
-
-    async fn put(&self, cell: &CellId, assignment: &msg::KitAssignment) {
-        let key = match self.keys.cell_orders(&cell.0) {
+/// Put each queued assignment on its cell's orders key, in order, until the service stops.
+async fn send_assignments(
+    session: Session,
+    keys: FleetKeys,
+    mut queued: mpsc::Receiver<(CellId, msg::KitAssignment)>,
+) {
+    while let Some((cell, assignment)) = queued.recv().await {
+        let key = match keys.cell_orders(&cell.0) {
             Ok(k) => k,
             Err(e) => {
                 tracing::warn!(%cell, "no orders key for cell: {e}");
-                return;
+                continue;
             }
         };
-        if let Err(e) = self.session.put(&key, msg::encode(assignment)).await {
+        if let Err(e) = session.put(&key, msg::encode(&assignment)).await {
             tracing::warn!(%cell, "put on {key}: {e}");
+        }
+    }
+}
+
+impl Inner {
+    // --- sending -----------------------------------------------------------------------------
+
+    /// Hand `assignment` to the sender task, which puts it on the cell's orders key.
+    async fn put(&self, cell: &CellId, assignment: &msg::KitAssignment) {
+        if self
+            .outbox
+            .send((cell.clone(), assignment.clone()))
+            .await
+            .is_err()
+        {
+            tracing::warn!(%cell, "the assignment sender has stopped; not sent");
         }
     }
 
