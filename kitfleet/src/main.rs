@@ -57,6 +57,8 @@ enum Command {
     Order(cmd::order::OrderCommand),
     /// A live table of every cell: state, kit, action, last verification, skills, alive/lost.
     Watch(cmd::watch::WatchArgs),
+    /// The fleet's web console (read-only): cells, a drawing of each, orders, skills, events.
+    Console(cmd::console::ConsoleArgs),
     /// The fleet's keys: CA, certificates, signing keys, roster and access-control policy.
     #[command(subcommand)]
     Keys(cmd::keys::KeysCommand),
@@ -88,6 +90,7 @@ fn main() -> std::process::ExitCode {
         Command::Router(a) => cmd::router::run(a),
         Command::Skill(c) => cmd::skill::run(c),
         Command::Watch(a) => cmd::watch::run(a),
+        Command::Console(a) => cmd::console::run(a),
         Command::Bench(c) => cmd::bench::run(c),
         Command::Keys(c) => cmd::keys::run(c),
     };

@@ -7,6 +7,7 @@ pub const INSPECT_PART: &str = include_str!("../../../ontology/skills/extra/insp
 pub mod bench;
 pub mod cell;
 pub mod cell_reset;
+pub mod console;
 pub mod demo;
 pub mod failure_args;
 pub mod fleet_args;

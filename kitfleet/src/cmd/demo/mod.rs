@@ -65,6 +65,10 @@ pub struct DemoArgs {
     /// Give up after this many seconds.
     #[arg(long, default_value_t = 600)]
     timeout: u64,
+    /// Serve the web console (`kitfleet console`) for the demo's fleet on this address and
+    /// print its URL; the fleet then stays up after its kits until Ctrl-C.
+    #[arg(long, value_name = "ADDR")]
+    http: Option<std::net::SocketAddr>,
     /// Attempts per kit and the cells' circuit breaker, as `orchestrator serve` takes them.
     #[command(flatten)]
     failures: FailureArgs,
@@ -335,6 +339,12 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
         Ok(config)
     };
     print_how_to_watch(&keys, &listen, dir.as_ref(), &data);
+    let console = match args.http {
+        Some(addr) => {
+            Some(super::console::serve_demo(&keys, peer(security::monitor())?, addr).await?)
+        }
+        None => None,
+    };
 
     let sqlite = |name: &str| format!("sqlite://{}", data.join(name).display());
     let kb_store = kb_store::Store::open(&sqlite("kb.sqlite")).await?;
@@ -404,6 +414,9 @@ async fn demo(args: DemoArgs) -> anyhow::Result<ExitCode> {
     };
     let result = drive(&args, &view, &desk, &mut cells, &order_ids, &mut killed).await;
     view.finish();
+    if let Some(console) = console {
+        console.linger().await?;
+    }
 
     let snapshot = orch.snapshot().await;
     let listing = list_kits(&watcher, &keys).await;
