@@ -48,9 +48,10 @@ function span(ms) {
 
 // One colour per SKU, the same on every page.
 function skuColour(sku) {
-  let h = 0;
-  for (const c of String(sku)) h = (h * 31 + c.charCodeAt(0)) % 360;
-  return `hsl(${h}, 65%, 55%)`;
+  // FNV-1a, then the golden angle: SKUs that differ by one letter get far-apart hues.
+  let h = 2166136261;
+  for (const c of String(sku)) h = Math.imul(h ^ c.charCodeAt(0), 16777619) >>> 0;
+  return `hsl(${Math.round((h % 1000) * 137.508) % 360}, 70%, 50%)`;
 }
 
 function setParam(key, value) {
@@ -158,14 +159,14 @@ function drawing(d) {
   }
   if (d.robot) {
     const rx = X(d.robot.x), ry = Y(d.robot.y);
-    svg += `<g class="robot" data-at="${esc(d.robot.at)}"><polygon class="robot" points="${rx},${ry - 18} ${rx - 13},${ry + 12} ${rx + 13},${ry + 12}"><title>robot: ${esc(d.robot.action)} ${esc(d.robot.at)}</title></polygon>
-      <text x="${rx + 16}" y="${ry + 6}">robot: ${esc(d.robot.action || "idle")}${d.robot.held ? " holding " + esc(d.robot.held) : ""}</text></g>`;
+    svg += `<g class="robot" data-at="${esc(d.robot.at)}"><polygon class="robot" points="${rx},${ry - 18} ${rx - 13},${ry + 12} ${rx + 13},${ry + 12}"><title>robot: ${esc(d.robot.action)} ${esc(d.robot.at)}</title></polygon></g>`;
   }
   const skus = [...new Set(d.parts.map((p) => p.sku))];
   const legend = skus.map((s) => `<span><span class="swatch" style="background:${skuColour(s)}"></span>${esc(s)}</span>`).join("");
   const source = d.bound ? `bound to this cell in kb-store` : `assumed: no workstation in kb-store is bound to this cell; this one best matches what it said`;
+  const robot = d.robot ? `<p><span class="swatch" style="background:#ff6d00"></span>robot: <b>${esc(d.robot.action || "idle")}</b>${d.robot.at ? " at " + esc(d.robot.at) : ""}${d.robot.held ? ", holding " + esc(d.robot.held) : ""}</p>` : "";
   return `<svg class="drawing" id="drawing" viewBox="0 0 ${W} ${H}" width="${W}" height="${H}">${svg}</svg>
-    <div class="legend small">${legend} <span class="muted">${esc(d.document)} v${d.version} (${source}). Derived, since the bus publishes neither pose: the robot at the object its current action addresses, the kit tray at the centre of what it was put on.</span></div>`;
+    ${robot}<div class="legend small">${legend} <span class="muted">${esc(d.document)} v${d.version} (${source}). Derived, since the bus publishes neither pose: the robot at the object its current action addresses, the kit tray at the centre of what it was put on.</span></div>`;
 }
 
 function eventRows(events, withCell) {
@@ -186,7 +187,7 @@ function renderCell(v, now) {
   return `<h2>Cell ${esc(v.cell)} ${liveness(r)} ${health(r)}</h2>
     <p>state <b>${esc(r.state)}</b>; kit ${esc(r.kit) || "-"}; action ${esc(r.action) || "-"}; last verification ${verification(r)};
     recoveries ${r.recoveries}; kits built <b id="cell-kits-built">${r.kits_built}</b>; stock ${stock(r)}; skills ${skills(r)}; last update ${ago(r.last_heard_ms, now)}</p>
-    <div class="cellgrid"><div>${drawing(v.drawing)}</div><div><h3>Last kit's verification, slot by slot</h3>${report}</div></div>
+    ${drawing(v.drawing)}<h3>Last kit's verification, slot by slot</h3>${report}
     <h3>Event log (newest first; failures red, recoveries amber)</h3>
     <table id="events"><thead><tr><th>at</th><th>kit</th><th>step</th><th>action</th><th>phase</th><th>why</th></tr></thead><tbody>${eventRows(v.events, false)}</tbody></table>`;
 }
@@ -254,11 +255,13 @@ function connect() {
   if (source) source.close();
   for (const a of document.querySelectorAll("[data-nav]")) a.classList.toggle("here", a.dataset.nav === current.view);
   const query = current.params.toString();
-  fetch("/api/view?" + query).then((r) => r.json()).then(render).catch(() => {});
   source = new EventSource("/api/stream?" + query);
   source.onopen = () => { link.textContent = "live"; link.className = "link live"; };
   source.onerror = () => { link.textContent = "reconnecting…"; link.className = "link down"; };
   source.onmessage = (e) => render(JSON.parse(e.data));
 }
 
+// The server put this page's first snapshot in the page itself: draw it before anything loads.
+const first = document.getElementById("first");
+if (first) render(JSON.parse(first.textContent));
 connect();

@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use axum::Router;
 use axum::extract::{Query, State};
-use axum::http::header;
+use axum::http::{Uri, header};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{Html, IntoResponse};
 use axum::routing::get;
@@ -39,9 +39,55 @@ pub fn router(shared: Arc<Shared>) -> Router {
         .with_state(shared)
 }
 
-/// One page for every path: the script reads the path and asks for its view.
-async fn index() -> Html<&'static str> {
-    Html(INDEX)
+/// One page for every path, with its view's first snapshot inline: the page is drawn before
+/// it has loaded (no empty frame, and a browser that takes the page at its load event sees
+/// the data); the script then follows the stream.
+async fn index(
+    State(shared): State<Arc<Shared>>,
+    uri: Uri,
+    Query(mut ask): Query<Ask>,
+) -> Html<String> {
+    let path = uri.path();
+    ask.view = match path {
+        "/orders" => "orders",
+        "/skills" => "skills",
+        "/events" => "events",
+        _ if path.starts_with("/cell/") => "cell",
+        _ => "fleet",
+    }
+    .to_string();
+    if let Some(cell) = path.strip_prefix("/cell/") {
+        ask.cell = Some(percent_decoded(cell));
+    }
+    // `</` would end the script element early; JSON reads `<\/` as `</`.
+    let first = shared.snapshot(&ask).to_string().replace("</", "<\\/");
+    let inline = format!(r#"<script id="first" type="application/json">{first}</script>"#);
+    Html(INDEX.replace("<!--FIRST-->", &inline))
+}
+
+/// A path segment with its `%XX` escapes decoded (cell names are plain key chunks, so this
+/// only ever meets what a browser escaped).
+fn percent_decoded(segment: &str) -> String {
+    let bytes = segment.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let hex = bytes
+            .get(i + 1..i + 3)
+            .and_then(|h| std::str::from_utf8(h).ok())
+            .and_then(|h| u8::from_str_radix(h, 16).ok());
+        match (bytes[i], hex) {
+            (b'%', Some(b)) => {
+                out.push(b);
+                i += 3;
+            }
+            (b, _) => {
+                out.push(b);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
 }
 
 async fn script() -> impl IntoResponse {
@@ -80,4 +126,15 @@ async fn stream(
         },
     );
     Sse::new(frames).keep_alive(KeepAlive::default())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_escaped_cell_name_is_decoded() {
+        assert_eq!(percent_decoded("cell%2D1"), "cell-1");
+        assert_eq!(percent_decoded("cell-1%"), "cell-1%");
+    }
 }

@@ -693,6 +693,68 @@ mod tests {
         assert_eq!(out["view"]["paging"]["pages"], 10_000 / PAGE_SIZE);
     }
 
+    /// 100 cells with full event logs and 10,000 kits: each page's snapshot stays far under
+    /// a frame, so ten a second per page is affordable.
+    #[test]
+    fn a_hundred_cells_and_ten_thousand_kits_snapshot_within_a_frame() {
+        let mut v = FleetView::new("f");
+        for c in 0..100 {
+            let cell = format!("cell-{c}");
+            v.apply(
+                Input::Status(msg::CellStatus {
+                    cell: cell.clone(),
+                    state: msg::CellState::Building as i32,
+                    ..Default::default()
+                }),
+                1,
+            );
+            for step in 0..crate::model::CELL_EVENTS as u32 {
+                let e = msg::BuildKitEvent {
+                    cell: cell.clone(),
+                    order_id: "1".into(),
+                    step_index: step,
+                    action: "take-part".into(),
+                    args: vec!["robot_1".into(), "part_a_1".into()],
+                    phase: msg::EventPhase::Done as i32,
+                    ..Default::default()
+                };
+                v.apply(Input::Event(e), 1);
+            }
+        }
+        let kits = (0..10_000)
+            .map(|i| {
+                kit(
+                    "1",
+                    i,
+                    msg::KitPhase::Building,
+                    &format!("cell-{}", i % 100),
+                )
+            })
+            .collect();
+        v.apply(
+            Input::Orders(msg::OrderListing {
+                orders: vec![msg::OrderSummary {
+                    order: Some(msg::KitOrder::default()),
+                    kits,
+                }],
+                error: String::new(),
+            }),
+            2,
+        );
+        for page in ["fleet", "orders", "events", "cell"] {
+            let ask = Ask {
+                view: page.into(),
+                cell: Some("cell-7".into()),
+                ..Ask::default()
+            };
+            let started = std::time::Instant::now();
+            let json = view(&v, &ask, 3).to_string();
+            let took = started.elapsed();
+            println!("{page}: {} bytes in {took:?}", json.len());
+            assert!(took < crate::FRAME, "{page} took {took:?}");
+        }
+    }
+
     #[test]
     fn a_lost_cell_row_says_lost() {
         let mut v = FleetView::new("f");
