@@ -146,7 +146,8 @@ function drawing(d) {
     if (o.class === "kit-tray") continue;
     const cls = o.class === "robot" ? "robot-base" : o.class;
     svg += rect(o, cls);
-    if (["work-table", "parts-tray", "box", "changing-station"].includes(o.class))
+    // Only what is big enough to hold its name is labelled; the rest says it on hover.
+    if (["work-table", "parts-tray", "box", "changing-station"].includes(o.class) && o.hx > 0.1)
       svg += `<text x="${X(o.x - o.hx) + 3}" y="${Y(o.y + o.hy) + 16}">${esc(o.name)}</text>`;
   }
   if (d.kit_tray) svg += rect(d.kit_tray, "kit-tray tray") + `<text x="${X(d.kit_tray.x - d.kit_tray.hx) + 3}" y="${Y(d.kit_tray.y - d.kit_tray.hy) - 3}">${esc(d.kit_tray.name)}${d.kit_tray.held ? " (held)" : d.kit_tray.rests_on ? " on " + esc(d.kit_tray.rests_on) : ""}</text>`;

@@ -438,10 +438,11 @@ pub fn cause_name(cause: msg::RecoveryCause) -> &'static str {
 
 fn event_record(seq: u64, e: &msg::BuildKitEvent) -> EventRecord {
     let phase = phase_name(e.phase());
+    // A rebind is late binding at work, not a recovery (the proto says none is counted).
     let recovery = e
         .recovery
         .as_ref()
-        .filter(|r| r.attempted)
+        .filter(|r| r.attempted && e.phase() != msg::EventPhase::Rebind)
         .map(|r| RecoveryRecord {
             cause: cause_name(r.cause()),
             strategy: r.strategy.clone(),
@@ -632,6 +633,24 @@ mod tests {
             cell.events[0].recovery.as_ref().map(|r| r.cause),
             Some("flipped part")
         );
+    }
+
+    #[test]
+    fn a_rebind_is_no_recovery() {
+        let mut view = FleetView::new("f");
+        let mut rebind = event(
+            "take-part",
+            &["robot_1", "part_a_1"],
+            msg::EventPhase::Rebind,
+        );
+        rebind.recovery = Some(msg::RecoveryInfo {
+            attempted: true,
+            cause: msg::RecoveryCause::LateBinding as i32,
+            ..Default::default()
+        });
+        view.apply(Input::Event(rebind), 1);
+        assert_eq!(view.cells["cell-1"].recoveries, 0);
+        assert_eq!(view.cells["cell-1"].events[0].highlight, "");
     }
 
     #[test]
