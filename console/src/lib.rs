@@ -30,6 +30,9 @@ use model::{FleetView, Input};
 pub const FRAME: Duration = Duration::from_millis(100);
 /// Inputs folded in under one write lock at most, so that pages are not starved.
 const BATCH: usize = 512;
+/// Frames between two ticks sent even when nothing changed, so that a page's clocks ("2 s
+/// ago", lateness) move on a quiet fleet: once a second.
+const HEARTBEAT_FRAMES: u32 = 10;
 
 /// What the model task and the HTTP handlers share.
 pub struct Shared {
@@ -121,6 +124,7 @@ async fn fold(shared: Arc<Shared>, mut rx: mpsc::Receiver<Input>) {
     let mut frame = tokio::time::interval(FRAME);
     frame.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     let mut dirty = false;
+    let mut quiet = 0;
     loop {
         tokio::select! {
             input = rx.recv() => {
@@ -137,9 +141,11 @@ async fn fold(shared: Arc<Shared>, mut rx: mpsc::Receiver<Input>) {
                 dirty = true;
             }
             _ = frame.tick() => {
-                if dirty {
+                quiet += 1;
+                if dirty || quiet >= HEARTBEAT_FRAMES {
                     shared.ticks.send_modify(|t| *t += 1);
                     dirty = false;
+                    quiet = 0;
                 }
             }
         }
