@@ -159,6 +159,22 @@ async fn dom_until(
     }
 }
 
+/// Run `kitfleet ARGS...` until it exits 0. A push's first query from a fresh client can go
+/// out before the router has told it of kb-store's queryable, and come back with no reply
+/// (seen 1 run in 3 here): that push changed nothing, and is sent again.
+async fn run_until_ok(fleet: &Fleet, args: &[&str]) {
+    let what = args.join(" ");
+    fleet
+        .wait_until(&what, Duration::from_secs(120), async || {
+            let out = fleet.run(args).await;
+            if !out.status.success() {
+                eprintln!("{what}: {}", common::text(&out));
+            }
+            out.status.success().then_some(())
+        })
+        .await;
+}
+
 /// Where the screenshot goes: kept after the test, under the target directory.
 fn screenshot_path(fleet: &Fleet) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
@@ -172,9 +188,10 @@ async fn the_console_shows_a_live_three_cell_fleet_in_a_real_browser() {
     let mut fleet = Fleet::start(3, "100").await;
     // The cells' start workstation in kb-store, bound to them: what the cell page draws.
     let init = path(&nist_file("kittingInstancesInit1.xml"));
-    fleet.run_ok(&[
+    let push = [
         "ontology", "push", &init, "--cell", "cell-1", "--cell", "cell-2", "--cell", "cell-3",
-    ]);
+    ];
+    run_until_ok(&fleet, &push).await;
     let url = start_console(&mut fleet).await;
     println!("console at {url}");
     fleet.submit_accepted(6).await;
@@ -217,7 +234,7 @@ async fn the_console_shows_a_live_three_cell_fleet_in_a_real_browser() {
 
     // A pushed skill shows with its version on every cell's row.
     let skill = path(&test_peers::repo_root().join("ontology/skills/extra/inspect-part.xml"));
-    fleet.run_ok(&["skill", "push", &skill]);
+    run_until_ok(&fleet, &["skill", "push", &skill]).await;
     dom_until(
         &fleet,
         &browser,
