@@ -217,8 +217,20 @@ fn page_of<T>(items: Vec<T>, ask: &Ask) -> (Vec<T>, Value) {
     )
 }
 
+/// A name's order as people count: `cell-2` before `cell-10`.
+fn natural_key(name: &str) -> (String, u64, String) {
+    let digits = name.len() - name.trim_end_matches(|c: char| c.is_ascii_digit()).len();
+    let (stem, number) = name.split_at(name.len() - digits);
+    (
+        stem.to_string(),
+        number.parse().unwrap_or(0),
+        name.to_string(),
+    )
+}
+
 fn fleet_page(v: &FleetView, ask: &Ask) -> Value {
-    let rows: Vec<CellRow> = v.cells.iter().map(|(n, c)| cell_row(n, c)).collect();
+    let mut rows: Vec<CellRow> = v.cells.iter().map(|(n, c)| cell_row(n, c)).collect();
+    rows.sort_by_cached_key(|r| natural_key(&r.cell));
     let count = |f: &dyn Fn(&CellRow) -> bool| rows.iter().filter(|r| f(r)).count();
     let totals = json!({
         "cells": rows.len(),
@@ -753,6 +765,40 @@ mod tests {
             println!("{page}: {} bytes in {took:?}", json.len());
             assert!(took < crate::FRAME, "{page} took {took:?}");
         }
+    }
+
+    #[test]
+    fn cells_are_listed_as_people_count_and_a_quarantine_shows() {
+        let mut v = FleetView::new("f");
+        for c in ["cell-10", "cell-2", "cell-1"] {
+            v.apply(
+                Input::Alive {
+                    cell: c.into(),
+                    alive: true,
+                },
+                1,
+            );
+        }
+        v.apply(
+            Input::Health(msg::CellHealthListing {
+                cells: vec![msg::CellHealth {
+                    cell: "cell-2".into(),
+                    alive: true,
+                    breaker: msg::CellBreaker::Open as i32,
+                    consecutive_failures: 2,
+                    quarantined_until_ms: 99,
+                }],
+                error: String::new(),
+            }),
+            2,
+        );
+        let out = view(&v, &Ask::default(), 3);
+        let rows = &out["view"]["rows"];
+        let names: Vec<&str> = (0..3).filter_map(|i| rows[i]["cell"].as_str()).collect();
+        assert_eq!(names, ["cell-1", "cell-2", "cell-10"]);
+        assert_eq!(rows[1]["health"], "quarantined");
+        assert_eq!(rows[1]["quarantined_until_ms"], 99);
+        assert_eq!(out["view"]["totals"]["quarantined"], 1);
     }
 
     #[test]
