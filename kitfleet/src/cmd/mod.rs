@@ -8,6 +8,7 @@ pub mod admission_args;
 pub mod bench;
 pub mod cell;
 pub mod cell_reset;
+pub mod console;
 pub mod demo;
 pub mod failure_args;
 pub mod fleet_args;
