@@ -90,17 +90,40 @@ impl KbClient {
         KbClient { timeout, ..self }
     }
 
+    /// Wait for kb-store's liveliness token, and return what is left of the answer timeout.
+    ///
+    /// A fresh session's first query can go out before it has heard of kb-store's queryables
+    /// and end with no reply; kb-store declares its token after its queryables, so once the
+    /// token is seen they are known.
+    async fn kb_alive(&self, key: &str) -> Result<Duration, ClientError> {
+        let started = std::time::Instant::now();
+        match wire::session::wait_for_alive(&self.session, &self.keys.alive_kb(), self.timeout)
+            .await
+        {
+            Ok(()) => Ok(self
+                .timeout
+                .saturating_sub(started.elapsed())
+                .max(Duration::from_millis(500))),
+            Err(WireError::Timeout { .. }) => Err(ClientError::NoReply {
+                key: key.to_string(),
+            }),
+            Err(e) => Err(e.into()),
+        }
+    }
+
     /// Push documents: the reply says which versions are live, or every validation error.
     pub async fn push(&self, push: &msg::SkillPush) -> Result<msg::SkillPushReply, ClientError> {
         let key = self.keys.push();
-        query_one(&self.session, &key, Some(msg::encode(push)), self.timeout).await
+        let timeout = self.kb_alive(&key).await?;
+        query_one(&self.session, &key, Some(msg::encode(push)), timeout).await
     }
 
     /// The current version of every skill, by name.
     pub async fn list(&self) -> Result<Vec<msg::SkillDocument>, ClientError> {
         let key = self.keys.skills_all();
+        let timeout = self.kb_alive(&key).await?;
         let mut docs: Vec<msg::SkillDocument> =
-            query_all(&self.session, &key, None, self.timeout).await?;
+            query_all(&self.session, &key, None, timeout).await?;
         docs.sort_by(|a, b| a.name.cmp(&b.name));
         Ok(docs)
     }
@@ -144,14 +167,16 @@ impl KbClient {
         push: &msg::OntologyPush,
     ) -> Result<msg::OntologyPushReply, ClientError> {
         let key = self.keys.ontology_push();
-        query_one(&self.session, &key, Some(msg::encode(push)), self.timeout).await
+        let timeout = self.kb_alive(&key).await?;
+        query_one(&self.session, &key, Some(msg::encode(push)), timeout).await
     }
 
     /// The current version of every workstation document, by name.
     pub async fn ontology_list(&self) -> Result<Vec<msg::OntologyDocument>, ClientError> {
         let key = self.keys.ontology_workstations();
+        let timeout = self.kb_alive(&key).await?;
         let mut docs: Vec<msg::OntologyDocument> =
-            query_all(&self.session, &key, None, self.timeout).await?;
+            query_all(&self.session, &key, None, timeout).await?;
         docs.sort_by(|a, b| a.name.cmp(&b.name));
         Ok(docs)
     }
