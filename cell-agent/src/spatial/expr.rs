@@ -22,7 +22,7 @@ pub fn holds(expr: &SpatialExpr, r: &Relation) -> bool {
     match expr {
         SpatialExpr::Rcc8 {
             relation, plane, ..
-        } => r.plane((*plane).into()) == *relation,
+        } => r.plane(*plane) == *relation,
         SpatialExpr::Direction { axis, sign, .. } => {
             r.is(CardinalDirection::from_skill(*axis, *sign))
         }
