@@ -46,7 +46,7 @@ use zenoh::Session;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
 
-use crate::buildkit::{CellAgent, KitJob, KitOutcome, KitReport, skill_hash};
+use crate::buildkit::{CellAgent, KitJob, KitOutcome, KitReport};
 use crate::events::EventSink;
 use crate::fleet::{FleetError, FleetLink};
 use crate::plan::PlanStep;
@@ -513,7 +513,7 @@ impl CellService {
         };
         // The set the plan is asked for, and whose spelling of action names it gets.
         let skills = self.agent.skills();
-        let hash = skill_hash(&skills);
+        let hash = skills.hash();
         let client = PlanClient::new(self.session.clone(), self.keys.clone())
             .with_timeout(self.config.plan_timeout);
         match client

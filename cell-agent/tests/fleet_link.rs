@@ -135,7 +135,7 @@ async fn a_pushed_skill_is_swapped_in_and_acked_a_rejected_one_changes_nothing()
         .unwrap();
     assert_eq!(first.hash, kb.current().await.hash);
     // BuildKit's events name the set exactly as kb-store does.
-    assert_eq!(cell_agent::buildkit::skill_hash(&first.set), first.hash);
+    assert_eq!(first.set.hash(), first.hash);
     assert!(!first.documents.contains_key("inspect-part"));
 
     // A valid push: swapped into the handle, acked with its version and content hash.

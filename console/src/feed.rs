@@ -173,7 +173,7 @@ where
     M: prost::Message + prost::Name + Default,
 {
     let mut get = session
-        .get(selector)
+        .get(wire::admission::ask_as(selector, session))
         .consolidation(ConsolidationMode::None)
         .timeout(QUERY_WAIT);
     if let Some(p) = payload {

@@ -12,19 +12,8 @@ use ontology::skill::{self, SkillError, SkillProblem, SkillSet};
 use sha2::{Digest, Sha256};
 use wire::msg;
 
-/// The hash naming a skill set: SHA-256 over `name<TAB>content_hash<LF>` of each document,
-/// in name order.
-pub fn set_hash<'a>(docs: impl IntoIterator<Item = (&'a str, &'a str)>) -> String {
-    let sorted: BTreeMap<&str, &str> = docs.into_iter().collect();
-    let mut hasher = Sha256::new();
-    for (name, hash) in sorted {
-        hasher.update(name.as_bytes());
-        hasher.update(b"\t");
-        hasher.update(hash.as_bytes());
-        hasher.update(b"\n");
-    }
-    hex::encode(hasher.finalize())
-}
+/// The hash naming a skill set ([`ontology::skill::set_hash`]).
+pub use ontology::skill::set_hash;
 
 /// Lower-case hex SHA-256 of a document's text (the `content_hash` of `SkillDocument`).
 pub fn content_hash(xml: &str) -> String {

@@ -141,6 +141,23 @@ async fn held_kb(
     (kb, release)
 }
 
+/// Ask for two plans of a held kb-store with one slot and one place in its queue, and wait
+/// until one runs and the other waits.
+async fn two_held_plans(
+    kb: &KbServer,
+    plans: &PlanClient,
+) -> [tokio::task::JoinHandle<Result<msg::PlanReply, kb_store::ClientError>>; 2] {
+    let ask = || {
+        let plans = plans.clone();
+        tokio::spawn(async move { plans.plan_for_workstation("c1", DESIGN, &init1(), "").await })
+    };
+    let first = ask();
+    until_load(kb, (1, 0)).await;
+    let second = ask();
+    until_load(kb, (1, 1)).await;
+    [first, second]
+}
+
 /// Releases held plan jobs when dropped: a failed test must not leave its runtime waiting
 /// for a held thread.
 struct Release(Arc<AtomicBool>);
@@ -176,15 +193,8 @@ async fn past_its_planner_slots_and_queue_kb_store_answers_busy() {
     let _release_on_failure = Release(Arc::clone(&release));
     let cell = connector(&endpoint).await;
     let plans = PlanClient::new(cell.clone(), keys.clone()).with_timeout(WAIT);
-    let ask = || {
-        let plans = plans.clone();
-        tokio::spawn(async move { plans.plan_for_workstation("c1", DESIGN, &init1(), "").await })
-    };
 
-    let first = ask();
-    until_load(&kb, (1, 0)).await;
-    let second = ask();
-    until_load(&kb, (1, 1)).await;
+    let [first, second] = two_held_plans(&kb, &plans).await;
     let why = refusal(&plans, &init1()).await;
     assert_eq!(why, "busy: 1 plan jobs running, 1 waiting; try again");
 
@@ -256,16 +266,9 @@ async fn past_a_queryables_queries_in_flight_a_query_is_busy_and_past_its_rate_a
     let _release_on_failure = Release(Arc::clone(&release));
     let cell = connector(&endpoint).await;
     let plans = PlanClient::new(cell.clone(), keys.clone()).with_timeout(WAIT);
-    let ask = || {
-        let plans = plans.clone();
-        tokio::spawn(async move { plans.plan_for_workstation("c1", DESIGN, &init1(), "").await })
-    };
 
     // Two held plans fill the plan queryable's two places: a third is refused before it waits.
-    let first = ask();
-    until_load(&kb, (1, 0)).await;
-    let second = ask();
-    until_load(&kb, (1, 1)).await;
+    let [first, second] = two_held_plans(&kb, &plans).await;
     let why = refusal(&plans, &init1()).await;
     assert_eq!(
         why,

@@ -307,7 +307,7 @@ impl CellAgent {
             return failed;
         }
         let mut run = Run {
-            planned_with: skill_hash(&skills),
+            planned_with: skills.hash(),
             ..Run::default()
         };
         loop {
@@ -348,7 +348,7 @@ impl CellAgent {
             {
                 Ok(new) => {
                     steps = new;
-                    run.planned_with = skill_hash(&self.skills());
+                    run.planned_with = self.skills().hash();
                 }
                 Err(outcome) => {
                     self.state = Some(state);
@@ -416,7 +416,7 @@ impl CellAgent {
             action: step.action.clone(),
             args: step.args.clone(),
             phase: phase as i32,
-            skill_set_hash: skill_hash(skills),
+            skill_set_hash: skills.hash(),
             at_ms: sql_store::now_ms(),
             ..BuildKitEvent::default()
         }
@@ -502,10 +502,4 @@ fn after_failed_recovery(
         predicate,
         reason: format!("{reason}; recovery found no plan from the sensed state: {why}"),
     }
-}
-
-/// The skill set's identity, computed as kb-store names sets, so that a cell's events, its
-/// status and kb-store's plan library agree on which set is meant.
-pub fn skill_hash(skills: &SkillSet) -> String {
-    kb_store::skillset::set_hash(skills.hashes())
 }

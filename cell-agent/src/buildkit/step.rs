@@ -163,7 +163,7 @@ impl CellAgent {
             run.recoveries += 1;
             let mut diagnosis =
                 recovery::diagnose(self.vision.as_ref(), state, &step, &before).await;
-            let now = skill_hash(&skills);
+            let now = skills.hash();
             if diagnosis.cause == Cause::Predicate && now != run.planned_with {
                 diagnosis = Diagnosis {
                     cause: Cause::SkillSetChanged,

@@ -21,7 +21,7 @@ pub use error::{SkillError, SkillProblem};
 pub use model::*;
 pub use parse::{NAMESPACE, parse_file, parse_str};
 pub use pddl::DOMAIN_NAME;
-pub use set::SkillSet;
+pub use set::{SkillSet, set_hash};
 pub use tolerance::SensingTolerance;
 
 /// A map keyed by names from skill documents: every cell validates the whole set on each push,

@@ -7,7 +7,24 @@ use super::model::*;
 use super::types::TypeTree;
 use super::validate;
 use crate::xml::SourceLoc;
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
 use std::sync::Arc;
+
+/// The hash naming a skill set: SHA-256 over `name<TAB>content_hash<LF>` of each document, in
+/// name order. kb-store and every cell hash sets this way, so a `skill_set_hash` in a status or
+/// plan request means exactly the versions kb-store recorded under it.
+pub fn set_hash<'a>(docs: impl IntoIterator<Item = (&'a str, &'a str)>) -> String {
+    let sorted: BTreeMap<&str, &str> = docs.into_iter().collect();
+    let mut hasher = Sha256::new();
+    for (name, hash) in sorted {
+        hasher.update(name.as_bytes());
+        hasher.update(b"\t");
+        hasher.update(hash.as_bytes());
+        hasher.update(b"\n");
+    }
+    hex::encode(hasher.finalize())
+}
 
 /// Which checks building a set runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -337,6 +354,12 @@ impl SkillSet {
     /// A document by name.
     pub fn document(&self, name: &str) -> Option<&SkillDocument> {
         self.docs.iter().find(|d| d.name == name).map(|d| &**d)
+    }
+
+    /// The hash naming this set as the fleet does ([`set_hash`] of its documents), so that a
+    /// cell's events, its status and kb-store's plan library agree on which set is meant.
+    pub fn hash(&self) -> String {
+        set_hash(self.hashes())
     }
 
     /// Each document's name and content hash (SHA-256, hex), in order.
