@@ -1,6 +1,8 @@
 // kitfleet console: one script for every page. It asks the server for its view once
 // (/api/view), then follows /api/stream (Server-Sent Events, at most ~10 snapshots a second,
-// each already paged and filtered by the server). It only reads: there is no write control.
+// each already paged and filtered by the server). It only reads, unless the server put an
+// operator's forms (#write, with the page's token) in the page: then it also submits orders
+// and pushes skills, through POST /api/orders and /api/skills.
 "use strict";
 
 const app = document.getElementById("app");
@@ -248,12 +250,69 @@ function render(snapshot) {
   if (focused) return;
   const html = { fleet: renderFleet, cell: renderCell, orders: renderOrders, skills: renderSkills, events: renderEvents }[v.kind](v, now);
   app.innerHTML = html;
+  if (v.designs) fillDesigns(v.designs);
   app.dataset.updatedAt = String(now);
   app.dataset.view = v.kind;
 }
 
+// The write side: present only when the server rendered #write (an operator's console).
+const writeBox = document.getElementById("write");
+
+function fillDesigns(designs) {
+  const list = document.getElementById("designs");
+  if (!list || list.dataset.known === designs.join(",")) return;
+  list.dataset.known = designs.join(",");
+  list.innerHTML = designs.map((d) => `<option value="${esc(d)}">`).join("");
+}
+
+async function post(path, body) {
+  const response = await fetch(path, {
+    method: "POST",
+    headers: { "Content-Type": "application/json", "X-Kitfleet-Token": writeBox.dataset.token },
+    body: JSON.stringify(body),
+  });
+  let reply;
+  try { reply = await response.json(); } catch (e) { reply = { ok: false, error: `HTTP ${response.status}` }; }
+  return reply;
+}
+
+async function submitOrder(form) {
+  const out = document.getElementById("order-result");
+  out.textContent = "submitting…";
+  const r = await post("/api/orders", { design: form.design.value.trim(), quantity: Number(form.quantity.value), priority: form.priority.value });
+  out.className = r.ok ? "small ok" : "small fail";
+  out.textContent = r.ok ? `order ${r.order_id} submitted` : r.error;
+}
+
+function loadSkillFile(input) {
+  const file = input.files && input.files[0];
+  if (!file) return;
+  const form = input.form;
+  if (!form.name.value) form.name.value = file.name;
+  file.text().then((text) => { form.xml.value = text; });
+}
+
+async function pushSkill(form) {
+  const out = document.getElementById("skill-result");
+  out.textContent = "pushing…";
+  const r = await post("/api/skills", { name: form.name.value.trim(), xml: form.xml.value });
+  out.className = r.ok ? "small ok" : "small fail";
+  if (r.ok) out.textContent = r.accepted.map((s) => `accepted: ${s.name} v${s.version} ${s.content_hash.slice(0, 12)}`).join("\n");
+  else out.textContent = [r.error, ...(r.rejected || []).map((e) => `${e.file}:${e.line}:${e.column}: ${e.message}`)].join("\n");
+}
+
+if (writeBox) {
+  const badge = document.querySelector(".readonly");
+  if (badge) {
+    badge.textContent = writeBox.dataset.operator;
+    badge.title = "This console submits orders and pushes skills as this operator";
+    badge.className = "operator";
+  }
+}
+
 function connect() {
   if (source) source.close();
+  if (writeBox) for (const s of writeBox.querySelectorAll("[data-view]")) s.hidden = s.dataset.view !== current.view;
   for (const a of document.querySelectorAll("[data-nav]")) a.classList.toggle("here", a.dataset.nav === current.view);
   const query = current.params.toString();
   source = new EventSource("/api/stream?" + query);

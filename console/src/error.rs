@@ -16,6 +16,9 @@ pub enum ConsoleError {
         /// Why not.
         source: std::io::Error,
     },
+    /// No random anti-forgery token could be drawn.
+    #[error("drawing the console's random token: {0}")]
+    Token(std::io::Error),
     /// The HTTP server stopped with an error.
     #[error("serving HTTP: {0}")]
     Serve(std::io::Error),

@@ -1,11 +1,12 @@
-//! kitfleet's web console: a read-only view of the fleet for line operators and cell
-//! engineers, fed only by what the bus says (Zenoh subscriptions, queries and liveliness, as
+//! kitfleet's web console: a view of the fleet for line operators and cell engineers,
+//! read-only unless started with an operator's [`write::Writer`], fed only by what the bus says (Zenoh subscriptions, queries and liveliness, as
 //! `kitfleet watch`), served by axum as plain HTML and JavaScript embedded in the binary.
 //!
 //! A pure core ([`model::FleetView`]: inputs in, state; [`snapshot`]: state to JSON pages)
 //! and a thin shell: [`feed`] merges the Zenoh sources into one bounded channel, one model
 //! task folds it in and ticks at most once a [`FRAME`], and [`http`] serves pages, JSON and
-//! Server-Sent Events. Nothing writes to the fleet.
+//! Server-Sent Events. Nothing writes to the fleet but [`write::Writer`], and only when one
+//! is given.
 
 pub mod diff;
 pub mod error;
@@ -14,6 +15,7 @@ pub mod http;
 pub mod layout;
 pub mod model;
 pub mod snapshot;
+pub mod write;
 
 use std::net::SocketAddr;
 use std::sync::{Arc, PoisonError, RwLock};
@@ -40,6 +42,10 @@ pub struct Shared {
     view: RwLock<FleetView>,
     /// Bumped at most once a [`FRAME`], when anything changed.
     ticks: watch::Sender<u64>,
+    /// An operator's hands on the fleet; `None`: the console only reads.
+    writer: Option<Arc<dyn write::Writer>>,
+    /// This process's anti-forgery token, embedded in every page and required on a write.
+    token: String,
 }
 
 impl Shared {
@@ -69,12 +75,25 @@ pub struct Console {
 }
 
 impl Console {
-    /// Subscribe to fleet `keys` on `session` and serve on `addr` (port 0: any free port).
+    /// Subscribe to fleet `keys` on `session` and serve on `addr` (port 0: any free port),
+    /// read-only.
     pub async fn start(
         session: &zenoh::Session,
         keys: &FleetKeys,
         addr: SocketAddr,
     ) -> Result<Console, ConsoleError> {
+        Console::start_with(session, keys, addr, None).await
+    }
+
+    /// As [`Console::start`]; with `writer`, the pages also submit orders and push skills
+    /// through it.
+    pub async fn start_with(
+        session: &zenoh::Session,
+        keys: &FleetKeys,
+        addr: SocketAddr,
+        writer: Option<Arc<dyn write::Writer>>,
+    ) -> Result<Console, ConsoleError> {
+        let token = write::new_token().map_err(ConsoleError::Token)?;
         let listener = tokio::net::TcpListener::bind(addr)
             .await
             .map_err(|source| ConsoleError::Bind { addr, source })?;
@@ -85,6 +104,8 @@ impl Console {
         let shared = Arc::new(Shared {
             view: RwLock::new(FleetView::new(keys.fleet())),
             ticks: watch::Sender::new(0),
+            writer,
+            token,
         });
         let feed = feed::start(session, keys, tx).await?;
         let model = tokio::spawn(fold(Arc::clone(&shared), rx));

@@ -185,6 +185,23 @@ pub struct FleetView {
 }
 
 impl FleetView {
+    /// Every kit design the fleet has shown: in a workstation layout or an order.
+    pub fn known_designs(&self) -> std::collections::BTreeSet<String> {
+        let laid_out = self
+            .layouts
+            .values()
+            .flatten()
+            .flat_map(|l| l.designs.keys().cloned());
+        let ordered = self
+            .orders
+            .iter()
+            .flat_map(|l| &l.orders)
+            .filter_map(|o| o.order.as_ref())
+            .map(|o| o.kit_design.clone())
+            .filter(|d| !d.is_empty());
+        laid_out.chain(ordered).collect()
+    }
+
     /// An empty view of fleet `fleet`.
     pub fn new(fleet: &str) -> FleetView {
         FleetView {

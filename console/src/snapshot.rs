@@ -489,7 +489,7 @@ fn kit_phase(p: msg::KitPhase) -> &'static str {
 
 fn orders_page(v: &FleetView, ask: &Ask, now_ms: i64) -> Value {
     let Some(listing) = &v.orders else {
-        return json!({ "kind": "orders", "answered": false });
+        return json!({ "kind": "orders", "answered": false, "designs": v.known_designs() });
     };
     let mut rows: Vec<KitRow> = Vec::new();
     for o in &listing.orders {
@@ -513,7 +513,8 @@ fn orders_page(v: &FleetView, ask: &Ask, now_ms: i64) -> Value {
         .collect();
     let (rows, paging) = page_of(shown, ask);
     json!({ "kind": "orders", "answered": true, "listed_at_ms": v.orders_at_ms,
-            "orders": listing.orders.len(), "counts": counts, "paging": paging, "rows": rows })
+            "orders": listing.orders.len(), "counts": counts, "paging": paging, "rows": rows,
+            "designs": v.known_designs() })
 }
 
 fn kit_row(v: &FleetView, order: &msg::KitOrder, k: &msg::KitState, now_ms: i64) -> KitRow {
