@@ -140,16 +140,11 @@ async fn submit(args: SubmitArgs) -> anyhow::Result<ExitCode> {
     let due_in_ms = args
         .due_in
         .map(|s| i64::try_from(s.saturating_mul(1000)).unwrap_or(i64::MAX));
-    let order = msg::KitOrder {
-        kit_design: args.design.clone(),
-        quantity: args.count,
-        priority: priority as i32,
-        due_at_ms: args
-            .due_at
-            .or(due_in_ms.map(|ms| sql_store::now_ms().saturating_add(ms)))
-            .unwrap_or(0),
-        ..Default::default()
-    };
+    let due_at_ms = args
+        .due_at
+        .or(due_in_ms.map(|ms| sql_store::now_ms().saturating_add(ms)))
+        .unwrap_or(0);
+    let order = kit_order(&args.design, args.count, priority, due_at_ms);
     let timeout = Duration::from_secs(args.timeout);
     let request_id = args
         .request_id
@@ -163,6 +158,23 @@ async fn submit(args: SubmitArgs) -> anyhow::Result<ExitCode> {
     };
     close(session).await?;
     Ok(code)
+}
+
+/// The order `order submit` and the web console's operator send: `quantity` kits of
+/// `design`, due at Unix `due_at_ms` (0: no due time).
+pub fn kit_order(
+    design: &str,
+    quantity: u32,
+    priority: msg::Priority,
+    due_at_ms: i64,
+) -> msg::KitOrder {
+    msg::KitOrder {
+        kit_design: design.to_string(),
+        quantity,
+        priority: priority as i32,
+        due_at_ms,
+        ..Default::default()
+    }
 }
 
 async fn designs(args: DesignsArgs) -> anyhow::Result<ExitCode> {

@@ -81,6 +81,7 @@ pub(super) async fn close(session: Session) -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("closing the Zenoh session: {e}"))
 }
 
+/// `$USER@$HOSTNAME`, who a push is recorded as from unless told.
 pub(super) fn default_origin() -> String {
     let user = std::env::var("USER").unwrap_or_else(|_| "someone".into());
     let host = std::env::var("HOSTNAME")
@@ -124,15 +125,7 @@ async fn push(args: PushArgs) -> anyhow::Result<ExitCode> {
         .map(|d| (d.name, d.version))
         .collect();
     let origin = args.origin.clone().unwrap_or_else(default_origin);
-    let mut push = msg::SkillPush {
-        sources,
-        origin,
-        ..Default::default()
-    };
-    if let Some(seal) = &seal {
-        seal.skill_push(&mut push);
-    }
-    let reply = client.push(&push).await?;
+    let reply = push_sources(&client, sources, origin, seal.as_ref()).await?;
     let skills = match reply.outcome {
         Some(msg::skill_push_reply::Outcome::Accepted(a)) => a.skills,
         Some(msg::skill_push_reply::Outcome::Rejected(r)) => {
@@ -167,6 +160,26 @@ async fn push(args: PushArgs) -> anyhow::Result<ExitCode> {
     };
     close(session).await?;
     Ok(code)
+}
+
+/// Push `sources` to kb-store as one change, recorded as from `origin` and sealed by the
+/// operator's `seal` on a secured fleet: `skill push` and the web console's operator both
+/// push through here, so that what kb-store checks is the same.
+pub async fn push_sources(
+    client: &KbClient,
+    sources: Vec<msg::SkillSource>,
+    origin: String,
+    seal: Option<&trust::Seal>,
+) -> Result<msg::SkillPushReply, kb_store::ClientError> {
+    let mut push = msg::SkillPush {
+        sources,
+        origin,
+        ..Default::default()
+    };
+    if let Some(seal) = seal {
+        seal.skill_push(&mut push);
+    }
+    client.push(&push).await
 }
 
 /// The cells whose liveliness token is up now.
