@@ -1,0 +1,176 @@
+//! `kitfleet console`'s write controls on a secured fleet of real processes: as the default
+//! monitor it has no form and refuses writes; as `operator/admin` a write without the page's
+//! token is refused, one with it submits an order that then shows in the orders listing, and
+//! a skill push comes back accepted, or rejected at `file:line:col`.
+
+mod common;
+
+use std::time::Duration;
+
+use common::{DESIGN, Fleet};
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+
+/// Start `kitfleet console` as `name` with `extra` flags on a free port; its URL.
+async fn start_console(fleet: &mut Fleet, name: &str, extra: &[&str]) -> String {
+    let mut args = vec!["console".to_string(), "--http".into(), "127.0.0.1:0".into()];
+    args.extend(fleet.flags());
+    args.extend(extra.iter().map(|a| a.to_string()));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    fleet.spawn(name, &args);
+    let log = fleet.dir.path().join(format!("{name}.log"));
+    fleet
+        .wait_until("the console's URL", Duration::from_secs(60), async || {
+            let text = std::fs::read_to_string(&log).ok()?;
+            let url = text
+                .split(" at ")
+                .nth(1)?
+                .lines()
+                .next()?
+                .trim()
+                .to_string();
+            url.starts_with("http://").then_some(url)
+        })
+        .await
+}
+
+/// One raw HTTP/1.1 request; the status code and the whole response.
+async fn request(
+    url: &str,
+    method: &str,
+    path: &str,
+    headers: &[&str],
+    body: &str,
+) -> (u16, String) {
+    let addr = url.trim_start_matches("http://").trim_end_matches('/');
+    let mut stream = tokio::net::TcpStream::connect(addr).await.unwrap();
+    let mut head = format!(
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: {}\r\n",
+        body.len()
+    );
+    for h in headers {
+        head.push_str(h);
+        head.push_str("\r\n");
+    }
+    stream
+        .write_all(format!("{head}\r\n{body}").as_bytes())
+        .await
+        .unwrap();
+    let mut text = String::new();
+    stream.read_to_string(&mut text).await.unwrap();
+    let status = text
+        .split(' ')
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    (status, text)
+}
+
+/// The value of JSON string field `field` in `text`.
+fn field<'a>(text: &'a str, field: &str) -> Option<&'a str> {
+    let at = text.find(&format!("\"{field}\":\""))? + field.len() + 4;
+    text[at..].split('"').next()
+}
+
+const JSON: &str = "Content-Type: application/json";
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn only_an_operator_s_console_writes_and_only_with_its_page_s_token() {
+    let mut fleet = Fleet::start_secured(1, "100").await;
+    fleet.wait_for_kb().await;
+    let monitor = start_console(&mut fleet, "console-monitor", &[]).await;
+    let operator = start_console(
+        &mut fleet,
+        "console-operator",
+        &["--identity", "operator/admin"],
+    )
+    .await;
+    let order = format!(r#"{{"design":"{DESIGN}","quantity":1,"priority":"high"}}"#);
+
+    // (a) The monitor's console: no form, writes refused.
+    let (status, page) = request(&monitor, "GET", "/orders", &[], "").await;
+    assert_eq!(status, 200, "{page}");
+    assert!(
+        !page.contains("<form"),
+        "a monitor's page has a form:\n{page}"
+    );
+    let (status, text) = request(&monitor, "POST", "/api/orders", &[JSON], &order).await;
+    assert_eq!(status, 403, "{text}");
+    assert!(text.contains("read-only"), "{text}");
+
+    // (c) The operator's console without the page's token: refused.
+    let (_, page) = request(&operator, "GET", "/orders", &[], "").await;
+    assert!(page.contains("id=\"order-form\""), "no order form:\n{page}");
+    let token = page
+        .split("data-token=\"")
+        .nth(1)
+        .and_then(|t| t.split('"').next())
+        .expect("no token in the operator's page")
+        .to_string();
+    let (status, text) = request(&operator, "POST", "/api/orders", &[JSON], &order).await;
+    assert_eq!(status, 403, "{text}");
+
+    // (b) With it: an order id, and the order in the console's own listing.
+    let with_token = format!("X-Kitfleet-Token: {token}");
+    let id = fleet
+        .wait_until(
+            "the console's order to be accepted",
+            Duration::from_secs(60),
+            async || {
+                let (status, text) = request(
+                    &operator,
+                    "POST",
+                    "/api/orders",
+                    &[JSON, &with_token],
+                    &order,
+                )
+                .await;
+                (status == 200).then(|| field(&text, "order_id").map(str::to_string))?
+            },
+        )
+        .await;
+    fleet
+        .wait_until(
+            "the order in the orders listing",
+            Duration::from_secs(30),
+            async || {
+                let (_, text) = request(&operator, "GET", "/api/view?view=orders", &[], "").await;
+                text.contains(&format!("\"order_id\":\"{id}\""))
+                    .then_some(())
+            },
+        )
+        .await;
+
+    // A skill push: accepted with its version, then a broken one rejected at file:line:col.
+    let xml =
+        std::fs::read_to_string(ontology::skill::shipped_dir().join("extra/inspect-part.xml"))
+            .unwrap();
+    let push =
+        |xml: &str| serde_json::json!({ "name": "inspect-part.xml", "xml": xml }).to_string();
+    let (status, text) = request(
+        &operator,
+        "POST",
+        "/api/skills",
+        &[JSON, &with_token],
+        &push(&xml),
+    )
+    .await;
+    assert_eq!(status, 200, "{text}");
+    assert!(text.contains(r#""name":"inspect-part""#), "{text}");
+    let broken = xml.replace(
+        "<Precondition predicate=\"part-is-inspected\">",
+        "<Precondition predicate=\"part-is-frobbed\">",
+    );
+    let (status, text) = request(
+        &operator,
+        "POST",
+        "/api/skills",
+        &[JSON, &with_token],
+        &push(&broken),
+    )
+    .await;
+    assert_eq!(status, 422, "{text}");
+    assert!(
+        text.contains(r#""file":"inspect-part.xml""#) && text.contains("part-is-frobbed"),
+        "{text}"
+    );
+}
