@@ -1,6 +1,6 @@
-//! kitfleet's web console: a view of the fleet for line operators and cell engineers,
-//! read-only unless started with an operator's [`write::Writer`], fed only by what the bus says (Zenoh subscriptions, queries and liveliness, as
-//! `kitfleet watch`), served by axum as plain HTML and JavaScript embedded in the binary.
+//! kitfleet's web console: a view of the fleet for line operators and cell engineers, fed
+//! only by what the bus says (Zenoh subscriptions, queries and liveliness, as
+//! `kitfleet watch`), read-only unless started with an operator's [`write::Writer`], served by axum as plain HTML and JavaScript embedded in the binary.
 //!
 //! A pure core ([`model::FleetView`]: inputs in, state; [`snapshot`]: state to JSON pages)
 //! and a thin shell: [`feed`] merges the Zenoh sources into one bounded channel, one model
@@ -44,7 +44,8 @@ pub struct Shared {
     ticks: watch::Sender<u64>,
     /// An operator's hands on the fleet; `None`: the console only reads.
     writer: Option<Arc<dyn write::Writer>>,
-    /// This process's anti-forgery token, embedded in every page and required on a write.
+    /// This process's anti-forgery token: in every page of a writer's console, and required
+    /// on every write.
     token: String,
 }
 

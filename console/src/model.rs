@@ -185,8 +185,10 @@ pub struct FleetView {
 }
 
 impl FleetView {
-    /// Every kit design the fleet has shown: in a workstation layout or an order.
+    /// Every kit design the fleet has shown: in a workstation document or layout, or an
+    /// order.
     pub fn known_designs(&self) -> std::collections::BTreeSet<String> {
+        let named = self.workstations.values().flat_map(|d| d.designs.clone());
         let laid_out = self
             .layouts
             .values()
@@ -199,7 +201,7 @@ impl FleetView {
             .filter_map(|o| o.order.as_ref())
             .map(|o| o.kit_design.clone())
             .filter(|d| !d.is_empty());
-        laid_out.chain(ordered).collect()
+        named.chain(laid_out).chain(ordered).collect()
     }
 
     /// An empty view of fleet `fleet`.
@@ -561,6 +563,31 @@ fn robot_target(action: &str, args: &[String]) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn designs_are_known_from_workstations_and_orders() {
+        let mut v = FleetView::new("f");
+        v.workstations.insert(
+            "goal1".into(),
+            msg::OntologyDocument {
+                name: "goal1".into(),
+                designs: vec!["kit_a".into()],
+                ..Default::default()
+            },
+        );
+        v.orders = Some(msg::OrderListing {
+            orders: vec![msg::OrderSummary {
+                order: Some(msg::KitOrder {
+                    kit_design: "kit_b".into(),
+                    ..Default::default()
+                }),
+                ..Default::default()
+            }],
+            ..Default::default()
+        });
+        let known: Vec<String> = v.known_designs().into_iter().collect();
+        assert_eq!(known, ["kit_a", "kit_b"]);
+    }
 
     fn event(action: &str, args: &[&str], phase: msg::EventPhase) -> msg::BuildKitEvent {
         msg::BuildKitEvent {
