@@ -67,12 +67,12 @@ async fn request(
         head.push_str(h);
         head.push_str("\r\n");
     }
-    // A refused body may be cut off mid-write: what came back still tells.
-    let _ = stream
+    stream
         .write_all(format!("{head}\r\n{body}").as_bytes())
-        .await;
+        .await
+        .unwrap();
     let mut text = String::new();
-    let _ = stream.read_to_string(&mut text).await;
+    stream.read_to_string(&mut text).await.unwrap();
     let status = text
         .split(' ')
         .nth(1)
@@ -195,19 +195,36 @@ async fn a_writer_s_console_writes_only_with_the_page_s_token_and_json() {
         "{text}"
     );
 
-    // Over the body limit: refused before it is read whole.
+    // Over the body limit: 413. The server answers once it has read up to the limit and then
+    // drops the connection, so the answer is read while the rest is still being written.
     let huge = format!(
         r#"{{"name":"big.xml","xml":"{}"}}"#,
         "x".repeat(5 * 1024 * 1024)
     );
-    let (status, _) = request(
-        &console.url,
-        "POST",
-        "/api/skills",
-        &[JSON, &with_token],
-        &huge,
-    )
-    .await;
+    let addr = console
+        .url
+        .trim_start_matches("http://")
+        .trim_end_matches('/');
+    let stream = tokio::net::TcpStream::connect(addr).await.unwrap();
+    let (mut rx, mut tx) = tokio::io::split(stream);
+    let request = format!(
+        "POST /api/skills HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n{JSON}\r\n\
+         {with_token}\r\nContent-Length: {}\r\n\r\n{huge}",
+        huge.len()
+    );
+    let writer = tokio::spawn(async move {
+        // Cut off once the server has answered: expected.
+        let _ = tx.write_all(request.as_bytes()).await;
+    });
+    let mut text = Vec::new();
+    let _ = rx.read_to_end(&mut text).await;
+    writer.abort();
+    let text = String::from_utf8_lossy(&text);
+    let status: u16 = text
+        .split(' ')
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
     assert_eq!(status, 413);
     console.stop().await;
 }
