@@ -490,7 +490,7 @@ async fn submit_all(
     Ok(ids)
 }
 
-/// Push the skill at a third of the kits, kill a cell at half, wait for every kit to end.
+/// Push the skill at a third of the kits, kill a cell mid-kit from then on, wait for every kit to end.
 /// The demo's operator: its session, the fleet's keys, and its seal (`None` if insecure).
 struct Desk<'a> {
     session: &'a zenoh::Session,
@@ -539,7 +539,9 @@ async fn drive(
             pushed = true;
             push_inspect_part(session, keys, view, desk.seal).await?;
         }
-        if !killed && view.done() >= (args.kits as usize) / 2 {
+        // From a third of the kits on (not half: on a loaded machine the last kits can all end
+        // on the first cell before another is caught mid-kit, and the demo then kills none).
+        if !killed && pushed && view.done() >= third {
             // The last cell with a kit on the go, not the first: it never runs out of stock.
             let victim = view
                 .building()
