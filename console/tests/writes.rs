@@ -7,6 +7,7 @@ use kitfleet_console::Console;
 use kitfleet_console::write::{
     Accepted, BoxFuture, Invalid, OrderForm, Pushed, SkillForm, WriteError, Writer,
 };
+use test_peers::http::request;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use wire::FleetKeys;
 
@@ -47,38 +48,6 @@ impl Writer for Fake {
             })
         })
     }
-}
-
-/// One raw HTTP/1.1 request; the status code and the whole response.
-async fn request(
-    url: &str,
-    method: &str,
-    path: &str,
-    headers: &[&str],
-    body: &str,
-) -> (u16, String) {
-    let addr = url.trim_start_matches("http://").trim_end_matches('/');
-    let mut stream = tokio::net::TcpStream::connect(addr).await.unwrap();
-    let mut head = format!(
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: {}\r\n",
-        body.len()
-    );
-    for h in headers {
-        head.push_str(h);
-        head.push_str("\r\n");
-    }
-    stream
-        .write_all(format!("{head}\r\n{body}").as_bytes())
-        .await
-        .unwrap();
-    let mut text = String::new();
-    stream.read_to_string(&mut text).await.unwrap();
-    let status = text
-        .split(' ')
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(0);
-    (status, text)
 }
 
 fn token_of(page: &str) -> String {

@@ -114,28 +114,6 @@ fn now_ms() -> i64 {
         .unwrap_or(0)
 }
 
-/// Start `kitfleet console` on a free port for the fleet; its URL, from its first line.
-async fn start_console(fleet: &mut Fleet) -> String {
-    let mut args = vec!["console".to_string(), "--http".into(), "127.0.0.1:0".into()];
-    args.extend(fleet.flags());
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    fleet.spawn("console", &args);
-    let log = fleet.dir.path().join("console.log");
-    fleet
-        .wait_until("the console's URL", Duration::from_secs(60), async || {
-            let text = std::fs::read_to_string(&log).ok()?;
-            let url = text
-                .split(" at ")
-                .nth(1)?
-                .lines()
-                .next()?
-                .trim()
-                .to_string();
-            url.starts_with("http://").then_some(url)
-        })
-        .await
-}
-
 /// Dump `url` until `done` holds on its DOM; the DOM then. Panics with the last DOM.
 async fn dom_until(
     fleet: &Fleet,
@@ -192,7 +170,7 @@ async fn the_console_shows_a_live_three_cell_fleet_in_a_real_browser() {
         "ontology", "push", &init, "--cell", "cell-1", "--cell", "cell-2", "--cell", "cell-3",
     ];
     run_until_ok(&fleet, &push).await;
-    let url = start_console(&mut fleet).await;
+    let url = fleet.start_console("console", &[]).await;
     println!("console at {url}");
     fleet.submit_accepted(6).await;
     fleet.submit_accepted(6).await;

@@ -8,62 +8,7 @@ mod common;
 use std::time::Duration;
 
 use common::{DESIGN, Fleet};
-use tokio::io::{AsyncReadExt, AsyncWriteExt};
-
-/// Start `kitfleet console` as `name` with `extra` flags on a free port; its URL.
-async fn start_console(fleet: &mut Fleet, name: &str, extra: &[&str]) -> String {
-    let mut args = vec!["console".to_string(), "--http".into(), "127.0.0.1:0".into()];
-    args.extend(fleet.flags());
-    args.extend(extra.iter().map(|a| a.to_string()));
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    fleet.spawn(name, &args);
-    let log = fleet.dir.path().join(format!("{name}.log"));
-    fleet
-        .wait_until("the console's URL", Duration::from_secs(60), async || {
-            let text = std::fs::read_to_string(&log).ok()?;
-            let url = text
-                .split(" at ")
-                .nth(1)?
-                .lines()
-                .next()?
-                .trim()
-                .to_string();
-            url.starts_with("http://").then_some(url)
-        })
-        .await
-}
-
-/// One raw HTTP/1.1 request; the status code and the whole response.
-async fn request(
-    url: &str,
-    method: &str,
-    path: &str,
-    headers: &[&str],
-    body: &str,
-) -> (u16, String) {
-    let addr = url.trim_start_matches("http://").trim_end_matches('/');
-    let mut stream = tokio::net::TcpStream::connect(addr).await.unwrap();
-    let mut head = format!(
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: {}\r\n",
-        body.len()
-    );
-    for h in headers {
-        head.push_str(h);
-        head.push_str("\r\n");
-    }
-    stream
-        .write_all(format!("{head}\r\n{body}").as_bytes())
-        .await
-        .unwrap();
-    let mut text = String::new();
-    stream.read_to_string(&mut text).await.unwrap();
-    let status = text
-        .split(' ')
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(0);
-    (status, text)
-}
+use test_peers::http::request;
 
 /// The value of JSON string field `field` in `text`.
 fn field<'a>(text: &'a str, field: &str) -> Option<&'a str> {
@@ -77,13 +22,10 @@ const JSON: &str = "Content-Type: application/json";
 async fn only_an_operator_s_console_writes_and_only_with_its_page_s_token() {
     let mut fleet = Fleet::start_secured(1, "100").await;
     fleet.wait_for_kb().await;
-    let monitor = start_console(&mut fleet, "console-monitor", &[]).await;
-    let operator = start_console(
-        &mut fleet,
-        "console-operator",
-        &["--identity", "operator/admin"],
-    )
-    .await;
+    let monitor = fleet.start_console("console-monitor", &[]).await;
+    let operator = fleet
+        .start_console("console-operator", &["--identity", "operator/admin"])
+        .await;
     let order = format!(r#"{{"design":"{DESIGN}","quantity":1,"priority":"high"}}"#);
 
     // (a) The monitor's console: no form, writes refused.

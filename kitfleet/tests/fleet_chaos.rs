@@ -389,12 +389,35 @@ impl Chaos {
         }
     }
 
-    /// Whether the orchestrator answers and lists [`KITS`] kits, every one ended.
+    /// Whether the orchestrator answers and lists [`KITS`] kits, every one settled.
     async fn all_ended(&self) -> bool {
-        let finals = [KitPhase::Built, KitPhase::Blocked, KitPhase::Failed];
         self.fleet.kits().await.is_some_and(|ks| {
-            ks.len() == KITS as usize && ks.iter().all(|k| finals.contains(&phase(k)))
+            ks.len() == KITS as usize && ks.iter().all(|k| SETTLED.contains(&phase(k)))
         })
+    }
+}
+
+/// Kits that no longer change in a healed fleet: built or failed. A blocked kit is not one:
+/// in the soak it waits for a killed or partitioned cell (or one restocking), and the fleet
+/// places it again once the cell is back; judging it lost then failed one run.
+const SETTLED: [KitPhase; 2] = [KitPhase::Built, KitPhase::Failed];
+
+/// The kits once all `n` have settled, or as they are when `timeout` runs out (the verdict
+/// then names those that did not).
+async fn settled(fleet: &Fleet, n: usize, timeout: Duration) -> Vec<msg::KitState> {
+    let deadline = Instant::now() + timeout;
+    let mut last = Vec::new();
+    loop {
+        if let Some(ks) = fleet.kits().await {
+            if ks.len() == n && ks.iter().all(|k| SETTLED.contains(&phase(k))) {
+                return ks;
+            }
+            last = ks;
+        }
+        if Instant::now() >= deadline {
+            return last;
+        }
+        tokio::time::sleep(Duration::from_millis(250)).await;
     }
 }
 
@@ -613,7 +636,7 @@ async fn fifty_kits_survive_killed_services_and_a_partitioned_cell() {
         })
         .await;
     submitting.await.unwrap();
-    let end = fleet.all_ended(KITS as usize, SETTLE_FOR).await;
+    let end = settled(fleet, KITS as usize, SETTLE_FOR).await;
     rejoined(fleet).await;
     // The cells' BUILT reports can trail the orchestrator's view by a moment.
     let built = end.iter().filter(|k| phase(k) == KitPhase::Built).count();

@@ -410,6 +410,28 @@ impl Fleet {
         self.spawn_wrapped(name, &[], &args);
     }
 
+    /// Start `kitfleet console` as `name` with `extra` flags on a free port; its URL.
+    pub async fn start_console(&mut self, name: &str, extra: &[&str]) -> String {
+        let mut args = vec!["console".to_string(), "--http".into(), "127.0.0.1:0".into()];
+        args.extend(self.flags());
+        args.extend(extra.iter().map(|a| a.to_string()));
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        self.spawn(name, &args);
+        let log = self.dir.path().join(format!("{name}.log"));
+        self.wait_until("the console's URL", Duration::from_secs(60), async || {
+            let text = std::fs::read_to_string(&log).ok()?;
+            let url = text
+                .split(" at ")
+                .nth(1)?
+                .lines()
+                .next()?
+                .trim()
+                .to_string();
+            url.starts_with("http://").then_some(url)
+        })
+        .await
+    }
+
     /// SIGKILL a child: no goodbye, no token undeclared.
     pub fn kill(&mut self, name: &str) {
         let (_, child) = self

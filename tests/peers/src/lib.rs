@@ -3,6 +3,7 @@
 //! `.ci/deps` installs them; a test that cannot find one fails with the install command rather
 //! than passing silently.
 
+pub mod http;
 pub mod postgres;
 
 use std::net::TcpListener;
