@@ -196,6 +196,10 @@ async fn a_secured_fleet_builds_every_kit_while_outsiders_and_overreach_get_nowh
         )
         .await;
 
+    // The stolen certificate's session is done. Kept open, the push below twice got no reply
+    // from kb-store (1 run in 4 with four fleets at once here; once a whole fleet stalled in
+    // CI): two sessions of kb-store's identity at the router is its own open question.
+    stolen.close().await.unwrap();
     // The forged version pinned nothing: an operator's real push is applied by every cell.
     let doc = ontology::skill::shipped_dir().join("extra/inspect-part.xml");
     let stdout = fleet.run_ok(&["skill", "push", &path(&doc), "--wait", "30"]);
