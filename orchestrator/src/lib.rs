@@ -8,6 +8,9 @@
 //! - [`attempt`], [`breaker`]: a kit's attempts and a cell's circuit breaker, for the core.
 //! - [`store`]: durable orders and kit states in SQL (SQLite or PostgreSQL).
 //! - [`bench`]: `kitfleet bench orchestrate` in simulated time, against round-robin.
+//! - [`dispatch`]: the protocol with the cells as a pure state machine ([`Dispatcher`]): event
+//!   in, effects (persist, put, revoke) out.
+//! - [`messages`]: the schedule's values as the wire shows them, and back.
 //! - [`service`]: the orchestrator on Zenoh: the orders and kits queryables, cell status and
 //!   liveliness, dispatch to cells and their kit reports, every change persisted first.
 //! - [`client`]: submitting and listing orders from another process.
@@ -20,6 +23,8 @@ pub mod cell;
 pub mod client;
 pub mod cost;
 pub mod design;
+pub mod dispatch;
+pub mod messages;
 pub mod order;
 pub mod policy;
 pub mod service;
@@ -30,5 +35,6 @@ pub use attempt::{Attempt, FailurePolicy, Outcome};
 pub use breaker::{BreakerConfig, Health};
 pub use cell::{CellReport, EndEffector};
 pub use design::{DesignError, KitDesign, PlanStep};
+pub use dispatch::{Dispatcher, Effect, Event};
 pub use order::{CellId, Kit, KitId, KitState, Order, OrderId, OrderRequest, Priority};
 pub use policy::{AssignPolicy, PolicyName};

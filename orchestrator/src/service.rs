@@ -19,33 +19,38 @@
 //! - `alive/orchestrator`: declared once everything above is up, so that cells re-publishing
 //!   their recent kits' final states on seeing it are heard.
 //!
-//! **Persist, then send.** Every change is written with [`Store::apply`] (or
-//! [`Store::save_kit`], [`Store::complete`]) before anything about it goes on the wire, all under
-//! one lock, so the SQL state is never behind what a cell was told; a restart restores the
-//! schedule from the store and carries on.
+//! The protocol is the [`Dispatcher`]'s (pure: event in, effects out). This module is its I/O
+//! shell: every stream (liveliness, statuses, kit reports, the redispatch tick, queries and the
+//! handle's own calls) is forwarded into one bounded channel of [`Input`]s, read by one task
+//! that owns the dispatcher and carries out its effects in order. **Persist, then send.** Every
+//! change is written with [`Store::apply`] (or [`Store::save_kit`], [`Store::complete`]) before
+//! anything about it is handed to the sender task, so the SQL state is never behind what a cell
+//! was told; a restart restores the schedule from the store and carries on.
 
-use std::collections::{BTreeMap, BTreeSet, HashMap};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::time::{Duration, Instant};
+use std::collections::{BTreeMap, VecDeque};
+use std::time::Duration;
 
-use tokio::sync::{Mutex, mpsc};
+use tokio::sync::{mpsc, oneshot};
 use tokio::task::JoinHandle;
 use wire::admission::{self, GateLimits, QueryGate};
 use wire::{FleetKey, FleetKeys, WireError, msg};
 use zenoh::Session;
+use zenoh::handlers::FifoChannelHandler;
 use zenoh::liveliness::LivelinessToken;
+use zenoh::pubsub::Subscriber;
 use zenoh::query::Query;
 use zenoh::sample::{Sample, SampleKind};
 
-use crate::assign::{Change, Completion, Schedule};
-use crate::attempt::{Attempt, FailurePolicy, Outcome};
-use crate::breaker::Health;
-use crate::cell::{CellReport, EndEffector};
+use crate::assign::Schedule;
+use crate::attempt::FailurePolicy;
 use crate::design::KitDesign;
-use crate::order::{CellId, Kit, KitId, KitState, OrderId, OrderRequest, Priority};
+pub use crate::dispatch::ServiceStats;
+use crate::dispatch::{DispatchConfig, Dispatcher, Effect, Event, KitReport};
+pub use crate::messages::{assignment_id, kit_message, report_of};
+use crate::messages::{health_message, order_message, submit_error};
+use crate::order::{CellId, Kit, KitId, Order, OrderId, OrderRequest};
 use crate::policy::PolicyName;
-use crate::store::{Completed, Store, StoreError};
+use crate::store::{Store, StoreError};
 
 /// Settings of a running orchestrator.
 #[derive(Clone, Debug)]
@@ -70,7 +75,7 @@ pub struct OrchestratorConfig {
 }
 
 /// The default cap on kits per order: one order writes a row per kit in one transaction and
-/// schedules them under one lock, so an order of 200,000 kits stalled the orchestrator.
+/// schedules them in one step, so an order of 200,000 kits stalled the orchestrator.
 pub const MAX_ORDER_QUANTITY: u32 = 10_000;
 
 impl Default for OrchestratorConfig {
@@ -105,78 +110,49 @@ fn zenoh_err(what: String) -> impl FnOnce(zenoh::Error) -> ServiceError {
     move |e| ServiceError::Wire(WireError::zenoh(what, e))
 }
 
-/// An assignment put on a cell's key and not yet finished there.
-struct Outstanding {
-    kit: KitId,
-    epoch: u32,
-    assignment: msg::KitAssignment,
-    /// The cell reported it building or finished: no more re-puts.
-    acked: bool,
-    /// Its kit row was written before the put; a failed write is retried before re-putting.
-    persisted: bool,
-}
+/// Inputs waiting for the dispatcher's task. Past it, each stream waits for room
+/// (back-pressure onto Zenoh's own bounded channels, nothing dropped).
+const INPUTS: usize = 1024;
 
-struct State {
-    schedule: Schedule,
-    designs: BTreeMap<String, KitDesign>,
-    /// Per cell, the one kit dispatched to it and not finished.
-    outstanding: HashMap<CellId, Outstanding>,
-    /// Cells whose liveliness token is up.
-    alive: BTreeSet<CellId>,
-    /// Each cell's last status as a report; given to the schedule while the cell is alive.
-    statuses: HashMap<CellId, CellReport>,
-    /// Cells whose current status the schedule has (since they last became alive).
-    reported: BTreeSet<CellId>,
-    /// Whether the restore grace has passed and absent cells' restored kits were released.
-    grace_done: bool,
-    stats: ServiceStats,
-    /// Each kit's last final check, slot by slot, as its cell reported it (ARIAC's quality
-    /// check); kept in memory with the schedule, not persisted.
-    quality: HashMap<KitId, Vec<msg::SlotQuality>>,
-}
-
-/// Counters of what the orchestrator did since it started, for summaries (`kitfleet demo`).
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct ServiceStats {
-    /// Assignments dispatched to cells (re-puts of the same assignment not counted).
-    pub dispatched: u64,
-    /// Dispatched assignments taken back from their cell: the cell was lost or faulted, or the
-    /// kit was completed elsewhere.
-    pub revoked: u64,
-    /// Completions recorded (first reports of a built kit).
-    pub completed: u64,
-    /// Of those, completions from a cell that no longer held the kit, reconciled.
-    pub reconciled: u64,
-    /// Completion reports of kits already completed, counted nowhere.
-    pub duplicates: u64,
-    /// BLOCKED reports taken.
-    pub blocked: u64,
-    /// FAILED reports taken (each an attempt; the kit is built again until its attempts run out).
-    pub failed: u64,
-}
-
-struct Inner {
-    keys: FleetKeys,
-    store: Store,
-    config: OrchestratorConfig,
-    state: Mutex<State>,
-    started: Instant,
-    /// Unique per run: request ids of orders submitted through this run.
-    run: String,
-    seq: AtomicU64,
-    /// Assignments and revocations for the sender task, in the order the state lock decided
-    /// them: the lock is never held across a Zenoh put.
-    outbox: mpsc::Sender<(CellId, msg::KitAssignment)>,
-}
-
-/// Assignments waiting for the sender task. Past it, whoever holds the state lock waits for
-/// room (back-pressure, nothing dropped): a fleet's puts are small and the sender is never far
+/// Assignments waiting for the sender task. Past it, the dispatcher's task waits for room
+/// (back-pressure, nothing dropped): a fleet's puts are small and the sender is never far
 /// behind unless the link is.
 const OUTBOX: usize = 4096;
 
+/// Everything the dispatcher's task reads: the service's streams, merged.
+enum Input {
+    /// A cell's liveliness token came or went.
+    Liveliness(Sample),
+    /// A put on `cells/*/status`.
+    Status(Sample),
+    /// A put on `cells/*/kits`.
+    Kits(Sample),
+    /// The redispatch period passed.
+    Tick,
+    /// A query's or the handle's request.
+    Command(Command),
+}
+
+/// The kits the schedule holds for each order listed, and the indexes of orders whose kits it
+/// does not hold (a design no longer served), to be read from the store.
+type Listed = (Vec<msg::OrderSummary>, Vec<usize>);
+
+/// A request to the dispatcher's task, answered on its channel.
+enum Command {
+    Submit(msg::OrderSubmit, oneshot::Sender<msg::OrderSubmitReply>),
+    Listing(Vec<Order>, oneshot::Sender<Listed>),
+    Cells(oneshot::Sender<msg::CellHealthListing>),
+    Reset(CellId, oneshot::Sender<msg::CellResetReply>),
+    Snapshot(oneshot::Sender<Vec<Kit>>),
+    Stats(oneshot::Sender<ServiceStats>),
+    AddDesigns(Vec<KitDesign>, oneshot::Sender<Vec<String>>),
+    Designs(oneshot::Sender<Vec<String>>),
+}
+
 /// A running orchestrator; [`Orchestrator::stop`] (or dropping it) stops its tasks.
 pub struct Orchestrator {
-    inner: Arc<Inner>,
+    inputs: mpsc::Sender<Input>,
+    store: Store,
     tasks: Vec<JoinHandle<()>>,
     token: Option<LivelinessToken>,
 }
@@ -189,163 +165,19 @@ impl Drop for Orchestrator {
     }
 }
 
-/// The `assignment_id` of a kit's assignment under an epoch: `<order>.<index>@<epoch>`.
-pub fn assignment_id(kit: KitId, epoch: u32) -> String {
-    format!("{}.{}@{epoch}", kit.order, kit.index)
-}
-
-fn wire_priority(p: Priority) -> msg::Priority {
-    match p {
-        Priority::Normal => msg::Priority::Normal,
-        Priority::High => msg::Priority::High,
-    }
-}
-
-fn assignment(kit: &Kit, cell: &CellId, epoch: u32) -> msg::KitAssignment {
-    msg::KitAssignment {
-        order_id: kit.id.order.to_string(),
-        kit_index: kit.id.index,
-        cell: cell.0.clone(),
-        assignment_id: assignment_id(kit.id, epoch),
-        epoch: u64::from(epoch),
-        kit_design: kit.design.clone(),
-        priority: wire_priority(kit.priority) as i32,
-        revoked: false,
-        assigned_at_ms: sql_store::now_ms(),
-    }
-}
-
-/// A cell's status as the schedule's report of it.
-pub fn report_of(
-    status: &msg::CellStatus,
-    cell: &CellId,
-    default_tool_change_secs: f64,
-) -> CellReport {
-    let caps = status.capabilities.clone().unwrap_or_default();
-    let fault = (status.state == msg::CellState::Faulted as i32).then(|| {
-        status
-            .last_verification
-            .as_ref()
-            .map(|v| v.reason.clone())
-            .filter(|r| !r.is_empty())
-            .unwrap_or_else(|| "CELL_STATE_FAULTED".to_string())
-    });
-    CellReport {
-        cell: cell.clone(),
-        stock: status.stock.iter().map(|(k, v)| (k.clone(), *v)).collect(),
-        effectors: caps
-            .effectors
-            .iter()
-            .map(|e| EndEffector {
-                name: e.name.clone(),
-                skus: e.skus.iter().cloned().collect(),
-            })
-            .collect(),
-        skills: caps.skills.iter().cloned().collect(),
-        speed: if caps.speed > 0.0 { caps.speed } else { 1.0 },
-        tool_change_secs: if caps.tool_change_secs > 0.0 {
-            caps.tool_change_secs
-        } else {
-            default_tool_change_secs
-        },
-        fault,
-    }
-}
-
-/// An attempt as the wire shows it.
-fn attempt_message(attempt: &Attempt) -> msg::KitAttempt {
-    let outcome = match attempt.outcome {
-        Outcome::Built => msg::KitPhase::Built,
-        Outcome::Failed => msg::KitPhase::Failed,
-    };
-    msg::KitAttempt {
-        cell: attempt.cell.0.clone(),
-        epoch: u64::from(attempt.epoch),
-        outcome: outcome as i32,
-        reason: attempt.reason.clone(),
-        at_ms: attempt.at_ms,
-    }
-}
-
-/// A cell's breaker as the wire shows it.
-fn health_message(cell: &CellId, alive: bool, health: Health) -> msg::CellHealth {
-    let mut out = msg::CellHealth {
-        cell: cell.0.clone(),
-        alive,
-        ..Default::default()
-    };
-    let breaker = match health {
-        Health::Healthy { failures } => {
-            out.consecutive_failures = failures;
-            msg::CellBreaker::Closed
+/// Forward every sample of `sub` into `inputs` as `wrap(sample)` until either closes.
+fn forward(
+    sub: Subscriber<FifoChannelHandler<Sample>>,
+    inputs: mpsc::Sender<Input>,
+    wrap: fn(Sample) -> Input,
+) -> JoinHandle<()> {
+    tokio::spawn(async move {
+        while let Ok(sample) = sub.recv_async().await {
+            if inputs.send(wrap(sample)).await.is_err() {
+                return;
+            }
         }
-        Health::Quarantined { until_ms } => {
-            out.quarantined_until_ms = until_ms;
-            msg::CellBreaker::Open
-        }
-        Health::Probation => msg::CellBreaker::HalfOpen,
-    };
-    out.breaker = breaker as i32;
-    out
-}
-
-/// A kit's state and attempts as the wire shows them.
-pub fn kit_message(kit: &Kit, attempts: &[Attempt]) -> msg::KitState {
-    let mut out = msg::KitState {
-        order_id: kit.id.order.to_string(),
-        kit_index: kit.id.index,
-        epoch: u64::from(kit.epoch),
-        kit_design: kit.design.clone(),
-        attempts: attempts.iter().map(attempt_message).collect(),
-        ..Default::default()
-    };
-    let phase = match &kit.state {
-        KitState::Queued => msg::KitPhase::Queued,
-        KitState::Assigned { cell } => {
-            out.cell = cell.0.clone();
-            msg::KitPhase::Assigned
-        }
-        KitState::Building { cell, action } => {
-            out.cell = cell.0.clone();
-            out.current_action = action.clone();
-            msg::KitPhase::Building
-        }
-        KitState::Done { cell, verified } => {
-            out.cell = cell.0.clone();
-            out.verified = *verified;
-            msg::KitPhase::Built
-        }
-        KitState::Blocked { reason } => {
-            out.reason = reason.clone();
-            msg::KitPhase::Blocked
-        }
-        KitState::Failed { reason } => {
-            out.reason = reason.clone();
-            msg::KitPhase::Failed
-        }
-    };
-    if !out.cell.is_empty() {
-        out.assignment_id = assignment_id(kit.id, kit.epoch);
-    }
-    out.phase = phase as i32;
-    out
-}
-
-fn order_message(order: &crate::order::Order) -> msg::KitOrder {
-    msg::KitOrder {
-        order_id: order.id.to_string(),
-        kit_design: order.design.clone(),
-        quantity: order.quantity,
-        priority: wire_priority(order.priority) as i32,
-        due_at_ms: order.due_ms.unwrap_or(0),
-        submitted_at_ms: order.submitted_ms,
-    }
-}
-
-fn submit_error(reason: String) -> msg::OrderSubmitReply {
-    msg::OrderSubmitReply {
-        outcome: Some(msg::order_submit_reply::Outcome::Error(reason)),
-    }
+    })
 }
 
 impl Orchestrator {
@@ -371,56 +203,29 @@ impl Orchestrator {
         let restored = kits.len();
         schedule.restore(kits);
         schedule.restore_attempts(store.attempts().await?);
-        // A kit restored building stays on its cell: it is that cell's outstanding kit, so the
-        // cell gets no second one before it reports. It is put again until the cell reports
-        // it (cells deduplicate by kit and epoch): a cell whose agent restarted meanwhile
-        // starts it again instead of leaving it building forever.
-        let mut outstanding = HashMap::new();
-        for kit in schedule.kits() {
-            if let KitState::Building { cell, .. } = &kit.state {
-                outstanding.insert(
-                    cell.clone(),
-                    Outstanding {
-                        kit: kit.id,
-                        epoch: kit.epoch,
-                        assignment: assignment(kit, cell, kit.epoch),
-                        acked: false,
-                        persisted: true,
-                    },
-                );
-            }
-        }
-        tracing::info!(
-            designs = by_name.len(),
-            restored,
-            building = outstanding.len(),
-            "orchestrator starting"
-        );
+        let dispatch_config = DispatchConfig {
+            default_tool_change_secs: config.default_tool_change_secs,
+            restore_grace_ms: i64::try_from(config.restore_grace.as_millis()).unwrap_or(i64::MAX),
+            max_order_quantity: config.max_order_quantity,
+        };
+        let designs = by_name.len();
+        let dispatcher = Dispatcher::new(schedule, by_name, dispatch_config, sql_store::now_ms());
+        tracing::info!(designs, restored, "orchestrator starting");
         let (outbox, to_send) = mpsc::channel(OUTBOX);
-        let inner = Arc::new(Inner {
+        let (inputs, from_streams) = mpsc::channel(INPUTS);
+        let shell = Shell {
+            dispatcher,
             keys: keys.clone(),
-            store,
-            state: Mutex::new(State {
-                schedule,
-                designs: by_name,
-                outstanding,
-                alive: BTreeSet::new(),
-                statuses: HashMap::new(),
-                reported: BTreeSet::new(),
-                grace_done: false,
-                quality: HashMap::new(),
-                stats: ServiceStats::default(),
-            }),
-            started: Instant::now(),
-            run: format!("{}-{}", session.zid(), sql_store::now_ms()),
-            seq: AtomicU64::new(0),
-            config,
+            store: store.clone(),
             outbox,
-        });
+            run: format!("{}-{}", session.zid(), sql_store::now_ms()),
+            seq: 0,
+        };
 
         // Tasks go straight into the service, so a failure half-way stops those already running.
         let mut service = Orchestrator {
-            inner: Arc::clone(&inner),
+            inputs: inputs.clone(),
+            store,
             tasks: Vec::new(),
             token: None,
         };
@@ -430,6 +235,7 @@ impl Orchestrator {
             keys.clone(),
             to_send,
         )));
+        tasks.push(tokio::spawn(shell.run(from_streams)));
         let alive_key = keys.alive_cells();
         let alive = session
             .liveliness()
@@ -437,29 +243,16 @@ impl Orchestrator {
             .history(true)
             .await
             .map_err(zenoh_err(format!("liveliness subscriber on {alive_key}")))?;
-        let me = Arc::clone(&inner);
-        tasks.push(tokio::spawn(async move {
-            while let Ok(sample) = alive.recv_async().await {
-                me.on_liveliness(&sample).await;
-            }
-        }));
-        for (key, kind) in [
-            (keys.cells_status(), Feed::Status),
-            (keys.cells_kits(), Feed::Kits),
+        tasks.push(forward(alive, inputs.clone(), Input::Liveliness));
+        for (key, wrap) in [
+            (keys.cells_status(), Input::Status as fn(Sample) -> Input),
+            (keys.cells_kits(), Input::Kits),
         ] {
             let sub = session
                 .declare_subscriber(&key)
                 .await
                 .map_err(zenoh_err(format!("subscriber on {key}")))?;
-            let me = Arc::clone(&inner);
-            tasks.push(tokio::spawn(async move {
-                while let Ok(sample) = sub.recv_async().await {
-                    match kind {
-                        Feed::Status => me.on_status(&sample).await,
-                        Feed::Kits => me.on_kit_report(&sample).await,
-                    }
-                }
-            }));
+            tasks.push(forward(sub, inputs.clone(), wrap));
         }
         for (key, kind) in [
             (keys.orchestrator_orders(), Ask::Submit),
@@ -471,31 +264,28 @@ impl Orchestrator {
                 .declare_queryable(&key)
                 .await
                 .map_err(zenoh_err(format!("queryable on {key}")))?;
-            let me = Arc::clone(&inner);
-            let gate = QueryGate::new(key, inner.config.admission);
+            let asks = Asks {
+                inputs: inputs.clone(),
+                store: service.store.clone(),
+                keys: keys.clone(),
+            };
+            let gate = QueryGate::new(key, config.admission);
             tasks.push(tokio::spawn(admission::serve(
                 queryable,
                 gate,
-                move |query| {
-                    let me = Arc::clone(&me);
-                    async move {
-                        match kind {
-                            Ask::Submit => me.on_submit(query).await,
-                            Ask::List => me.on_list(query).await,
-                            Ask::Cells => me.on_cells(query).await,
-                            Ask::Reset => me.on_reset(query).await,
-                        }
-                    }
-                },
+                move |query| asks.clone().answer(kind, query),
             )));
         }
-        let me = Arc::clone(&inner);
+        let ticks = inputs.clone();
+        let period = config.redispatch;
         tasks.push(tokio::spawn(async move {
-            let mut tick = tokio::time::interval(me.config.redispatch);
+            let mut tick = tokio::time::interval(period);
             tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
             loop {
                 tick.tick().await;
-                me.on_tick().await;
+                if ticks.send(Input::Tick).await.is_err() {
+                    return;
+                }
             }
         }));
         let token_key = keys.alive_orchestrator();
@@ -508,52 +298,38 @@ impl Orchestrator {
         Ok(service)
     }
 
+    /// Ask the dispatcher's task; `None` once it has stopped.
+    async fn ask<T>(&self, command: impl FnOnce(oneshot::Sender<T>) -> Command) -> Option<T> {
+        ask(&self.inputs, command).await
+    }
+
     /// Every kit's current state, in order and index order.
     pub async fn snapshot(&self) -> Vec<Kit> {
-        let st = self.inner.state.lock().await;
-        let mut kits: Vec<Kit> = st.schedule.kits().cloned().collect();
-        kits.sort_by_key(|k| k.id);
-        kits
+        self.ask(Command::Snapshot).await.unwrap_or_default()
     }
 
     /// What it did since it started.
     pub async fn stats(&self) -> ServiceStats {
-        self.inner.state.lock().await.stats.clone()
+        self.ask(Command::Stats).await.unwrap_or_default()
     }
 
     /// The store behind this orchestrator.
     pub fn store(&self) -> &Store {
-        &self.inner.store
+        &self.store
     }
 
     /// Learn kit designs while running (a goal pushed to kb-store's ontology, say): each is
     /// added, or replaces the one of its name, and orders for it are taken at once. Returns
     /// the names that were new or changed.
     pub async fn add_designs(&self, designs: Vec<KitDesign>) -> Vec<String> {
-        let mut st = self.inner.state.lock().await;
-        let mut learned = Vec::new();
-        for design in designs {
-            if st.designs.get(&design.name) == Some(&design) {
-                continue;
-            }
-            tracing::info!(design = %design.name, "kit design learned");
-            learned.push(design.name.clone());
-            st.designs.insert(design.name.clone(), design.clone());
-            st.schedule.add_design(design);
-        }
-        learned
+        self.ask(|reply| Command::AddDesigns(designs, reply))
+            .await
+            .unwrap_or_default()
     }
 
     /// The names of the kit designs it takes orders for.
     pub async fn designs(&self) -> Vec<String> {
-        self.inner
-            .state
-            .lock()
-            .await
-            .designs
-            .keys()
-            .cloned()
-            .collect()
+        self.ask(Command::Designs).await.unwrap_or_default()
     }
 
     /// Undeclare `alive/orchestrator` and stop every task; the session stays open.
@@ -571,10 +347,14 @@ impl Orchestrator {
     }
 }
 
-#[derive(Clone, Copy)]
-enum Feed {
-    Status,
-    Kits,
+/// Send `command` to the dispatcher's task and wait for its answer; `None` once it has stopped.
+async fn ask<T>(
+    inputs: &mpsc::Sender<Input>,
+    command: impl FnOnce(oneshot::Sender<T>) -> Command,
+) -> Option<T> {
+    let (reply, answer) = oneshot::channel();
+    inputs.send(Input::Command(command(reply))).await.ok()?;
+    answer.await.ok()
 }
 
 #[derive(Clone, Copy)]
@@ -583,6 +363,123 @@ enum Ask {
     List,
     Cells,
     Reset,
+}
+
+/// What a query's handler needs: the way to the dispatcher's task, and the store to read
+/// listings from outside it.
+#[derive(Clone)]
+struct Asks {
+    inputs: mpsc::Sender<Input>,
+    store: Store,
+    keys: FleetKeys,
+}
+
+impl Asks {
+    async fn answer(self, kind: Ask, query: Query) {
+        let bytes = match kind {
+            Ask::Submit => msg::encode(&self.submit(&query).await),
+            Ask::List => msg::encode(&self.list(&query).await),
+            Ask::Cells => {
+                msg::encode(&ask(&self.inputs, Command::Cells).await.unwrap_or_else(|| {
+                    msg::CellHealthListing {
+                        cells: Vec::new(),
+                        error: "the orchestrator is stopping".to_string(),
+                    }
+                }))
+            }
+            Ask::Reset => msg::encode(&self.reset(&query).await),
+        };
+        if let Err(e) = query.reply(query.key_expr().clone(), bytes).await {
+            tracing::warn!(key = %query.key_expr(), "replying: {e}");
+        }
+    }
+
+    async fn submit(&self, query: &Query) -> msg::OrderSubmitReply {
+        let submit = match query.payload() {
+            None => {
+                return submit_error("the query carries no OrderSubmit payload".to_string());
+            }
+            Some(p) => match msg::decode_payload::<msg::OrderSubmit>(p) {
+                Err(e) => return submit_error(e.to_string()),
+                Ok(submit) => submit,
+            },
+        };
+        ask(&self.inputs, |reply| Command::Submit(submit, reply))
+            .await
+            .unwrap_or_else(|| submit_error("the orchestrator is stopping".to_string()))
+    }
+
+    async fn reset(&self, query: &Query) -> msg::CellResetReply {
+        match self.keys.parse(query.key_expr().as_str()) {
+            Ok(FleetKey::OrchestratorCellReset(name)) => {
+                ask(&self.inputs, |reply| Command::Reset(CellId(name), reply))
+                    .await
+                    .unwrap_or_else(|| msg::CellResetReply {
+                        reset: false,
+                        error: "the orchestrator is stopping".to_string(),
+                    })
+            }
+            _ => msg::CellResetReply {
+                reset: false,
+                error: format!("{} is not a cell's reset key", query.key_expr()),
+            },
+        }
+    }
+
+    async fn list(&self, query: &Query) -> msg::OrderListing {
+        let wanted = match query.payload() {
+            None => Ok(msg::OrderQuery::default()),
+            Some(p) => msg::decode_payload::<msg::OrderQuery>(p),
+        };
+        match wanted {
+            Err(e) => listing_error(e.to_string()),
+            Ok(q) => self.listing(&q.order_id).await,
+        }
+    }
+
+    /// The orders are read from the store here, their kits from the schedule in the
+    /// dispatcher's task, and kits the schedule does not hold from the store again.
+    async fn listing(&self, order_id: &str) -> msg::OrderListing {
+        let orders = if order_id.is_empty() {
+            match self.store.orders().await {
+                Ok(o) => o,
+                Err(e) => return listing_error(format!("reading orders: {e}")),
+            }
+        } else {
+            let Ok(id) = order_id.parse::<i64>() else {
+                return listing_error(format!("{order_id:?} is not an order id (a number)"));
+            };
+            match self.store.order(OrderId(id)).await {
+                Ok(Some(o)) => vec![o],
+                Ok(None) => return listing_error(format!("unknown order {order_id}")),
+                Err(e) => return listing_error(format!("reading order {order_id}: {e}")),
+            }
+        };
+        let ids: Vec<OrderId> = orders.iter().map(|o| o.id).collect();
+        let Some((mut summaries, missing)) =
+            ask(&self.inputs, |reply| Command::Listing(orders, reply)).await
+        else {
+            return listing_error("the orchestrator is stopping".to_string());
+        };
+        // Kits the schedule does not hold (a design no longer served): as stored.
+        for i in missing {
+            match self.store.kits_of(ids[i]).await {
+                Ok(kits) => summaries[i].kits = kits.iter().map(|k| kit_message(k, &[])).collect(),
+                Err(e) => return listing_error(format!("reading kits of order {}: {e}", ids[i])),
+            }
+        }
+        msg::OrderListing {
+            orders: summaries,
+            error: String::new(),
+        }
+    }
+}
+
+fn listing_error(error: String) -> msg::OrderListing {
+    msg::OrderListing {
+        error,
+        ..Default::default()
+    }
 }
 
 /// Put each queued assignment on its cell's orders key, in order, until the service stops.
@@ -605,477 +502,281 @@ async fn send_assignments(
     }
 }
 
-impl Inner {
-    // --- sending -----------------------------------------------------------------------------
+/// The dispatcher's task: owns the dispatcher, reads the merged inputs one at a time and
+/// carries out each one's effects before the next.
+struct Shell {
+    dispatcher: Dispatcher,
+    keys: FleetKeys,
+    store: Store,
+    outbox: mpsc::Sender<(CellId, msg::KitAssignment)>,
+    /// Unique per run: request ids of orders submitted through this run.
+    run: String,
+    seq: u64,
+}
 
-    /// Hand `assignment` to the sender task, which puts it on the cell's orders key.
-    async fn put(&self, cell: &CellId, assignment: &msg::KitAssignment) {
-        if self
-            .outbox
-            .send((cell.clone(), assignment.clone()))
-            .await
-            .is_err()
-        {
-            tracing::warn!(%cell, "the assignment sender has stopped; not sent");
-        }
-    }
-
-    async fn revoke(&self, cell: &CellId, out: &Outstanding) {
-        tracing::info!(%cell, kit = %out.kit, epoch = out.epoch, "revoking");
-        let revoked = msg::KitAssignment {
-            revoked: true,
-            ..out.assignment.clone()
-        };
-        self.put(cell, &revoked).await;
-    }
-
-    /// Persist `changes`, revoke what they take back, then bring the dispatched kits in line.
-    async fn commit(&self, st: &mut State, changes: Vec<Change>) {
-        if !changes.is_empty()
-            && let Err(e) = self.store.apply(&changes).await
-        {
-            // The dispatch path writes each kit's row again before putting it, so an assignment
-            // never goes out unpersisted; a lost queued/blocked write is rewritten by the next.
-            tracing::error!("persisting {} schedule change(s): {e}", changes.len());
-        }
-        for change in &changes {
-            match change {
-                Change::Assigned { kit, cell, epoch } => {
-                    tracing::debug!(%kit, %cell, epoch, "assigned")
-                }
-                Change::Blocked { kit, reason } => tracing::info!(%kit, "blocked: {reason}"),
-                Change::Failed { kit, reason } => tracing::warn!(%kit, "failed: {reason}"),
-                Change::Queued { kit } => tracing::debug!(%kit, "queued"),
-                Change::Revoked { kit, cell } => {
-                    if st.outstanding.get(cell).is_some_and(|o| o.kit == *kit)
-                        && let Some(out) = st.outstanding.remove(cell)
-                    {
-                        st.stats.revoked += 1;
-                        self.revoke(cell, &out).await;
+impl Shell {
+    async fn run(mut self, mut inputs: mpsc::Receiver<Input>) {
+        while let Some(input) = inputs.recv().await {
+            match input {
+                Input::Liveliness(sample) => {
+                    if let Some(event) = self.liveliness(&sample) {
+                        self.feed(event).await;
                     }
                 }
-            }
-        }
-        self.settle(st).await;
-    }
-
-    /// Revoke every outstanding assignment the schedule no longer gives its cell, then dispatch
-    /// the next kit to every alive cell that has none.
-    async fn settle(&self, st: &mut State) {
-        let stale: Vec<CellId> = st
-            .outstanding
-            .iter()
-            .filter(|(cell, out)| {
-                !st.schedule.kit(out.kit).is_some_and(|k| {
-                    k.epoch == out.epoch
-                        && matches!(&k.state,
-                            KitState::Assigned { cell: c } | KitState::Building { cell: c, .. }
-                                if c == *cell)
-                })
-            })
-            .map(|(cell, _)| cell.clone())
-            .collect();
-        for cell in stale {
-            if let Some(out) = st.outstanding.remove(&cell) {
-                st.stats.revoked += 1;
-                self.revoke(&cell, &out).await;
-            }
-        }
-        let idle: Vec<CellId> = st
-            .alive
-            .iter()
-            .filter(|c| !st.outstanding.contains_key(*c))
-            .cloned()
-            .collect();
-        for cell in idle {
-            let Some(dispatch) = st.schedule.next_kit(&cell) else {
-                continue;
-            };
-            let Some(kit) = st.schedule.kit(dispatch.kit).cloned() else {
-                continue;
-            };
-            let persisted = match self.store.save_kit(&kit).await {
-                Ok(_) => true,
-                Err(e) => {
-                    tracing::error!(kit = %kit.id, %cell, "persisting a dispatch: {e}");
-                    false
+                Input::Status(sample) => {
+                    if let Some(event) = self.status(&sample) {
+                        self.feed(event).await;
+                    }
                 }
-            };
-            let out = Outstanding {
-                kit: kit.id,
-                epoch: dispatch.epoch,
-                assignment: assignment(&kit, &cell, dispatch.epoch),
-                acked: false,
-                persisted,
-            };
-            tracing::info!(kit = %kit.id, %cell, epoch = dispatch.epoch, "dispatching");
-            st.stats.dispatched += 1;
-            if persisted {
-                self.put(&cell, &out.assignment).await;
+                Input::Kits(sample) => {
+                    if let Some(event) = self.kit_report(&sample) {
+                        self.feed(event).await;
+                    }
+                }
+                Input::Tick => self.feed(Event::Tick).await,
+                Input::Command(command) => self.command(command).await,
             }
-            st.outstanding.insert(cell, out);
         }
     }
 
-    // --- cells -------------------------------------------------------------------------------
+    // --- reading the wire --------------------------------------------------------------------
 
-    async fn on_liveliness(&self, sample: &Sample) {
+    fn liveliness(&self, sample: &Sample) -> Option<Event> {
         let Ok(FleetKey::AliveCell(name)) = self.keys.parse(sample.key_expr().as_str()) else {
             tracing::debug!(key = %sample.key_expr(), "ignoring a liveliness token");
-            return;
+            return None;
         };
-        let cell = CellId(name);
-        let mut st = self.state.lock().await;
-        match sample.kind() {
-            SampleKind::Put => {
-                tracing::info!(%cell, "cell alive");
-                st.alive.insert(cell.clone());
-                st.reported.remove(&cell);
-                if let Some(report) = st.statuses.get(&cell).cloned() {
-                    st.reported.insert(cell);
-                    let changes = st.schedule.report_cell(report);
-                    self.commit(&mut st, changes).await;
-                }
-            }
-            SampleKind::Delete => {
-                tracing::warn!(%cell, "cell lost");
-                st.alive.remove(&cell);
-                st.reported.remove(&cell);
-                // A cell that comes back gets kits once it reports again, not on its old status.
-                st.statuses.remove(&cell);
-                let changes = st.schedule.cell_lost(&cell);
-                // Its dispatched kit is placed elsewhere: `settle` revokes it from the cell, in
-                // case it is only partitioned and hears the revocation.
-                self.commit(&mut st, changes).await;
-            }
-        }
+        Some(match sample.kind() {
+            SampleKind::Put => Event::CellAlive(CellId(name)),
+            SampleKind::Delete => Event::CellLost(CellId(name)),
+        })
     }
 
-    async fn on_status(&self, sample: &Sample) {
+    fn status(&self, sample: &Sample) -> Option<Event> {
         let Ok(FleetKey::CellStatus(name)) = self.keys.parse(sample.key_expr().as_str()) else {
             tracing::debug!(key = %sample.key_expr(), "ignoring a status key");
-            return;
+            return None;
         };
         let status: msg::CellStatus = match msg::decode_payload(sample.payload()) {
             Ok(s) => s,
             Err(e) => {
                 tracing::warn!(cell = %name, "ignoring a status: {e}");
-                return;
+                return None;
             }
         };
         if !status.cell.is_empty() && status.cell != name {
             tracing::warn!(key = %sample.key_expr(), named = %status.cell, "ignoring a status published under another cell's key");
-            return;
+            return None;
         }
-        let cell = CellId(name);
-        let report = report_of(&status, &cell, self.config.default_tool_change_secs);
-        let mut st = self.state.lock().await;
-        let changed = st.statuses.get(&cell) != Some(&report);
-        st.statuses.insert(cell.clone(), report.clone());
-        if !st.alive.contains(&cell) || (!changed && st.reported.contains(&cell)) {
-            return;
-        }
-        st.reported.insert(cell.clone());
-        // A fault is `cell_fault` with the new stock: the cell's kits are revoked and placed
-        // elsewhere, and it gets none until a status without the fault.
-        if let Some(reason) = &report.fault {
-            tracing::warn!(%cell, "cell faulted: {reason}");
-        }
-        let changes = st.schedule.report_cell(report);
-        self.commit(&mut st, changes).await;
+        Some(Event::Status(CellId(name), Box::new(status)))
     }
 
-    async fn on_kit_report(&self, sample: &Sample) {
+    fn kit_report(&self, sample: &Sample) -> Option<Event> {
         let Ok(FleetKey::CellKits(name)) = self.keys.parse(sample.key_expr().as_str()) else {
             tracing::debug!(key = %sample.key_expr(), "ignoring a kits key");
-            return;
+            return None;
         };
         let report: msg::KitState = match msg::decode_payload(sample.payload()) {
             Ok(s) => s,
             Err(e) => {
                 tracing::warn!(cell = %name, "ignoring a kit report: {e}");
-                return;
+                return None;
             }
         };
-        // The key names the reporter (only cell X may put on cells/X/kits, by the routers'
-        // policy); a payload that names another cell is not believed.
-        if !report.cell.is_empty() && report.cell != name {
-            tracing::warn!(key = %sample.key_expr(), claimed = %report.cell, "ignoring a kit report naming another cell");
-            return;
-        }
-        let cell = CellId(name);
-        let Ok(order) = report.order_id.parse::<i64>() else {
-            tracing::warn!(%cell, order = %report.order_id, "ignoring a kit report with a malformed order id");
-            return;
-        };
-        let Ok(epoch) = u32::try_from(report.epoch) else {
-            tracing::warn!(%cell, epoch = report.epoch, "ignoring a kit report with an epoch out of range");
-            return;
-        };
-        let kit = KitId {
-            order: OrderId(order),
-            index: report.kit_index,
-        };
-        let phase = msg::KitPhase::try_from(report.phase).unwrap_or(msg::KitPhase::Unspecified);
-        let mut st = self.state.lock().await;
-        if !report.slots.is_empty() && st.schedule.kit(kit).is_some() {
-            st.quality.insert(kit, report.slots.clone());
-        }
-        let finished_here = |st: &mut State| {
-            if st
-                .outstanding
-                .get(&cell)
-                .is_some_and(|o| o.kit == kit && o.epoch == epoch)
-            {
-                st.outstanding.remove(&cell);
+        match KitReport::read(&name, &report) {
+            Ok(read) => Some(Event::Kit(CellId(name), read)),
+            Err(unread) => {
+                tracing::warn!(key = %sample.key_expr(), "ignoring a kit report: {unread}");
+                None
             }
-        };
-        match phase {
-            msg::KitPhase::Building => {
-                let action = report.current_action.as_str();
-                let before = st.schedule.kit(kit).map(|k| k.state.clone());
-                match st.schedule.kit_started(kit, &cell, epoch, action) {
-                    Ok(()) => {
-                        if let Some(out) = st.outstanding.get_mut(&cell)
-                            && out.kit == kit
-                            && out.epoch == epoch
-                        {
-                            out.acked = true;
-                        }
-                        let now = st.schedule.kit(kit).cloned();
-                        if let Some(now) = now
-                            && before.as_ref() != Some(&now.state)
-                            && let Err(e) = self.store.save_kit(&now).await
-                        {
-                            tracing::error!(%kit, "persisting building: {e}");
-                        }
+        }
+    }
+
+    // --- carrying out ------------------------------------------------------------------------
+
+    /// Hand `event` to the dispatcher and carry out its effects, and those of the events the
+    /// effects answer with, before anything else is read.
+    async fn feed(&mut self, event: Event) {
+        let effects = self.dispatcher.handle(event, sql_store::now_ms());
+        self.carry_all(effects).await;
+    }
+
+    async fn carry_out(&mut self, effects: Vec<Effect>, answers: &mut VecDeque<Event>) {
+        for effect in effects {
+            match effect {
+                Effect::Apply(changes) => {
+                    if let Err(e) = self.store.apply(&changes).await {
+                        // Each dispatch writes its kit's row again before putting it, so an
+                        // assignment never goes out unpersisted; a lost queued/blocked write is
+                        // rewritten by the next.
+                        tracing::error!("persisting {} schedule change(s): {e}", changes.len());
                     }
-                    Err(stale) => tracing::debug!(%cell, "ignoring a building report: {stale}"),
                 }
-            }
-            msg::KitPhase::Built => {
-                match self
-                    .store
-                    .complete(kit, &cell, epoch, report.verified)
-                    .await
-                {
-                    Ok(Completed::First { reconciled }) => {
-                        st.stats.completed += 1;
-                        if reconciled {
-                            st.stats.reconciled += 1;
-                        }
-                        tracing::info!(%kit, %cell, epoch, reconciled, verified = report.verified, "kit built")
+                Effect::SaveKit(kit) => {
+                    if let Err(e) = self.store.save_kit(&kit).await {
+                        tracing::error!(kit = %kit.id, "persisting its state: {e}");
                     }
-                    Ok(Completed::Duplicate {
-                        cell: first,
-                        epoch: e,
-                    }) => {
-                        st.stats.duplicates += 1;
-                        tracing::debug!(%kit, %cell, "duplicate completion (first by {first} at epoch {e})")
-                    }
-                    Err(StoreError::UnknownKit(_)) => {
-                        tracing::warn!(%kit, %cell, "ignoring a completion of an unknown kit");
-                        return;
-                    }
+                }
+                Effect::Dispatch {
+                    cell,
+                    kit,
+                    assignment,
+                } => match self.store.save_kit(&kit).await {
+                    Ok(_) => self.put(cell, assignment).await,
                     Err(e) => {
-                        // Not taken: the cell re-publishes it when this orchestrator restarts.
-                        tracing::error!(%kit, %cell, "recording a completion: {e}");
-                        return;
+                        tracing::error!(kit = %kit.id, %cell, "persisting a dispatch: {e}");
+                        answers.push_back(Event::Unpersisted {
+                            cell,
+                            kit: kit.id,
+                            epoch: kit.epoch,
+                        });
+                    }
+                },
+                Effect::Put { cell, assignment } => self.put(cell, assignment).await,
+                Effect::Complete {
+                    cell,
+                    kit,
+                    epoch,
+                    verified,
+                } => {
+                    if let Some(event) = self.complete(cell, kit, epoch, verified).await {
+                        answers.push_back(event);
                     }
                 }
-                finished_here(&mut st);
-                let now = sql_store::now_ms();
-                match st
-                    .schedule
-                    .kit_done(kit, &cell, epoch, report.verified, now)
-                {
-                    Completion::Reconciled { revoked } => {
-                        tracing::info!(%kit, %cell, ?revoked, "stale completion reconciled");
-                        self.record_last_attempt(&st, kit).await;
+                Effect::AddAttempt {
+                    kit,
+                    number,
+                    attempt,
+                } => {
+                    if let Err(e) = self.store.add_attempt(kit, number, &attempt).await {
+                        tracing::error!(%kit, "recording attempt {number}: {e}");
                     }
-                    Completion::Recorded => self.record_last_attempt(&st, kit).await,
-                    Completion::NeverHeld => {
-                        tracing::warn!(%kit, %cell, epoch, "ignoring a completion from a cell that never held the kit at that epoch");
-                    }
-                    Completion::Duplicate | Completion::Unknown => {}
                 }
-                self.settle(&mut st).await;
             }
-            msg::KitPhase::Blocked => {
-                let mut reason = if report.reason.is_empty() {
-                    "not enough parts".to_string()
-                } else {
-                    report.reason.clone()
-                };
-                if !report.missing.is_empty() {
-                    let mut missing: Vec<_> = report.missing.iter().collect();
-                    missing.sort();
-                    let list: Vec<String> = missing
-                        .iter()
-                        .map(|(sku, n)| format!("{sku} x{n}"))
-                        .collect();
-                    reason = format!("{reason} (missing {})", list.join(", "));
-                }
-                // A cell given back a kit it once reported blocked (its stock changed since) may
-                // answer the new assignment with that old final state: it is not building the
-                // kit, so the report is taken for the epoch it holds now, rather than leaving
-                // the kit (and the cell's one dispatch slot) waiting for a report that never
-                // comes. Any other report of an older epoch is stale.
-                let epoch = match st.outstanding.get(&cell) {
-                    Some(out) if out.kit == kit && out.epoch > epoch && !out.acked => {
-                        tracing::warn!(%cell, %kit, reported = epoch, current = out.epoch,
-                            "the cell answered a new assignment with its old blocked report: taken as the current one");
-                        out.epoch
-                    }
-                    _ => epoch,
-                };
-                match st.schedule.kit_blocked(kit, &cell, epoch, &reason) {
-                    Ok(changes) => {
-                        st.stats.blocked += 1;
-                        if st
-                            .outstanding
-                            .get(&cell)
-                            .is_some_and(|o| o.kit == kit && o.epoch == epoch)
-                        {
-                            st.outstanding.remove(&cell);
+        }
+    }
+
+    /// Record a built report; the event that answers it, or `None` if it is not taken.
+    async fn complete(
+        &self,
+        cell: CellId,
+        kit: KitId,
+        epoch: u32,
+        verified: bool,
+    ) -> Option<Event> {
+        match self.store.complete(kit, &cell, epoch, verified).await {
+            Ok(recorded) => Some(Event::Completed {
+                cell,
+                kit,
+                epoch,
+                verified,
+                recorded,
+            }),
+            Err(StoreError::UnknownKit(_)) => {
+                tracing::warn!(%kit, %cell, "ignoring a completion of an unknown kit");
+                None
+            }
+            Err(e) => {
+                // Not taken: the cell re-publishes it when this orchestrator restarts.
+                tracing::error!(%kit, %cell, "recording a completion: {e}");
+                None
+            }
+        }
+    }
+
+    /// Hand `assignment` to the sender task, which puts it on the cell's orders key.
+    async fn put(&self, cell: CellId, assignment: msg::KitAssignment) {
+        if self.outbox.send((cell, assignment)).await.is_err() {
+            tracing::warn!("the assignment sender has stopped; not sent");
+        }
+    }
+
+    // --- requests ----------------------------------------------------------------------------
+
+    async fn command(&mut self, command: Command) {
+        // A requester that has gone is no reason to stop: its answer is dropped.
+        match command {
+            Command::Submit(submit, reply) => {
+                let answer = self.submit(submit).await;
+                let _ = reply.send(answer);
+            }
+            Command::Listing(orders, reply) => {
+                let _ = reply.send(self.listed(&orders));
+            }
+            Command::Cells(reply) => {
+                let cells = self
+                    .dispatcher
+                    .schedule()
+                    .health()
+                    .into_iter()
+                    .map(|(cell, alive, health)| health_message(&cell, alive, health))
+                    .collect();
+                let _ = reply.send(msg::CellHealthListing {
+                    cells,
+                    error: String::new(),
+                });
+            }
+            Command::Reset(cell, reply) => {
+                let answer = match self.dispatcher.reset(&cell, sql_store::now_ms()) {
+                    Some(effects) => {
+                        self.carry_all(effects).await;
+                        msg::CellResetReply {
+                            reset: true,
+                            error: String::new(),
                         }
-                        self.commit(&mut st, changes).await;
                     }
-                    Err(stale) => tracing::debug!(%cell, "ignoring a blocked report: {stale}"),
-                }
-            }
-            msg::KitPhase::Failed => {
-                let reason = if report.reason.is_empty() {
-                    "failed without a reason".to_string()
-                } else {
-                    report.reason.clone()
+                    None => msg::CellResetReply {
+                        reset: false,
+                        error: format!("unknown cell {cell}"),
+                    },
                 };
-                let now = sql_store::now_ms();
-                match st.schedule.kit_failed(kit, &cell, epoch, &reason, now) {
-                    Ok(changes) => {
-                        st.stats.failed += 1;
-                        tracing::warn!(%kit, %cell, epoch, "kit failed: {reason}");
-                        self.record_last_attempt(&st, kit).await;
-                        finished_here(&mut st);
-                        self.commit(&mut st, changes).await;
-                    }
-                    Err(stale) => tracing::debug!(%cell, "ignoring a failed report: {stale}"),
-                }
+                let _ = reply.send(answer);
             }
-            other => tracing::debug!(%cell, %kit, ?other, "ignoring a kit report"),
-        }
-    }
-
-    /// Persist the attempt the schedule just recorded for `kit`; a lost write leaves the attempt
-    /// in memory only (listed until a restart), never the kit's state behind.
-    async fn record_last_attempt(&self, st: &State, kit: KitId) {
-        let attempts = st.schedule.attempts(kit);
-        let Some(last) = attempts.last() else { return };
-        let number = u32::try_from(attempts.len()).unwrap_or(u32::MAX);
-        if let Err(e) = self.store.add_attempt(kit, number, last).await {
-            tracing::error!(%kit, "recording attempt {number}: {e}");
-        }
-    }
-
-    async fn on_tick(&self) {
-        let mut guard = self.state.lock().await;
-        let st = &mut *guard;
-        let probation = st.schedule.tick(sql_store::now_ms());
-        if !probation.is_empty() {
-            self.commit(st, probation).await;
-        }
-        if !st.grace_done && self.started.elapsed() >= self.config.restore_grace {
-            st.grace_done = true;
-            let absent: Vec<CellId> = st
-                .schedule
-                .cells_awaiting_report()
-                .into_iter()
-                .filter(|c| !st.alive.contains(c))
-                .collect();
-            for cell in absent {
-                tracing::warn!(%cell, "cell holding restored kits did not come back");
-                let changes = st.schedule.cell_lost(&cell);
-                self.commit(st, changes).await;
+            Command::Snapshot(reply) => {
+                let mut kits: Vec<Kit> = self.dispatcher.schedule().kits().cloned().collect();
+                kits.sort_by_key(|k| k.id);
+                let _ = reply.send(kits);
+            }
+            Command::Stats(reply) => {
+                let _ = reply.send(self.dispatcher.stats().clone());
+            }
+            Command::AddDesigns(designs, reply) => {
+                let _ = reply.send(self.dispatcher.add_designs(designs));
+            }
+            Command::Designs(reply) => {
+                let _ = reply.send(self.dispatcher.designs());
             }
         }
-        let mut unsent = Vec::new();
-        for (cell, out) in st.outstanding.iter_mut() {
-            if out.acked {
-                continue;
-            }
-            if !out.persisted {
-                if let Some(kit) = st.schedule.kit(out.kit)
-                    && self.store.save_kit(kit).await.is_ok()
-                {
-                    out.persisted = true;
-                } else {
-                    continue;
-                }
-            }
-            unsent.push((cell.clone(), out.assignment.clone()));
-        }
-        for (cell, a) in unsent {
-            self.put(&cell, &a).await;
-        }
-        self.settle(st).await;
     }
 
-    // --- queries -----------------------------------------------------------------------------
-
-    async fn reply(&self, query: &Query, bytes: Vec<u8>) {
-        if let Err(e) = query.reply(query.key_expr().clone(), bytes).await {
-            tracing::warn!(key = %query.key_expr(), "replying: {e}");
+    /// Carry out `effects` and every event they answer with.
+    async fn carry_all(&mut self, effects: Vec<Effect>) {
+        let mut pending = VecDeque::new();
+        self.carry_out(effects, &mut pending).await;
+        while let Some(event) = pending.pop_front() {
+            let effects = self.dispatcher.handle(event, sql_store::now_ms());
+            self.carry_out(effects, &mut pending).await;
         }
     }
 
-    async fn on_submit(&self, query: Query) {
-        let reply = match query.payload() {
-            None => submit_error("the query carries no OrderSubmit payload".to_string()),
-            Some(p) => match msg::decode_payload::<msg::OrderSubmit>(p) {
-                Err(e) => submit_error(e.to_string()),
-                Ok(submit) => self.submit(submit).await,
-            },
-        };
-        self.reply(&query, msg::encode(&reply)).await;
-    }
-
-    async fn submit(&self, submit: msg::OrderSubmit) -> msg::OrderSubmitReply {
+    async fn submit(&mut self, submit: msg::OrderSubmit) -> msg::OrderSubmitReply {
         let Some(order) = submit.order else {
             return submit_error("the submission has no order".to_string());
         };
-        let priority = match msg::Priority::try_from(order.priority) {
-            Ok(msg::Priority::Normal) => Priority::Normal,
-            Ok(msg::Priority::High) => Priority::High,
-            Err(_) => return submit_error(format!("unknown priority {}", order.priority)),
-        };
-        let cap = self.config.max_order_quantity;
-        if order.quantity > cap {
-            tracing::info!(quantity = order.quantity, cap, submitter = %submit.submitter, "order refused: over the cap");
-            return submit_error(format!(
-                "quantity {} is over the orchestrator's cap of {cap} kits per order \
-                 (--max-order-quantity): split the order",
-                order.quantity
-            ));
-        }
-        let mut st = self.state.lock().await;
-        if let Err(refusal) = st.schedule.check(&order.kit_design, order.quantity) {
-            let mut reason = refusal.to_string();
-            if let crate::assign::Refusal::UnknownDesign { .. } = refusal {
-                let known: Vec<&str> = st.designs.keys().map(String::as_str).collect();
-                reason = if known.is_empty() {
-                    format!(
-                        "{reason}: the orchestrator knows no design (push a goal workstation \
-                         with `kitfleet ontology push`, or start it with --designs)"
-                    )
-                } else {
-                    format!("{reason}: known designs are {}", known.join(", "))
-                };
+        let admitted = match self.dispatcher.admit(
+            &order.kit_design,
+            order.quantity,
+            order.priority,
+        ) {
+            Ok(a) => a,
+            Err(reason) => {
+                tracing::info!(design = %order.kit_design, quantity = order.quantity, submitter = %submit.submitter, "order refused: {reason}");
+                return submit_error(reason);
             }
-            tracing::info!(design = %order.kit_design, submitter = %submit.submitter, "order refused: {reason}");
-            return submit_error(reason);
-        }
+        };
         let request_id = if submit.request_id.is_empty() {
-            format!("{}-{}", self.run, self.seq.fetch_add(1, Ordering::Relaxed))
+            self.seq += 1;
+            format!("{}-{}", self.run, self.seq - 1)
         } else {
             // Apart from the orchestrator's own ids, which are `<run>-<n>`.
             format!("client:{}", submit.request_id)
@@ -1084,155 +785,58 @@ impl Inner {
             request_id,
             design: order.kit_design.clone(),
             quantity: order.quantity,
-            priority,
+            priority: admitted.priority,
             due_ms: (order.due_at_ms != 0).then_some(order.due_at_ms),
         };
         let submitted = match self.store.submit(&request).await {
             Ok(s) => s,
-            Err(e @ crate::store::StoreError::RequestConflict { .. }) => {
-                return submit_error(e.to_string());
-            }
+            Err(e @ StoreError::RequestConflict { .. }) => return submit_error(e.to_string()),
             Err(e) => {
                 return submit_error(format!("the orchestrator could not store the order: {e}"));
             }
         };
         let id = submitted.order.id;
+        let accepted = msg::OrderSubmitReply {
+            outcome: Some(msg::order_submit_reply::Outcome::OrderId(id.to_string())),
+        };
         if !submitted.fresh {
             // A retry of an order already stored, and scheduled since.
             tracing::info!(order = %id, request = %request.request_id, "order submitted again; nothing added");
-            return msg::OrderSubmitReply {
-                outcome: Some(msg::order_submit_reply::Outcome::OrderId(id.to_string())),
-            };
+            return accepted;
         }
-        let mut changes = match st.schedule.submit(submitted.kits) {
-            Ok(c) => c,
-            Err(refusal) => return submit_error(refusal.to_string()),
-        };
-        changes.extend(st.schedule.rebalance());
-        tracing::info!(order = %id, design = %request.design, quantity = request.quantity, priority = priority.as_str(), "order accepted");
-        self.commit(&mut st, changes).await;
-        msg::OrderSubmitReply {
-            outcome: Some(msg::order_submit_reply::Outcome::OrderId(id.to_string())),
+        match self.dispatcher.accept(submitted.kits, sql_store::now_ms()) {
+            Ok(effects) => {
+                tracing::info!(order = %id, design = %request.design, quantity = request.quantity, priority = admitted.priority.as_str(), "order accepted");
+                self.carry_all(effects).await;
+                accepted
+            }
+            Err(refusal) => submit_error(refusal.to_string()),
         }
     }
 
-    async fn on_cells(&self, query: Query) {
-        let st = self.state.lock().await;
-        let listing = msg::CellHealthListing {
-            cells: st
-                .schedule
-                .health()
-                .into_iter()
-                .map(|(cell, alive, health)| health_message(&cell, alive, health))
-                .collect(),
-            error: String::new(),
-        };
-        drop(st);
-        self.reply(&query, msg::encode(&listing)).await;
-    }
-
-    async fn on_reset(&self, query: Query) {
-        let reply = match self.keys.parse(query.key_expr().as_str()) {
-            Ok(FleetKey::OrchestratorCellReset(name)) => self.reset(CellId(name)).await,
-            _ => msg::CellResetReply {
-                reset: false,
-                error: format!("{} is not a cell's reset key", query.key_expr()),
-            },
-        };
-        self.reply(&query, msg::encode(&reply)).await;
-    }
-
-    async fn reset(&self, cell: CellId) -> msg::CellResetReply {
-        let mut st = self.state.lock().await;
-        match st.schedule.reset_cell(&cell) {
-            Some(changes) => {
-                tracing::info!(%cell, "circuit breaker reset by an operator");
-                self.commit(&mut st, changes).await;
-                msg::CellResetReply {
-                    reset: true,
-                    error: String::new(),
-                }
-            }
-            None => msg::CellResetReply {
-                reset: false,
-                error: format!("unknown cell {cell}"),
-            },
-        }
-    }
-
-    async fn on_list(&self, query: Query) {
-        let wanted = match query.payload() {
-            None => Ok(msg::OrderQuery::default()),
-            Some(p) => msg::decode_payload::<msg::OrderQuery>(p),
-        };
-        let listing = match wanted {
-            Err(e) => msg::OrderListing {
-                error: e.to_string(),
-                ..Default::default()
-            },
-            Ok(q) => self.listing(&q.order_id).await,
-        };
-        self.reply(&query, msg::encode(&listing)).await;
-    }
-
-    async fn listing(&self, order_id: &str) -> msg::OrderListing {
-        let failed = |error: String| msg::OrderListing {
-            error,
-            ..Default::default()
-        };
-        let orders = if order_id.is_empty() {
-            match self.store.orders().await {
-                Ok(o) => o,
-                Err(e) => return failed(format!("reading orders: {e}")),
-            }
-        } else {
-            let Ok(id) = order_id.parse::<i64>() else {
-                return failed(format!("{order_id:?} is not an order id (a number)"));
-            };
-            match self.store.order(OrderId(id)).await {
-                Ok(Some(o)) => vec![o],
-                Ok(None) => return failed(format!("unknown order {order_id}")),
-                Err(e) => return failed(format!("reading order {order_id}: {e}")),
-            }
-        };
+    fn listed(&self, orders: &[Order]) -> Listed {
+        let schedule = self.dispatcher.schedule();
         let mut summaries = Vec::with_capacity(orders.len());
         let mut missing = Vec::new();
-        {
-            let st = self.state.lock().await;
-            for (i, order) in orders.iter().enumerate() {
-                let mut kits = Vec::with_capacity(order.quantity as usize);
-                for index in 0..order.quantity {
-                    match st.schedule.kit(KitId {
-                        order: order.id,
-                        index,
-                    }) {
-                        Some(kit) => {
-                            let mut k = kit_message(kit, st.schedule.attempts(kit.id));
-                            k.slots = st.quality.get(&kit.id).cloned().unwrap_or_default();
-                            kits.push(k);
-                        }
-                        None => {
-                            missing.push(i);
-                            break;
-                        }
-                    }
-                }
-                summaries.push(msg::OrderSummary {
-                    order: Some(order_message(order)),
-                    kits,
-                });
+        for (i, order) in orders.iter().enumerate() {
+            let mut kits = Vec::with_capacity(order.quantity as usize);
+            for index in 0..order.quantity {
+                let Some(kit) = schedule.kit(KitId {
+                    order: order.id,
+                    index,
+                }) else {
+                    missing.push(i);
+                    break;
+                };
+                let mut k = kit_message(kit, schedule.attempts(kit.id));
+                k.slots = self.dispatcher.quality(kit.id).to_vec();
+                kits.push(k);
             }
+            summaries.push(msg::OrderSummary {
+                order: Some(order_message(order)),
+                kits,
+            });
         }
-        // Kits the schedule does not hold (a design no longer served): as stored.
-        for i in missing {
-            match self.store.kits_of(orders[i].id).await {
-                Ok(kits) => summaries[i].kits = kits.iter().map(|k| kit_message(k, &[])).collect(),
-                Err(e) => return failed(format!("reading kits of order {}: {e}", orders[i].id)),
-            }
-        }
-        msg::OrderListing {
-            orders: summaries,
-            error: String::new(),
-        }
+        (summaries, missing)
     }
 }

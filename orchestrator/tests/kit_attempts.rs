@@ -80,7 +80,7 @@ async fn a_kit_failed_once_is_built_by_the_other_cell() {
     let orch = fleet.start(vec![a2b1c1()]).await;
     let mut a = fleet.cell("a", &full_stock()).await;
     let mut b = fleet.cell("b", &full_stock()).await;
-    eventually("both cells known", || fleet.settled()).await;
+    eventually("both cells known", || fleet.knows(&["a", "b"])).await;
     let (failed_on, built_on, e1, e2) = fail_once_then_build(&fleet, &mut a, &mut b).await;
     assert_ne!(failed_on, built_on);
     let kit = fleet.kits().await.remove(0);
@@ -107,7 +107,7 @@ async fn a_kit_failing_every_attempt_ends_failed_with_every_reason() {
     let mut b = fleet.cell("b", &full_stock()).await;
     a.auto_failing(STEP, "a: arm stalls");
     b.auto_failing(STEP, "b: part flipped");
-    eventually("both cells known", || fleet.settled()).await;
+    eventually("both cells known", || fleet.knows(&["a", "b"])).await;
     fleet
         .submit("kit_design_a2b1c1", 1, msg::Priority::Normal)
         .await;
@@ -157,7 +157,7 @@ async fn a_cell_failing_every_kit_is_quarantined_until_reset() {
     let mut b = fleet.cell("b", &full_stock()).await;
     a.auto_failing(STEP, "arm failure at its first command");
     b.auto(STEP);
-    eventually("both cells known", || fleet.settled()).await;
+    eventually("both cells known", || fleet.knows(&["a", "b"])).await;
     fleet
         .submit("kit_design_a2b1c1", 6, msg::Priority::Normal)
         .await;
@@ -210,7 +210,7 @@ async fn attempts_survive_an_orchestrator_restart() {
     let orch = fleet.start(vec![a2b1c1()]).await;
     let mut a = fleet.cell("a", &full_stock()).await;
     let mut b = fleet.cell("b", &full_stock()).await;
-    eventually("both cells known", || fleet.settled()).await;
+    eventually("both cells known", || fleet.knows(&["a", "b"])).await;
     let (failed_on, built_on, e1, e2) = fail_once_then_build(&fleet, &mut a, &mut b).await;
     orch.stop().await;
     let orch = fleet.start(vec![a2b1c1()]).await;

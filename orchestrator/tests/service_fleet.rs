@@ -143,7 +143,7 @@ async fn a_cell_without_a_sku_never_receives_a_kit_needing_it() {
     without_d.auto(Duration::from_millis(30));
     eventually("both cells known", || async {
         // a2b1d1 is accepted once with-d reports; wait for without-d's status too.
-        orch.snapshot().await.is_empty() && fleet.settled().await
+        orch.snapshot().await.is_empty() && fleet.knows(&["with-d", "without-d"]).await
     })
     .await;
     fleet
@@ -199,7 +199,7 @@ async fn a_lost_cells_kit_is_reassigned_and_completed_once() {
     let orch = fleet.start(vec![a2b1c1()]).await;
     let mut a = fleet.cell("a", &full_stock()).await;
     let mut b = fleet.cell("b", &full_stock()).await;
-    eventually("both cells known", || fleet.settled()).await;
+    eventually("both cells known", || fleet.knows(&["a", "b"])).await;
     let id = loop {
         match orchestrator::client::submit(
             &fleet.client,
@@ -299,7 +299,7 @@ async fn a_faulted_cells_kit_goes_to_another_cell() {
     let orch = fleet.start(vec![a2b1c1()]).await;
     let mut a = fleet.cell("a", &full_stock()).await;
     let mut b = fleet.cell("b", &full_stock()).await;
-    eventually("both cells known", || fleet.settled()).await;
+    eventually("both cells known", || fleet.knows(&["a", "b"])).await;
     fleet
         .submit("kit_design_a2b1c1", 1, msg::Priority::Normal)
         .await;
@@ -350,7 +350,7 @@ async fn a_batch_survives_a_cell_loss() {
     let mut b = fleet.cell("b", &full_stock()).await;
     a.auto(Duration::from_millis(80));
     b.auto(Duration::from_millis(80));
-    eventually("both cells known", || fleet.settled()).await;
+    eventually("both cells known", || fleet.knows(&["a", "b"])).await;
     fleet
         .submit("kit_design_a2b1c1", 6, msg::Priority::Normal)
         .await;
@@ -390,7 +390,7 @@ async fn a_blocked_kit_moves_on_then_stays_blocked_without_a_loop() {
     let orch = fleet.start(vec![a2b1c1()]).await;
     let mut a = fleet.cell("a", &full_stock()).await;
     let mut b = fleet.cell("b", &full_stock()).await;
-    eventually("both cells known", || fleet.settled()).await;
+    eventually("both cells known", || fleet.knows(&["a", "b"])).await;
     let id = fleet
         .submit("kit_design_a2b1c1", 1, msg::Priority::Normal)
         .await;
@@ -487,7 +487,7 @@ async fn restart_mid_batch(fleet: Fleet) {
     let mut b = fleet.cell("b", &full_stock()).await;
     a.auto(Duration::from_millis(100));
     b.auto(Duration::from_millis(100));
-    eventually("both cells known", || fleet.settled()).await;
+    eventually("both cells known", || fleet.knows(&["a", "b"])).await;
     let mut ids = Vec::new();
     for _ in 0..3 {
         ids.push(
@@ -552,7 +552,7 @@ async fn the_client_works_on_the_orchestrators_own_session() {
     let orch = fleet.start(vec![a2b1c1()]).await;
     let mut cell = fleet.cell("c1", &full_stock()).await;
     cell.auto(Duration::from_millis(10));
-    eventually("c1 known", || fleet.settled()).await;
+    eventually("c1 known", || fleet.knows(&["c1"])).await;
     let session = &fleet.session;
     let id = orchestrator::client::submit(
         session,
@@ -599,7 +599,7 @@ async fn a_submit_repeated_under_its_request_id_is_one_order() {
     let fleet = Fleet::sqlite("svc-request-id").await;
     let orch = fleet.start(vec![a2b1c1()]).await;
     let cell = fleet.cell("c1", &full_stock()).await;
-    eventually("c1 known", || fleet.settled()).await;
+    eventually("c1 known", || fleet.knows(&["c1"])).await;
     let session = &fleet.session;
     let request_id = orchestrator::client::new_request_id(session);
     let submit = |quantity| {

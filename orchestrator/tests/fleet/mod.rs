@@ -550,12 +550,13 @@ pub fn kit_of(a: &msg::KitAssignment) -> (String, u32) {
 }
 
 impl Fleet {
-    /// Give the cells' first statuses (every 200 ms) time to arrive, then check that the
-    /// orchestrator answers.
-    pub async fn settled(&self) -> bool {
-        tokio::time::sleep(Duration::from_millis(600)).await;
-        orchestrator::client::list(&self.client, &self.keys, None, ASK)
-            .await
-            .is_ok()
+    /// Whether the orchestrator lists every one of `cells` alive (their statuses arrived).
+    pub async fn knows(&self, cells: &[&str]) -> bool {
+        let Ok(listing) = orchestrator::client::cells(&self.client, &self.keys, ASK).await else {
+            return false;
+        };
+        cells
+            .iter()
+            .all(|c| listing.cells.iter().any(|h| h.cell == *c && h.alive))
     }
 }
