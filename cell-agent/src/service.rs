@@ -401,25 +401,15 @@ impl CellService {
     /// Report how a kit ended and get the cell ready for the next.
     async fn ended(&mut self, current: &Current, outcome: KitOutcome) {
         match outcome {
-            KitOutcome::Built {
-                steps,
-                report,
-                recoveries,
-            } => {
-                let verified = report.complete();
-                self.summary.kits_built += u64::from(verified);
-                self.summary.kits_not_built += u64::from(!verified);
-                self.summary.actions_verified += steps.len() as u64;
+            KitOutcome::Built(built) => {
+                let actions = built.steps().len() as u32;
+                let recoveries = built.recoveries();
+                self.summary.kits_built += 1;
+                self.summary.actions_verified += u64::from(actions);
                 self.summary.recoveries += u64::from(recoveries);
-                self.status.kits_built += u64::from(verified);
-                let (phase, reason) = if verified {
-                    (KitPhase::Built, String::new())
-                } else {
-                    (KitPhase::Failed, "the finished kit has empty slots".into())
-                };
-                let actions = steps.len() as u32;
-                self.finish(current, phase, reason, |k| {
-                    k.verified = verified;
+                self.status.kits_built += 1;
+                self.finish(current, KitPhase::Built, String::new(), |k| {
+                    k.verified = true;
                     k.actions_verified = actions;
                     k.recoveries = recoveries;
                 })
@@ -452,12 +442,12 @@ impl CellService {
                 }
             }
             KitOutcome::Failed {
-                action,
+                stage,
                 predicate,
                 reason,
             } => {
                 self.summary.kits_not_built += 1;
-                let why = format!("{action}: {predicate}: {reason}");
+                let why = format!("{stage}: {predicate}: {reason}");
                 self.finish(current, KitPhase::Failed, why, |_| {}).await;
                 self.restock().await;
             }

@@ -4,7 +4,7 @@
 
 mod common;
 
-use cell_agent::buildkit::{BuildKitConfig, KitOutcome};
+use cell_agent::buildkit::{BuildKitConfig, KitOutcome, Stage};
 use common::*;
 use sim_cell::FaultPlan;
 use wire::msg::EventPhase;
@@ -175,14 +175,14 @@ async fn an_empty_plan_for_a_kit_that_does_not_exist_yet_is_a_failure() {
     built(first, &rig.events);
     let second = rig.agent.build_kit(&job("kittingInstancesGoal1.xml")).await;
     let KitOutcome::Failed {
-        action,
+        stage,
         predicate,
         reason,
     } = &second
     else {
         panic!("an empty plan must not pass as a built kit: {second:#?}");
     };
-    assert_eq!(action, "plan");
+    assert_eq!(*stage, Stage::Plan);
     assert!(predicate.contains("kit_1"), "{predicate}");
     assert!(reason.contains("kit_1"), "{reason}");
 }

@@ -32,12 +32,15 @@ use crate::vision::{VisionError, VisionSource, checked, isometry_of};
 use crate::world_model::WorldModel;
 
 mod effects;
+mod outcome;
 mod recover;
 mod report;
 mod sensing;
 mod step;
 
 use effects::{Bookkeeping, apply_effects, reset_constants};
+pub use outcome::{Built, KitOutcome, Stage};
+use outcome::{after_failed_recovery, ran_out};
 pub use report::{KitReport, SlotCheck, issue_name, kit_report, takes_out};
 pub use sensing::SenseError;
 use step::StepFailure;
@@ -93,61 +96,6 @@ pub struct KitJob {
     pub goal: Workstation,
     /// The precomputed plan, if one came with the job (Figure 6, line 1); else it is planned.
     pub plan: Option<Vec<PlanStep>>,
-}
-
-/// How a kit ended.
-#[derive(Debug, Clone, PartialEq)]
-pub enum KitOutcome {
-    /// Every action verified; the kit checked against its design.
-    Built {
-        /// The actions executed, recoveries included.
-        steps: Vec<PlanStep>,
-        /// The check against the KitDesign.
-        report: KitReport,
-        /// How many recoveries it took.
-        recoveries: u32,
-    },
-    /// The kit cannot be built with what the cell has.
-    Blocked {
-        /// SKUs short, with how many more parts each needs.
-        missing: BTreeMap<String, usize>,
-        /// Why.
-        reason: String,
-        /// Whether the cell had started the kit: what it did so far is scrapped, and the cell
-        /// must be cleared (shipped out and restocked) before its next kit.
-        scrapped: bool,
-    },
-    /// The arm failed; the CRCL StateDescription says how.
-    Faulted {
-        /// The controller's StateDescription.
-        state_description: String,
-    },
-    /// A predicate failed and recovery ran out.
-    Failed {
-        /// The action.
-        action: String,
-        /// The predicate that failed, with its arguments.
-        predicate: String,
-        /// Why.
-        reason: String,
-    },
-}
-
-impl KitOutcome {
-    /// The outcome of a kit that ended after `run`: a block once the cell has moved
-    /// anything scraps what it built.
-    fn after(self, run: &Run) -> KitOutcome {
-        match self {
-            KitOutcome::Blocked {
-                missing, reason, ..
-            } => KitOutcome::Blocked {
-                missing,
-                reason,
-                scrapped: !run.done.is_empty(),
-            },
-            other => other,
-        }
-    }
 }
 
 /// The skill set a running agent uses, swapped between actions (never during one).
@@ -279,7 +227,7 @@ impl CellAgent {
         let skills = self.skills();
         let mut problem = match plan::problem(&skills, &self.init, &job.goal) {
             Ok(p) => p,
-            Err(e) => return self.failed_outright("plan", e),
+            Err(e) => return self.failed_outright(Stage::Plan, e),
         };
         let bookkeeping = |p: &str| plan::is_bookkeeping(&skills, p);
         let mut state = WorldState::new(self.init.clone(), Some(&job.goal), &problem, &bookkeeping);
@@ -291,7 +239,7 @@ impl CellAgent {
             None => {
                 if let Err(e) = self.sense(&mut state).await {
                     self.state = Some(state);
-                    return e.outcome("sensing");
+                    return e.outcome(Stage::Sensing);
                 }
                 match self.replan(&skills, &mut state, &mut problem).await {
                     Ok(p) => p,
@@ -321,23 +269,25 @@ impl CellAgent {
             // The final check against the kit design (ARIAC's quality check, slot by slot).
             if let Err(e) = self.sense(&mut state).await {
                 self.state = Some(state);
-                return e.outcome("final check");
+                return e.outcome(Stage::FinalCheck);
             }
             let report = self.inspect_kit(&state, &job.goal).await;
             self.last_report = Some(report.clone());
-            if report.complete() {
-                self.state = Some(state);
-                return KitOutcome::Built {
-                    steps: run.done,
-                    report,
-                    recoveries: run.recoveries,
-                };
-            }
+            let report = match Built::checked(run.done, report, run.recoveries) {
+                Ok(built) => {
+                    self.state = Some(state);
+                    return KitOutcome::Built(built);
+                }
+                Err((done, report)) => {
+                    run.done = done;
+                    report
+                }
+            };
             if !self.config.verify {
                 // A blind cell ships what it built: the kit check only counts it bad.
                 self.state = Some(state);
                 return KitOutcome::Failed {
-                    action: "kit check".into(),
+                    stage: Stage::KitCheck,
                     predicate: String::new(),
                     reason: report.shortfall(),
                 };
@@ -369,7 +319,7 @@ impl CellAgent {
             .filter(|o| !self.init.objects.contains_key(o))
             .collect();
         (!absent.is_empty()).then(|| KitOutcome::Failed {
-            action: "plan".into(),
+            stage: Stage::Plan,
             predicate: plan::goal_text(problem),
             reason: format!(
                 "the plan is empty, as if the goal already held, but it names {} that the \
@@ -379,9 +329,9 @@ impl CellAgent {
         })
     }
 
-    fn failed_outright(&self, what: &str, e: impl std::fmt::Display) -> KitOutcome {
+    fn failed_outright(&self, stage: Stage, e: impl std::fmt::Display) -> KitOutcome {
         KitOutcome::Failed {
-            action: what.to_string(),
+            stage,
             predicate: String::new(),
             reason: e.to_string(),
         }
@@ -441,34 +391,9 @@ struct Run {
     /// Recoveries made.
     recoveries: u32,
     /// The first failure (action, predicate, reason): usually the root cause.
-    first_failure: Option<(String, String, String)>,
+    first_failure: Option<(Stage, String, String)>,
     /// The hash of the skill set the current plan was made with.
     planned_with: String,
-}
-
-/// How a kit ends when its recoveries run out: on its first failure, with the last one.
-fn ran_out(
-    first: (String, String, String),
-    recoveries: u32,
-    step: &PlanStep,
-    predicate: &str,
-    reason: &str,
-) -> KitOutcome {
-    let (action, first_predicate, first_reason) = first;
-    let last = step.to_string();
-    let reason = if recoveries == 0 || (action == last && first_predicate == predicate) {
-        first_reason
-    } else {
-        format!(
-            "{first_reason}; {recoveries} recoveries did not repair it, the last failing at \
-             {last}: {predicate}: {reason}"
-        )
-    };
-    KitOutcome::Failed {
-        action,
-        predicate: first_predicate,
-        reason,
-    }
 }
 
 /// One recovery of a kit: the kit, the step index it happens at, and its number.
@@ -477,29 +402,4 @@ struct Attempt<'a> {
     job: &'a KitJob,
     index: u32,
     number: u32,
-}
-
-/// How a kit ends when recovery from a failed predicate finds no way on. A real shortage
-/// (SKUs missing) stays Blocked; otherwise the predicate that failed is what the kit failed
-/// on, with why the replan found nothing, rather than a Blocked that names no SKU.
-fn after_failed_recovery(
-    step: &PlanStep,
-    predicate: String,
-    reason: String,
-    outcome: KitOutcome,
-) -> KitOutcome {
-    let why = match outcome {
-        KitOutcome::Blocked {
-            missing, reason, ..
-        } if missing.is_empty() => reason,
-        KitOutcome::Failed {
-            action, reason: r, ..
-        } if action == "replan" => r,
-        other => return other,
-    };
-    KitOutcome::Failed {
-        action: step.to_string(),
-        predicate,
-        reason: format!("{reason}; recovery found no plan from the sensed state: {why}"),
-    }
 }

@@ -142,7 +142,7 @@ impl CellAgent {
         report: &KitReport,
     ) -> Result<Vec<PlanStep>, KitOutcome> {
         let scrapped = |why: String| KitOutcome::Failed {
-            action: "kit check".into(),
+            stage: Stage::KitCheck,
             predicate: format!(
                 "kit tray {:?} against design {:?}",
                 report.tray, report.design
@@ -219,7 +219,7 @@ impl CellAgent {
         // dropped or rejected part consumed would make the goal unreachable.
         reset_constants(skills, state);
         if let Err(e) = self.sense(state).await {
-            return Err(e.outcome("recovery"));
+            return Err(e.outcome(Stage::Recovery));
         }
         let outcome = self.replan(skills, state, problem).await;
         let mut ev = self.event(
@@ -306,7 +306,7 @@ impl CellAgent {
             Ok(p) => p,
             Err(e) => {
                 return Err(KitOutcome::Failed {
-                    action: "replan".into(),
+                    stage: Stage::Replan,
                     predicate: String::new(),
                     reason: e,
                 });
@@ -328,7 +328,7 @@ impl CellAgent {
                 scrapped: false,
             }),
             Err(e) => Err(KitOutcome::Failed {
-                action: "replan".into(),
+                stage: Stage::Replan,
                 predicate: String::new(),
                 reason: e.to_string(),
             }),

@@ -28,13 +28,13 @@ impl From<SenseError> for String {
 impl SenseError {
     /// How a kit ends on it: a camera that stays dark is a cell fault (its kits go
     /// elsewhere); anything else fails the kit.
-    pub(super) fn outcome(self, what: &str) -> KitOutcome {
+    pub(super) fn outcome(self, stage: Stage) -> KitOutcome {
         match self {
             SenseError::Blackout { .. } => KitOutcome::Faulted {
                 state_description: self.to_string(),
             },
             SenseError::Other(reason) => KitOutcome::Failed {
-                action: what.to_string(),
+                stage,
                 predicate: String::new(),
                 reason,
             },

@@ -155,7 +155,7 @@ impl CellAgent {
             if let Some(ev) = held_back {
                 self.sink.emit(*ev);
             }
-            let failure = (step.to_string(), predicate.clone(), reason.clone());
+            let failure = (Stage::action(&step), predicate.clone(), reason.clone());
             let first = run.first_failure.get_or_insert(failure).clone();
             if run.recoveries >= self.config.max_recoveries {
                 return Err(ran_out(first, run.recoveries, &step, &predicate, &reason));

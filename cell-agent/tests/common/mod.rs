@@ -279,14 +279,10 @@ pub struct Built {
 /// The kit `outcome` built; the failures dumped and a panic when it is anything else.
 pub fn built(outcome: KitOutcome, events: &RecordingSink) -> Built {
     match outcome {
-        KitOutcome::Built {
-            steps,
-            report,
-            recoveries,
-        } => Built {
-            steps,
-            report,
-            recoveries,
+        KitOutcome::Built(built) => Built {
+            steps: built.steps().to_vec(),
+            report: built.report().clone(),
+            recoveries: built.recoveries(),
         },
         other => {
             dump_failures(events);

@@ -472,7 +472,7 @@ async fn run_one_kit(joined: Joined, kit: String, goal: Workstation) -> anyhow::
     let outcome = agent.build_kit(&job).await;
     drop(agent);
     let done = match &outcome {
-        KitOutcome::Built { .. } => CellStatus {
+        KitOutcome::Built(_) => CellStatus {
             state: CellState::Idle as i32,
             kits_built: 1,
             ..Default::default()
@@ -551,16 +551,14 @@ fn print_event(e: &BuildKitEvent) {
 /// The verification report; the exit code says whether the kit was built.
 fn print_outcome(outcome: &KitOutcome) -> ExitCode {
     match outcome {
-        KitOutcome::Built {
-            steps,
-            report,
-            recoveries,
-        } => {
+        KitOutcome::Built(built) => {
+            let report = built.report();
             println!(
-                "built {} in {} ({} actions verified, {recoveries} recoveries)",
+                "built {} in {} ({} actions verified, {} recoveries)",
                 report.design,
                 report.tray,
-                steps.len()
+                built.steps().len(),
+                built.recoveries()
             );
             for s in &report.slots {
                 let part = s.part.as_deref().unwrap_or("EMPTY");
@@ -569,13 +567,8 @@ fn print_outcome(outcome: &KitOutcome) -> ExitCode {
                     s.slot, s.sku, s.offset
                 );
             }
-            if report.complete() {
-                println!("verification: every slot holds a part of its SKU");
-                ExitCode::SUCCESS
-            } else {
-                println!("verification: FAILED, some slots are empty");
-                ExitCode::FAILURE
-            }
+            println!("verification: every slot holds a part of its SKU");
+            ExitCode::SUCCESS
         }
         KitOutcome::Blocked {
             missing, reason, ..
@@ -591,11 +584,11 @@ fn print_outcome(outcome: &KitOutcome) -> ExitCode {
             ExitCode::FAILURE
         }
         KitOutcome::Failed {
-            action,
+            stage,
             predicate,
             reason,
         } => {
-            println!("failed at {action}: {predicate}: {reason}");
+            println!("failed at {stage}: {predicate}: {reason}");
             ExitCode::FAILURE
         }
     }

@@ -347,10 +347,10 @@ impl Bench {
             run.attempts += 1;
             let outcome = agent.build_kit(&job).await;
             tracing::info!(kit = k, attempt = run.attempts, verify, "{outcome:?}");
-            if let KitOutcome::Built { recoveries, .. } = &outcome {
-                run.recoveries += recoveries;
+            if let KitOutcome::Built(built) = &outcome {
+                run.recoveries += built.recoveries();
                 run.built = true;
-                run.first_pass = run.attempts == 1 && *recoveries == 0;
+                run.first_pass = run.attempts == 1 && built.recoveries() == 0;
                 break;
             }
             if matches!(outcome, KitOutcome::Faulted { .. }) || sim.ship_and_restock().is_err() {
