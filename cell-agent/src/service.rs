@@ -46,7 +46,7 @@ use zenoh::Session;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
 
-use crate::buildkit::{CellAgent, KitJob, KitOutcome, KitReport};
+use crate::buildkit::{CellAgent, KitFailure, KitJob, KitOutcome, KitReport};
 use crate::events::EventSink;
 use crate::fleet::{FleetError, FleetLink};
 use crate::plan::PlanStep;
@@ -401,7 +401,7 @@ impl CellService {
     /// Report how a kit ended and get the cell ready for the next.
     async fn ended(&mut self, current: &Current, outcome: KitOutcome) {
         match outcome {
-            KitOutcome::Built(built) => {
+            Ok(built) => {
                 let actions = built.steps().len() as u32;
                 let recoveries = built.recoveries();
                 self.summary.kits_built += 1;
@@ -416,11 +416,11 @@ impl CellService {
                 .await;
                 self.restock().await;
             }
-            KitOutcome::Blocked {
+            Err(KitFailure::Blocked {
                 missing,
                 reason,
                 scrapped,
-            } => {
+            }) => {
                 self.summary.kits_not_built += 1;
                 self.finish(current, KitPhase::Blocked, reason, |k| {
                     k.missing = missing
@@ -441,17 +441,17 @@ impl CellService {
                     }
                 }
             }
-            KitOutcome::Failed {
+            Err(KitFailure::Failed {
                 stage,
                 predicate,
                 reason,
-            } => {
+            }) => {
                 self.summary.kits_not_built += 1;
                 let why = format!("{stage}: {predicate}: {reason}");
                 self.finish(current, KitPhase::Failed, why, |_| {}).await;
                 self.restock().await;
             }
-            KitOutcome::Faulted { state_description } => {
+            Err(KitFailure::Faulted { state_description }) => {
                 self.summary.fault = Some(state_description.clone());
                 self.status.state = CellState::Faulted as i32;
                 self.status.last_verification = Some(msg::VerificationSummary {

@@ -4,7 +4,7 @@
 
 mod common;
 
-use cell_agent::buildkit::{BuildKitConfig, KitOutcome, Stage};
+use cell_agent::buildkit::{BuildKitConfig, KitFailure, Stage};
 use common::*;
 use sim_cell::FaultPlan;
 use wire::msg::EventPhase;
@@ -129,14 +129,14 @@ async fn a_failed_effect_names_what_was_measured() {
     )
     .await;
     let outcome = rig.agent.build_kit(&job("kittingInstancesGoal2.xml")).await;
-    let KitOutcome::Failed {
+    let Err(KitFailure::Failed {
         predicate, reason, ..
-    } = &outcome
+    }) = &outcome
     else {
         panic!("expected the out-of-tray slots to fail: {outcome:#?}");
     };
     eprintln!("{outcome:#?}");
-    let KitOutcome::Failed { .. } = &outcome else {
+    let Err(KitFailure::Failed { .. }) = &outcome else {
         unreachable!();
     };
     assert!(
@@ -174,11 +174,11 @@ async fn an_empty_plan_for_a_kit_that_does_not_exist_yet_is_a_failure() {
     let first = rig.agent.build_kit(&job("kittingInstancesGoal1.xml")).await;
     built(first, &rig.events);
     let second = rig.agent.build_kit(&job("kittingInstancesGoal1.xml")).await;
-    let KitOutcome::Failed {
+    let Err(KitFailure::Failed {
         stage,
         predicate,
         reason,
-    } = &second
+    }) = &second
     else {
         panic!("an empty plan must not pass as a built kit: {second:#?}");
     };

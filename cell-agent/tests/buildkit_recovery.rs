@@ -5,7 +5,7 @@ mod common;
 
 use std::time::Duration;
 
-use cell_agent::buildkit::{BuildKitConfig, KitJob, KitOutcome};
+use cell_agent::buildkit::{BuildKitConfig, KitFailure, KitJob};
 use cell_agent::plan;
 use cell_agent::recovery::Cause;
 use common::*;
@@ -120,7 +120,7 @@ async fn too_few_parts_block_the_kit_with_the_missing_sku() {
     };
     let mut rig = rig(INIT, faults, skills(&[]), config()).await;
     let outcome = rig.agent.build_kit(&job(GOAL)).await;
-    let KitOutcome::Blocked { missing, .. } = &outcome else {
+    let Err(KitFailure::Blocked { missing, .. }) = &outcome else {
         dump_failures(&rig.events);
         panic!("expected a blocked kit: {outcome:#?}");
     };
@@ -142,7 +142,7 @@ async fn an_arm_error_faults_the_cell_with_the_state_description() {
     };
     let mut rig = rig(INIT, faults, skills(&[]), config()).await;
     let outcome = rig.agent.build_kit(&job(GOAL)).await;
-    let KitOutcome::Faulted { state_description } = &outcome else {
+    let Err(KitFailure::Faulted { state_description }) = &outcome else {
         panic!("expected a fault: {outcome:#?}");
     };
     assert!(

@@ -39,7 +39,7 @@ mod sensing;
 mod step;
 
 use effects::{Bookkeeping, apply_effects, reset_constants};
-pub use outcome::{Built, KitOutcome, Stage};
+pub use outcome::{Built, KitFailure, KitOutcome, Stage};
 use outcome::{after_failed_recovery, ran_out};
 pub use report::{KitReport, SlotCheck, issue_name, kit_report, takes_out};
 pub use sensing::SenseError;
@@ -225,59 +225,57 @@ impl CellAgent {
 
     async fn build(&mut self, job: &KitJob) -> KitOutcome {
         let skills = self.skills();
-        let mut problem = match plan::problem(&skills, &self.init, &job.goal) {
-            Ok(p) => p,
-            Err(e) => return self.failed_outright(Stage::Plan, e),
-        };
+        let mut problem = plan::problem(&skills, &self.init, &job.goal)
+            .map_err(|e| failed_outright(Stage::Plan, e))?;
         let bookkeeping = |p: &str| plan::is_bookkeeping(&skills, p);
         let mut state = WorldState::new(self.init.clone(), Some(&job.goal), &problem, &bookkeeping);
         reset_constants(&skills, &mut state);
+        let outcome = self
+            .build_from(&skills, &mut state, &mut problem, job)
+            .await;
+        // Whatever the outcome, the state the kit ended in is the agent's (`state()`).
+        self.state = Some(state);
+        outcome
+    }
+
+    /// Figure 6 from the initial state: plan, run the steps, check the kit, rework it.
+    async fn build_from(
+        &mut self,
+        skills: &SkillSet,
+        state: &mut WorldState,
+        problem: &mut Problem,
+        job: &KitJob,
+    ) -> KitOutcome {
         // Line 1: the precomputed plan, else one from the sensed state, so that predicates
         // no workstation file states (a pushed skill's) have their initial truth.
         let mut steps = match &job.plan {
             Some(p) => p.clone(),
             None => {
-                if let Err(e) = self.sense(&mut state).await {
-                    self.state = Some(state);
-                    return e.outcome(Stage::Sensing);
-                }
-                match self.replan(&skills, &mut state, &mut problem).await {
-                    Ok(p) => p,
-                    Err(outcome) => {
-                        self.state = Some(state);
-                        return outcome;
-                    }
-                }
+                self.sense(state)
+                    .await
+                    .map_err(|e| e.outcome(Stage::Sensing))?;
+                self.replan(skills, state, problem).await?
             }
         };
-        if let Some(failed) = self.empty_plan(&problem, &steps) {
-            self.state = Some(state);
-            return failed;
+        if let Some(failed) = self.empty_plan(problem, &steps) {
+            return Err(failed);
         }
         let mut run = Run {
             planned_with: skills.hash(),
             ..Run::default()
         };
         loop {
-            if let Err(outcome) = self
-                .run_steps(&mut state, &mut problem, job, &mut steps, &mut run)
+            self.run_steps(state, problem, job, &mut steps, &mut run)
                 .await
-            {
-                self.state = Some(state);
-                return outcome.after(&run);
-            }
+                .map_err(|f| f.after(&run))?;
             // The final check against the kit design (ARIAC's quality check, slot by slot).
-            if let Err(e) = self.sense(&mut state).await {
-                self.state = Some(state);
-                return e.outcome(Stage::FinalCheck);
-            }
-            let report = self.inspect_kit(&state, &job.goal).await;
+            self.sense(state)
+                .await
+                .map_err(|e| e.outcome(Stage::FinalCheck))?;
+            let report = self.inspect_kit(state, &job.goal).await;
             self.last_report = Some(report.clone());
             let report = match Built::checked(run.done, report, run.recoveries) {
-                Ok(built) => {
-                    self.state = Some(state);
-                    return KitOutcome::Built(built);
-                }
+                Ok(built) => return Ok(built),
                 Err((done, report)) => {
                     run.done = done;
                     report
@@ -285,32 +283,23 @@ impl CellAgent {
             };
             if !self.config.verify {
                 // A blind cell ships what it built: the kit check only counts it bad.
-                self.state = Some(state);
-                return KitOutcome::Failed {
+                return Err(KitFailure::Failed {
                     stage: Stage::KitCheck,
                     predicate: String::new(),
                     reason: report.shortfall(),
-                };
+                });
             }
-            match self
-                .rework(&mut state, &mut problem, job, &mut run, &report)
+            steps = self
+                .rework(state, problem, job, &mut run, &report)
                 .await
-            {
-                Ok(new) => {
-                    steps = new;
-                    run.planned_with = self.skills().hash();
-                }
-                Err(outcome) => {
-                    self.state = Some(state);
-                    return outcome.after(&run);
-                }
-            }
+                .map_err(|f| f.after(&run))?;
+            run.planned_with = self.skills().hash();
         }
     }
 
     /// An empty plan says the sensed state already satisfies the goal; that cannot be so
     /// while the goal names objects the cell does not start with (the kit to build).
-    fn empty_plan(&self, problem: &Problem, steps: &[PlanStep]) -> Option<KitOutcome> {
+    fn empty_plan(&self, problem: &Problem, steps: &[PlanStep]) -> Option<KitFailure> {
         if !steps.is_empty() {
             return None;
         }
@@ -318,7 +307,7 @@ impl CellAgent {
             .into_iter()
             .filter(|o| !self.init.objects.contains_key(o))
             .collect();
-        (!absent.is_empty()).then(|| KitOutcome::Failed {
+        (!absent.is_empty()).then(|| KitFailure::Failed {
             stage: Stage::Plan,
             predicate: plan::goal_text(problem),
             reason: format!(
@@ -327,14 +316,6 @@ impl CellAgent {
                 absent.join(", ")
             ),
         })
-    }
-
-    fn failed_outright(&self, stage: Stage, e: impl std::fmt::Display) -> KitOutcome {
-        KitOutcome::Failed {
-            stage,
-            predicate: String::new(),
-            reason: e.to_string(),
-        }
     }
 
     fn event(
@@ -402,4 +383,13 @@ struct Attempt<'a> {
     job: &'a KitJob,
     index: u32,
     number: u32,
+}
+
+/// A kit failed at `stage` on `e`, with no predicate to name.
+fn failed_outright(stage: Stage, e: impl std::fmt::Display) -> KitFailure {
+    KitFailure::Failed {
+        stage,
+        predicate: String::new(),
+        reason: e.to_string(),
+    }
 }

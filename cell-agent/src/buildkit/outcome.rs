@@ -90,12 +90,14 @@ impl Built {
     }
 }
 
-/// How a kit ended.
-#[derive(Debug, Clone, PartialEq)]
-pub enum KitOutcome {
-    /// Every action verified and every slot of the kit filled.
-    Built(Built),
+/// How a kit ended: built, or why not.
+pub type KitOutcome = Result<Built, KitFailure>;
+
+/// Why a kit was not built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum KitFailure {
     /// The kit cannot be built with what the cell has.
+    #[error("blocked: {reason}")]
     Blocked {
         /// SKUs short, with how many more parts each needs.
         missing: BTreeMap<String, usize>,
@@ -106,11 +108,13 @@ pub enum KitOutcome {
         scrapped: bool,
     },
     /// The arm failed; the CRCL StateDescription says how.
+    #[error("faulted: {state_description}")]
     Faulted {
         /// The controller's StateDescription.
         state_description: String,
     },
     /// A predicate failed and recovery ran out, or a stage could not go on.
+    #[error("{stage}: {predicate}: {reason}")]
     Failed {
         /// Where it stopped.
         stage: Stage,
@@ -121,14 +125,14 @@ pub enum KitOutcome {
     },
 }
 
-impl KitOutcome {
-    /// The outcome of a kit that ended after `run`: a block once the cell has moved
+impl KitFailure {
+    /// The failure of a kit that ended after `run`: a block once the cell has moved
     /// anything scraps what it built.
-    pub(super) fn after(self, run: &Run) -> KitOutcome {
+    pub(super) fn after(self, run: &Run) -> KitFailure {
         match self {
-            KitOutcome::Blocked {
+            KitFailure::Blocked {
                 missing, reason, ..
-            } => KitOutcome::Blocked {
+            } => KitFailure::Blocked {
                 missing,
                 reason,
                 scrapped: !run.done.is_empty(),
@@ -145,7 +149,7 @@ pub(super) fn ran_out(
     step: &PlanStep,
     predicate: &str,
     reason: &str,
-) -> KitOutcome {
+) -> KitFailure {
     let (stage, first_predicate, first_reason) = first;
     let last = Stage::action(step);
     let reason = if recoveries == 0 || (stage == last && first_predicate == predicate) {
@@ -156,7 +160,7 @@ pub(super) fn ran_out(
              {last}: {predicate}: {reason}"
         )
     };
-    KitOutcome::Failed {
+    KitFailure::Failed {
         stage,
         predicate: first_predicate,
         reason,
@@ -170,20 +174,20 @@ pub(super) fn after_failed_recovery(
     step: &PlanStep,
     predicate: String,
     reason: String,
-    outcome: KitOutcome,
-) -> KitOutcome {
+    outcome: KitFailure,
+) -> KitFailure {
     let why = match outcome {
-        KitOutcome::Blocked {
+        KitFailure::Blocked {
             missing, reason, ..
         } if missing.is_empty() => reason,
-        KitOutcome::Failed {
+        KitFailure::Failed {
             stage: Stage::Replan,
             reason: r,
             ..
         } => r,
         other => return other,
     };
-    KitOutcome::Failed {
+    KitFailure::Failed {
         stage: Stage::action(step),
         predicate,
         reason: format!("{reason}; recovery found no plan from the sensed state: {why}"),

@@ -140,8 +140,8 @@ impl CellAgent {
         job: &KitJob,
         run: &mut Run,
         report: &KitReport,
-    ) -> Result<Vec<PlanStep>, KitOutcome> {
-        let scrapped = |why: String| KitOutcome::Failed {
+    ) -> Result<Vec<PlanStep>, KitFailure> {
+        let scrapped = |why: String| KitFailure::Failed {
             stage: Stage::KitCheck,
             predicate: format!(
                 "kit tray {:?} against design {:?}",
@@ -179,7 +179,7 @@ impl CellAgent {
             .recover(&skills, state, problem, attempt, diagnosis, &mut run.done)
             .await
             .map_err(|o| match o {
-                KitOutcome::Blocked {
+                KitFailure::Blocked {
                     missing, reason, ..
                 } if missing.is_empty() => scrapped(reason),
                 other => other,
@@ -203,7 +203,7 @@ impl CellAgent {
         attempt: Attempt<'_>,
         diagnosis: Diagnosis,
         done: &mut Vec<PlanStep>,
-    ) -> Result<Vec<PlanStep>, KitOutcome> {
+    ) -> Result<Vec<PlanStep>, KitFailure> {
         let mut detail = diagnosis.detail.clone();
         if diagnosis.rejects_part()
             && let Some(part) = &diagnosis.part
@@ -265,7 +265,7 @@ impl CellAgent {
         job: &KitJob,
         part: &str,
         done: &mut Vec<PlanStep>,
-    ) -> Result<String, KitOutcome> {
+    ) -> Result<String, KitFailure> {
         let step = match set_aside_step(skills, state, part) {
             Ok(step) => step,
             Err(why) => {
@@ -283,7 +283,7 @@ impl CellAgent {
                 done.push(step);
                 Ok(said)
             }
-            Err(StepFailure::Fault(why)) => Err(KitOutcome::Faulted {
+            Err(StepFailure::Fault(why)) => Err(KitFailure::Faulted {
                 state_description: why,
             }),
             Err(f) => Ok(format!(
@@ -299,13 +299,13 @@ impl CellAgent {
         skills: &SkillSet,
         state: &mut WorldState,
         problem: &mut Problem,
-    ) -> Result<Vec<PlanStep>, KitOutcome> {
+    ) -> Result<Vec<PlanStep>, KitFailure> {
         self.reject_unfit_parts(state).await;
         substitute_missing_parts(state, problem);
         let sensed = match self.sensed_problem(skills, state, problem).await {
             Ok(p) => p,
             Err(e) => {
-                return Err(KitOutcome::Failed {
+                return Err(KitFailure::Failed {
                     stage: Stage::Replan,
                     predicate: String::new(),
                     reason: e,
@@ -314,7 +314,7 @@ impl CellAgent {
         };
         let short = missing_skus(state, problem);
         if !short.is_empty() {
-            return Err(KitOutcome::Blocked {
+            return Err(KitFailure::Blocked {
                 reason: format!("not enough parts: {short:?}"),
                 missing: short,
                 scrapped: false,
@@ -322,12 +322,12 @@ impl CellAgent {
         }
         match plan::solve(skills, &sensed, self.config.planner_timeout) {
             Ok(p) => Ok(p),
-            Err(PlanError::Unsolvable(why)) => Err(KitOutcome::Blocked {
+            Err(PlanError::Unsolvable(why)) => Err(KitFailure::Blocked {
                 missing: missing_skus(state, problem),
                 reason: why,
                 scrapped: false,
             }),
-            Err(e) => Err(KitOutcome::Failed {
+            Err(e) => Err(KitFailure::Failed {
                 stage: Stage::Replan,
                 predicate: String::new(),
                 reason: e.to_string(),

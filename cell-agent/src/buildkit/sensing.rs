@@ -28,12 +28,12 @@ impl From<SenseError> for String {
 impl SenseError {
     /// How a kit ends on it: a camera that stays dark is a cell fault (its kits go
     /// elsewhere); anything else fails the kit.
-    pub(super) fn outcome(self, stage: Stage) -> KitOutcome {
+    pub(super) fn outcome(self, stage: Stage) -> KitFailure {
         match self {
-            SenseError::Blackout { .. } => KitOutcome::Faulted {
+            SenseError::Blackout { .. } => KitFailure::Faulted {
                 state_description: self.to_string(),
             },
-            SenseError::Other(reason) => KitOutcome::Failed {
+            SenseError::Other(reason) => KitFailure::Failed {
                 stage,
                 predicate: String::new(),
                 reason,

@@ -91,7 +91,7 @@ impl CellAgent {
         job: &KitJob,
         steps: &mut Vec<PlanStep>,
         run: &mut Run,
-    ) -> Result<(), KitOutcome> {
+    ) -> Result<(), KitFailure> {
         let mut i = 0usize;
         let mut rebound_at: Option<usize> = None;
         while i < steps.len() {
@@ -107,7 +107,7 @@ impl CellAgent {
                         continue;
                     }
                     Err(StepFailure::Fault(why)) => {
-                        return Err(KitOutcome::Faulted {
+                        return Err(KitFailure::Faulted {
                             state_description: why,
                         });
                     }

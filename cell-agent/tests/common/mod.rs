@@ -279,7 +279,7 @@ pub struct Built {
 /// The kit `outcome` built; the failures dumped and a panic when it is anything else.
 pub fn built(outcome: KitOutcome, events: &RecordingSink) -> Built {
     match outcome {
-        KitOutcome::Built(built) => Built {
+        Ok(built) => Built {
             steps: built.steps().to_vec(),
             report: built.report().clone(),
             recoveries: built.recoveries(),

@@ -23,7 +23,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{Context, bail};
-use cell_agent::buildkit::{BuildKitConfig, CellAgent, KitJob, KitOutcome};
+use cell_agent::buildkit::{BuildKitConfig, CellAgent, KitFailure, KitJob, KitOutcome};
 use cell_agent::events::ChannelSink;
 use cell_agent::fleet::FleetLink;
 use cell_agent::join::{CellSpec, join_fleet};
@@ -472,16 +472,16 @@ async fn run_one_kit(joined: Joined, kit: String, goal: Workstation) -> anyhow::
     let outcome = agent.build_kit(&job).await;
     drop(agent);
     let done = match &outcome {
-        KitOutcome::Built(_) => CellStatus {
+        Ok(_) => CellStatus {
             state: CellState::Idle as i32,
             kits_built: 1,
             ..Default::default()
         },
-        KitOutcome::Blocked { .. } => CellStatus {
+        Err(KitFailure::Blocked { .. }) => CellStatus {
             state: CellState::Blocked as i32,
             ..Default::default()
         },
-        KitOutcome::Faulted { .. } | KitOutcome::Failed { .. } => CellStatus {
+        Err(KitFailure::Faulted { .. } | KitFailure::Failed { .. }) => CellStatus {
             state: CellState::Faulted as i32,
             ..Default::default()
         },
@@ -551,7 +551,7 @@ fn print_event(e: &BuildKitEvent) {
 /// The verification report; the exit code says whether the kit was built.
 fn print_outcome(outcome: &KitOutcome) -> ExitCode {
     match outcome {
-        KitOutcome::Built(built) => {
+        Ok(built) => {
             let report = built.report();
             println!(
                 "built {} in {} ({} actions verified, {} recoveries)",
@@ -570,24 +570,24 @@ fn print_outcome(outcome: &KitOutcome) -> ExitCode {
             println!("verification: every slot holds a part of its SKU");
             ExitCode::SUCCESS
         }
-        KitOutcome::Blocked {
+        Err(KitFailure::Blocked {
             missing, reason, ..
-        } => {
+        }) => {
             println!("blocked: {reason}");
             for (sku, n) in missing {
                 println!("  short {n} of {sku}");
             }
             ExitCode::FAILURE
         }
-        KitOutcome::Faulted { state_description } => {
+        Err(KitFailure::Faulted { state_description }) => {
             println!("faulted: {state_description}");
             ExitCode::FAILURE
         }
-        KitOutcome::Failed {
+        Err(KitFailure::Failed {
             stage,
             predicate,
             reason,
-        } => {
+        }) => {
             println!("failed at {stage}: {predicate}: {reason}");
             ExitCode::FAILURE
         }

@@ -15,7 +15,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 use anyhow::Context;
-use cell_agent::buildkit::{BuildKitConfig, CellAgent, KitJob, KitOutcome, Workcell};
+use cell_agent::buildkit::{BuildKitConfig, CellAgent, KitFailure, KitJob, Workcell};
 use cell_agent::events::EventSink;
 use cell_agent::plan::{self, PlanStep};
 use cell_agent::robot::Robot;
@@ -347,13 +347,14 @@ impl Bench {
             run.attempts += 1;
             let outcome = agent.build_kit(&job).await;
             tracing::info!(kit = k, attempt = run.attempts, verify, "{outcome:?}");
-            if let KitOutcome::Built(built) = &outcome {
+            if let Ok(built) = &outcome {
                 run.recoveries += built.recoveries();
                 run.built = true;
                 run.first_pass = run.attempts == 1 && built.recoveries() == 0;
                 break;
             }
-            if matches!(outcome, KitOutcome::Faulted { .. }) || sim.ship_and_restock().is_err() {
+            if matches!(outcome, Err(KitFailure::Faulted { .. })) || sim.ship_and_restock().is_err()
+            {
                 break;
             }
             agent = self.agent(&sim, addr, k, verify, counts).await?;
