@@ -46,10 +46,13 @@ use zenoh::Session;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
 
-use crate::buildkit::{CellAgent, KitFailure, KitJob, KitOutcome, KitReport};
+use crate::buildkit::{
+    CellAgent, KitFailure, KitJob, KitOutcome, KitReport, SkillHandle, skills_of,
+};
 use crate::events::EventSink;
 use crate::fleet::{FleetError, FleetLink};
 use crate::plan::PlanStep;
+use crate::world_model::WorldModel;
 use kb_store::PlanClient;
 
 /// How a serving cell behaves.
@@ -125,7 +128,12 @@ struct Current {
 
 /// A cell agent joined to the fleet, serving kit assignments; see the module doc.
 pub struct CellService {
-    agent: CellAgent,
+    /// The agent, home between kits; a kit's build task holds it while it runs.
+    agent: Option<CellAgent>,
+    /// The agent's initial workstation and skill set, for statuses while a kit runs.
+    init: Workstation,
+    skills: SkillHandle,
+    world: WorldModel,
     link: FleetLink,
     session: Session,
     keys: FleetKeys,
@@ -142,6 +150,55 @@ pub struct CellService {
     stock: BTreeMap<String, u32>,
     status: CellStatus,
     summary: ServiceSummary,
+}
+
+/// Everything the serving loop reads, merged from its streams.
+enum Input {
+    /// The build task ended, with the agent and the kit's outcome.
+    Ended(Box<Result<(CellAgent, KitOutcome), tokio::task::JoinError>>),
+    /// A put on the cell's orders key.
+    Assignment(zenoh::sample::Sample),
+    /// The orchestrator's liveliness token came or went.
+    OrchestratorToken(zenoh::sample::Sample),
+    /// A new goal set.
+    Goals(BTreeMap<String, Workstation>),
+    /// An event of the kit being built.
+    Progress(BuildKitEvent),
+    /// The status period passed.
+    Tick,
+    /// A stream ended (or `stop` turned true): read no more of it.
+    Closed(Stream),
+}
+
+/// The streams that can end.
+#[derive(Clone, Copy)]
+enum Stream {
+    Orders,
+    Orchestrator,
+    Stop,
+}
+
+/// Which streams are still read.
+struct Open {
+    orders: bool,
+    orchestrator: bool,
+    stop: bool,
+}
+
+/// A kit being built: what the events say of it, and the task holding the agent.
+struct Building {
+    current: Current,
+    task: BuildTask,
+}
+
+/// The build task; aborted if the service is dropped mid-kit, as the kit's future was
+/// before it had a task of its own.
+struct BuildTask(tokio::task::JoinHandle<(CellAgent, KitOutcome)>);
+
+impl Drop for BuildTask {
+    fn drop(&mut self) {
+        self.0.abort();
+    }
 }
 
 /// Every event to the sink the agent had and to the service, which follows the actions.
@@ -188,12 +245,15 @@ impl CellService {
             .map_err(|e| WireError::zenoh(format!("liveliness subscriber on {alive_key}"), e))?;
         let stock = workstation_stock(agent.initial_workstation());
         let mut service = CellService {
+            init: agent.initial_workstation().clone(),
+            skills: agent.skill_handle(),
+            world: agent.world_model().clone(),
             supply_key: keys.cell_supply(&cell)?,
             status: CellStatus {
                 state: CellState::Idle as i32,
                 ..CellStatus::default()
             },
-            agent,
+            agent: Some(agent),
             link,
             session,
             keys: keys.clone(),
@@ -241,36 +301,91 @@ impl CellService {
 
     /// Serve until `stop` turns true (or its sender is dropped) or the arm faults; the kit in
     /// progress is finished first. Then leave the fleet.
+    ///
+    /// One loop reads every stream (assignments, the orchestrator's token, goal updates, the
+    /// kit's events, the status tick, `stop`, the build task's end) as one [`Input`]; a kit is
+    /// built by a task of its own, which holds the agent until it hands it back.
     pub async fn run(mut self, mut stop: watch::Receiver<bool>) -> ServiceSummary {
         let mut tick = tokio::time::interval(self.config.status_period);
-        while !*stop.borrow() && self.summary.fault.is_none() {
-            if let Some(next) = self.inbox.pending.pop_front() {
-                self.build(next).await;
-                continue;
+        let mut open = Open {
+            orders: true,
+            orchestrator: true,
+            stop: !*stop.borrow(),
+        };
+        let mut building: Option<Building> = None;
+        // Goals that arrive while a kit runs wait for it to end.
+        let mut next_goals = None;
+        loop {
+            if building.is_none() {
+                if let Some(goals) = next_goals.take() {
+                    self.take_goals(goals).await;
+                }
+                if !open.stop || !open.orders || self.summary.fault.is_some() {
+                    break;
+                }
+                if let Some(next) = self.inbox.pending.pop_front() {
+                    building = self.begin(next).await;
+                    continue;
+                }
             }
-            tokio::select! {
-                sample = self.orders.recv_async() => match sample {
-                    Ok(s) => self.take_assignment(&s).await,
-                    Err(_) => break,
+            let input = tokio::select! {
+                ended = async {
+                    match building.as_mut() {
+                        Some(b) => (&mut b.task.0).await,
+                        None => std::future::pending().await,
+                    }
+                } => Input::Ended(Box::new(ended)),
+                sample = self.orders.recv_async(), if open.orders => match sample {
+                    Ok(s) => Input::Assignment(s),
+                    Err(_) => Input::Closed(Stream::Orders),
                 },
-                sample = self.orchestrator.recv_async() => {
-                    if let Ok(s) = sample {
-                        self.orchestrator_seen(&s).await;
+                sample = self.orchestrator.recv_async(), if open.orchestrator => match sample {
+                    Ok(s) => Input::OrchestratorToken(s),
+                    Err(_) => Input::Closed(Stream::Orchestrator),
+                },
+                goals = Self::next_goals(&mut self.goal_updates) => match goals {
+                    Some(g) => Input::Goals(g),
+                    None => continue,
+                },
+                Some(event) = self.progress.recv() => Input::Progress(event),
+                _ = tick.tick() => Input::Tick,
+                changed = stop.changed(), if open.stop => {
+                    if changed.is_err() || *stop.borrow() {
+                        Input::Closed(Stream::Stop)
+                    } else {
+                        continue;
                     }
                 }
-                goals = Self::next_goals(&mut self.goal_updates) => {
-                    if let Some(goals) = goals {
-                        tracing::info!(designs = ?goals.keys().collect::<Vec<_>>(), "goals updated");
-                        self.goals = goals;
-                        self.publish_status().await;
+            };
+            match input {
+                Input::Ended(ended) => {
+                    if let Some(b) = building.take() {
+                        self.ended_task(b.current, *ended).await;
                     }
                 }
-                _ = tick.tick() => self.publish_status().await,
-                changed = stop.changed() => {
-                    if changed.is_err() {
-                        break;
+                Input::Assignment(sample) => {
+                    self.take_assignment(&sample, building.as_ref().map(|b| &b.current))
+                        .await
+                }
+                Input::OrchestratorToken(sample) => self.orchestrator_seen(&sample).await,
+                Input::Goals(goals) if building.is_some() => next_goals = Some(goals),
+                Input::Goals(goals) => self.take_goals(goals).await,
+                Input::Progress(event) => {
+                    if let Some(b) = building.as_mut() {
+                        let before = b.current.action.clone();
+                        follow(&mut b.current, &mut self.status, &event);
+                        if b.current.action != before {
+                            self.put_kit(&self.kit_state(&b.current, KitPhase::Building))
+                                .await;
+                        }
                     }
                 }
+                Input::Tick => self.publish_status().await,
+                Input::Closed(stream) => match stream {
+                    Stream::Orders => open.orders = false,
+                    Stream::Orchestrator => open.orchestrator = false,
+                    Stream::Stop => open.stop = false,
+                },
             }
         }
         let summary = self.summary.clone();
@@ -280,13 +395,33 @@ impl CellService {
         summary
     }
 
-    /// Take one assignment sample while idle: queue it, drop it, or report a finished kit again.
-    async fn take_assignment(&mut self, sample: &zenoh::sample::Sample) {
-        if let Some(a) = decode_assignment(sample, self.link.cell())
-            && let Heard::Finished(done) = self.inbox.hear(a, None)
-        {
-            // The orchestrator missed the final report: say it again.
-            self.put_kit(&done).await;
+    /// A new goal set: the status reports its designs.
+    async fn take_goals(&mut self, goals: BTreeMap<String, Workstation>) {
+        tracing::info!(designs = ?goals.keys().collect::<Vec<_>>(), "goals updated");
+        self.goals = goals;
+        self.publish_status().await;
+    }
+
+    /// Take one assignment sample: queue it, drop it, or report a kit again (the one being
+    /// built, whose re-put means the orchestrator has not heard yet, or a finished one).
+    async fn take_assignment(
+        &mut self,
+        sample: &zenoh::sample::Sample,
+        building: Option<&Current>,
+    ) {
+        let Some(a) = decode_assignment(sample, self.link.cell()) else {
+            return;
+        };
+        let kit = building.map(|c| (c.assignment.order_id.as_str(), c.assignment.kit_index));
+        match self.inbox.hear(a, kit) {
+            Heard::Building => {
+                if let Some(current) = building {
+                    self.put_kit(&self.kit_state(current, KitPhase::Building))
+                        .await;
+                }
+            }
+            Heard::Finished(done) => self.put_kit(&done).await,
+            Heard::Queued | Heard::Dropped => {}
         }
     }
 
@@ -301,9 +436,9 @@ impl CellService {
         self.publish_status().await;
     }
 
-    /// Build one assigned kit, following its actions and the orchestrator while it runs.
-    /// A kit once started is finished (no action is interrupted), so `stop` is not watched.
-    async fn build(&mut self, assignment: KitAssignment) {
+    /// Start one assigned kit: report it building, pull its plan, and hand the agent to a
+    /// task that builds it. `None` when it ended at once (the cell has no goal for it).
+    async fn begin(&mut self, assignment: KitAssignment) -> Option<Building> {
         let mut current = Current {
             assignment,
             action: String::new(),
@@ -320,11 +455,10 @@ impl CellService {
             );
             self.finish(&current, KitPhase::Failed, reason, |_| {})
                 .await;
-            return;
+            return None;
         };
         if let Err(e) = self
-            .agent
-            .world_model()
+            .world
             .mark_unfinished(&current.assignment.assignment_id)
             .await
         {
@@ -342,56 +476,38 @@ impl CellService {
             goal,
             plan,
         };
-        let caps = capabilities(
-            self.agent.initial_workstation(),
-            &self.agent.skills(),
-            self.config.speed,
-        );
-        let outcome = {
-            let build = self.agent.build_kit(&job);
-            tokio::pin!(build);
-            let cell = self.link.cell().to_string();
-            let mut tick = tokio::time::interval(self.config.status_period);
-            loop {
-                let mut report = false;
-                tokio::select! {
-                    outcome = &mut build => break outcome,
-                    Some(event) = self.progress.recv() => {
-                        let before = current.action.clone();
-                        follow(&mut current, &mut self.status, &event);
-                        report = current.action != before;
-                    }
-                    sample = self.orders.recv_async() => {
-                        let building =
-                            (current.assignment.order_id.as_str(), current.assignment.kit_index);
-                        let heard = sample
-                            .ok()
-                            .and_then(|s| decode_assignment(&s, self.link.cell()))
-                            .map(|a| self.inbox.hear(a, Some(building)));
-                        match heard {
-                            // A re-put of this kit means the orchestrator has not heard yet.
-                            Some(Heard::Building) => report = true,
-                            Some(Heard::Finished(done)) => {
-                                if let Err(e) = self.kits.put(msg::encode(&done)).await {
-                                    tracing::warn!("putting a finished kit's state again: {e}");
-                                }
-                            }
-                            _ => {}
-                        }
-                    }
-                    _ = tick.tick() => {
-                        put_status(&self.link, &self.status, &self.stock, &self.goals, caps.clone())
-                            .await;
-                    }
-                }
-                if report {
-                    let state = kit_state(&cell, &current, KitPhase::Building);
-                    if let Err(e) = self.kits.put(msg::encode(&state)).await {
-                        tracing::warn!("putting a kit's progress: {e}");
-                    }
-                }
+        let mut agent = self
+            .agent
+            .take()
+            .expect("the agent is home between kits: run starts a kit only with no build task");
+        // A kit once started is finished (no action is interrupted); the task ends with it.
+        let task = tokio::spawn(async move {
+            let outcome = agent.build_kit(&job).await;
+            (agent, outcome)
+        });
+        Some(Building {
+            current,
+            task: BuildTask(task),
+        })
+    }
+
+    /// The build task ended: take the agent back and report the kit.
+    async fn ended_task(
+        &mut self,
+        mut current: Current,
+        ended: Result<(CellAgent, KitOutcome), tokio::task::JoinError>,
+    ) {
+        let (agent, outcome) = match ended {
+            Ok(done) => done,
+            Err(e) => {
+                // The agent went with the task: this cell can build nothing more.
+                let why = format!("BuildKit stopped: {e}");
+                tracing::error!("{why}");
+                self.faulted(why).await;
+                return;
             }
         };
+        self.agent = Some(agent);
         while let Ok(event) = self.progress.try_recv() {
             follow(&mut current, &mut self.status, &event);
         }
@@ -452,14 +568,7 @@ impl CellService {
                 self.restock().await;
             }
             Err(KitFailure::Faulted { state_description }) => {
-                self.summary.fault = Some(state_description.clone());
-                self.status.state = CellState::Faulted as i32;
-                self.status.last_verification = Some(msg::VerificationSummary {
-                    passed: false,
-                    reason: state_description,
-                    ..Default::default()
-                });
-                self.publish_status().await;
+                self.faulted(state_description).await;
                 return;
             }
         }
@@ -467,6 +576,18 @@ impl CellService {
         self.status.order_id.clear();
         self.status.kit_design.clear();
         self.status.current_action.clear();
+        self.publish_status().await;
+    }
+
+    /// Stop taking kits: report the cell faulted, with why.
+    async fn faulted(&mut self, why: String) {
+        self.summary.fault = Some(why.clone());
+        self.status.state = CellState::Faulted as i32;
+        self.status.last_verification = Some(msg::VerificationSummary {
+            passed: false,
+            reason: why,
+            ..Default::default()
+        });
         self.publish_status().await;
     }
 
@@ -483,7 +604,8 @@ impl CellService {
         state.reason = reason;
         state.slots = self
             .agent
-            .last_report()
+            .as_ref()
+            .and_then(CellAgent::last_report)
             .map(KitReport::to_wire)
             .unwrap_or_default();
         fill(&mut state);
@@ -502,7 +624,7 @@ impl CellService {
             return (None, PlanSource::Cell);
         };
         // The set the plan is asked for, and whose spelling of action names it gets.
-        let skills = self.agent.skills();
+        let skills = skills_of(&self.skills);
         let hash = skills.hash();
         let client = PlanClient::new(self.session.clone(), self.keys.clone())
             .with_timeout(self.config.plan_timeout);
@@ -561,15 +683,10 @@ impl CellService {
     /// cell restocked first: the agent starts from its workstation file, so the cell must too,
     /// or every kit it is given fails on the tray left on the table.
     async fn stock_at_start(&mut self) {
-        let left = self
-            .agent
-            .world_model()
-            .unfinished()
-            .await
-            .unwrap_or_else(|e| {
-                tracing::warn!("reading the kit the last run left: {e}");
-                None
-            });
+        let left = self.world.unfinished().await.unwrap_or_else(|e| {
+            tracing::warn!("reading the kit the last run left: {e}");
+            None
+        });
         match left {
             Some(assignment) => {
                 tracing::warn!(%assignment, "the last run left a kit unfinished: clearing the cell");
@@ -587,7 +704,7 @@ impl CellService {
 
     /// Note that the cell holds no kit of ours any more.
     async fn cleared(&self) {
-        if let Err(e) = self.agent.world_model().clear_unfinished().await {
+        if let Err(e) = self.world.clear_unfinished().await {
             tracing::warn!("clearing the unfinished kit: {e}");
         }
     }
@@ -664,11 +781,7 @@ impl CellService {
 
     /// Put the status with the stock (less the kit in progress) and capabilities.
     async fn publish_status(&mut self) {
-        let caps = capabilities(
-            self.agent.initial_workstation(),
-            &self.agent.skills(),
-            self.config.speed,
-        );
+        let caps = capabilities(&self.init, &skills_of(&self.skills), self.config.speed);
         put_status(&self.link, &self.status, &self.stock, &self.goals, caps).await;
     }
 }

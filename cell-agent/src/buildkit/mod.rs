@@ -101,6 +101,15 @@ pub struct KitJob {
 /// The skill set a running agent uses, swapped between actions (never during one).
 pub type SkillHandle = Arc<RwLock<Arc<SkillSet>>>;
 
+/// The skill set `handle` holds now.
+pub fn skills_of(handle: &SkillHandle) -> Arc<SkillSet> {
+    // A writer that panicked left a whole set behind (it only swaps the Arc).
+    handle
+        .read()
+        .map(|s| Arc::clone(&s))
+        .unwrap_or_else(|e| Arc::clone(&e.into_inner()))
+}
+
 /// The cell agent: a robot, a vision system, a world model and a skill set.
 pub struct CellAgent {
     /// The cell's name (events carry it).
@@ -169,10 +178,7 @@ impl CellAgent {
 
     /// The skill set for the next action.
     pub fn skills(&self) -> Arc<SkillSet> {
-        self.skills
-            .read()
-            .map(|s| Arc::clone(&s))
-            .unwrap_or_else(|e| Arc::clone(&e.into_inner()))
+        skills_of(&self.skills)
     }
 
     /// Replace the skill set; the next action uses it.
