@@ -7,49 +7,25 @@
 //! to kb-store is kb-store's own endpoint, which its session redials after the restart.
 
 use std::collections::BTreeMap;
-use std::future::Future;
 use std::sync::{Arc, RwLock};
-use std::time::Duration;
 
 use cell_agent::buildkit::SkillHandle;
 use cell_agent::fleet::FleetLink;
 use kb_store::{KbClient, KbServer, ServeOptions, Store, VersionedSet};
 use ontology::skill::SkillSet;
+use test_peers::skills::{push_one as push_of, shipped};
+use test_peers::wait::{WAIT, within};
 use wire::{FleetKeys, msg};
 use zenoh::Session;
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::pubsub::Subscriber;
 use zenoh::sample::{Sample, SampleKind};
 
-/// Generous: only a hang fails on it.
-const WAIT: Duration = Duration::from_secs(60);
-
 const CELLS: [&str; 3] = ["r1", "r2", "r3"];
-
-async fn within<T>(what: &str, fut: impl Future<Output = T>) -> T {
-    tokio::time::timeout(WAIT, fut)
-        .await
-        .unwrap_or_else(|_| panic!("timed out waiting for {what}"))
-}
 
 async fn open(listen: Option<u16>, connect: &[String]) -> Session {
     let config = wire::config::loopback(listen, connect).unwrap();
     wire::session::open(config).await.unwrap()
-}
-
-fn shipped(rel: &str) -> String {
-    std::fs::read_to_string(ontology::skill::shipped_dir().join(rel)).unwrap()
-}
-
-fn push_of(file: &str, xml: String) -> msg::SkillPush {
-    msg::SkillPush {
-        sources: vec![msg::SkillSource {
-            file: file.to_string(),
-            xml,
-        }],
-        origin: "restart-test".into(),
-        ..Default::default()
-    }
 }
 
 fn accepted(reply: &msg::SkillPushReply) -> Vec<msg::SkillDocument> {

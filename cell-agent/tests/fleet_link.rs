@@ -1,38 +1,18 @@
 //! A cell's FleetLink against a real kb-store on loopback (SQLite tempfile): liveliness, skill
 //! acks, rejected pushes, late joiners, status and events.
 
-use std::future::Future;
 use std::sync::{Arc, RwLock};
-use std::time::Duration;
 
 use cell_agent::buildkit::SkillHandle;
 use cell_agent::fleet::FleetLink;
 use kb_store::{KbClient, KbServer, ServeOptions, Store};
 use ontology::skill::SkillSet;
+use test_peers::bus::{connector, listener};
+use test_peers::skills::{push_one as push_of, shipped};
+use test_peers::wait::{WAIT, within};
 use wire::{FleetKeys, msg};
 use zenoh::Session;
 use zenoh::sample::SampleKind;
-
-/// Generous: only a hang fails on it.
-const WAIT: Duration = Duration::from_secs(60);
-
-async fn within<T>(what: &str, fut: impl Future<Output = T>) -> T {
-    tokio::time::timeout(WAIT, fut)
-        .await
-        .unwrap_or_else(|_| panic!("timed out waiting for {what}"))
-}
-
-async fn listener() -> (Session, String) {
-    let port = test_peers::free_port();
-    let config = wire::config::loopback(Some(port), &[]).unwrap();
-    let session = wire::session::open(config).await.unwrap();
-    (session, wire::config::loopback_endpoint(port))
-}
-
-async fn connector(endpoint: &str) -> Session {
-    let config = wire::config::loopback(None, &[endpoint.to_string()]).unwrap();
-    wire::session::open(config).await.unwrap()
-}
 
 async fn start_kb(session: &Session, keys: &FleetKeys, dir: &std::path::Path) -> KbServer {
     let url = format!("sqlite://{}", dir.join("kb.db").display());
@@ -45,21 +25,6 @@ async fn start_kb(session: &Session, keys: &FleetKeys, dir: &std::path::Path) ->
     )
     .await
     .unwrap()
-}
-
-fn shipped(rel: &str) -> String {
-    std::fs::read_to_string(ontology::skill::shipped_dir().join(rel)).unwrap()
-}
-
-fn push_of(file: &str, xml: String) -> msg::SkillPush {
-    msg::SkillPush {
-        sources: vec![msg::SkillSource {
-            file: file.to_string(),
-            xml,
-        }],
-        origin: "fleet-test".into(),
-        ..Default::default()
-    }
 }
 
 fn accepted(reply: &msg::SkillPushReply) -> &[msg::SkillDocument] {

@@ -17,12 +17,9 @@ use cell_agent::fleet::FleetLink;
 use common::{kitfleet, text, within};
 use kb_store::{KbServer, ServeOptions, Store, VersionedSet};
 use ontology::skill::SkillSet;
+use test_peers::skills::shipped;
 use wire::FleetKeys;
 use zenoh::Session;
-
-fn shipped(rel: &str) -> String {
-    std::fs::read_to_string(ontology::skill::shipped_dir().join(rel)).unwrap()
-}
 
 fn push_args(fleet: &str, endpoint: &str, file: &Path) -> Vec<String> {
     [

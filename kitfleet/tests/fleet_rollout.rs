@@ -49,9 +49,14 @@ async fn inspect_part_pushed_mid_run_reaches_every_cell_and_its_next_kits() {
         assert_eq!(phase(k), KitPhase::Built, "{k:?}");
         assert!(k.verified, "{k:?}");
     }
-    // The last events can trail the final kit report.
-    tokio::time::sleep(Duration::from_millis(500)).await;
+    // The last events can trail the final kit report: wait until every action seen has ended.
+    let deadline = std::time::Instant::now() + common::WAIT;
+    while !unended(&events.lock().unwrap()).is_empty() && std::time::Instant::now() < deadline {
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
     let events = events.lock().unwrap().clone();
+    let open = unended(&events);
+    assert!(open.is_empty(), "actions started and never ended: {open:?}");
     // When each cell applied inspect-part (its last ack of it).
     let acks: BTreeMap<String, i64> = acks
         .lock()
@@ -62,24 +67,7 @@ async fn inspect_part_pushed_mid_run_reaches_every_cell_and_its_next_kits() {
         .collect();
 
     // No action interrupted: every action that started ended, under one skill set.
-    let mut actions: BTreeMap<(String, String, u32, u32), Vec<&BuildKitEvent>> = BTreeMap::new();
-    for e in &events {
-        let key = (
-            e.cell.clone(),
-            e.order_id.clone(),
-            e.kit_index,
-            e.step_index,
-        );
-        actions.entry(key).or_default().push(e);
-    }
-    for (key, es) in &actions {
-        let ended = es.iter().any(|e| {
-            matches!(
-                EventPhase::try_from(e.phase),
-                Ok(EventPhase::Done | EventPhase::Failed)
-            )
-        });
-        assert!(ended, "action {key:?} started and never ended");
+    for (key, es) in &actions(&events) {
         let hashes: std::collections::BTreeSet<_> =
             es.iter().map(|e| e.skill_set_hash.as_str()).collect();
         assert_eq!(hashes.len(), 1, "action {key:?} ran under two skill sets");
@@ -114,4 +102,38 @@ async fn inspect_part_pushed_mid_run_reaches_every_cell_and_its_next_kits() {
             "{cell} built a kit after applying the push: {after_per_cell:?}\nkits: {end:?}"
         );
     }
+}
+
+/// (cell, order, kit, step) of an action's events.
+type ActionKey = (String, String, u32, u32);
+
+/// Each action's events.
+fn actions(events: &[BuildKitEvent]) -> BTreeMap<ActionKey, Vec<&BuildKitEvent>> {
+    let mut actions: BTreeMap<ActionKey, Vec<&BuildKitEvent>> = BTreeMap::new();
+    for e in events {
+        let key = (
+            e.cell.clone(),
+            e.order_id.clone(),
+            e.kit_index,
+            e.step_index,
+        );
+        actions.entry(key).or_default().push(e);
+    }
+    actions
+}
+
+/// The actions that started and have not (yet) ended.
+fn unended(events: &[BuildKitEvent]) -> Vec<ActionKey> {
+    actions(events)
+        .into_iter()
+        .filter(|(_, es)| {
+            !es.iter().any(|e| {
+                matches!(
+                    EventPhase::try_from(e.phase),
+                    Ok(EventPhase::Done | EventPhase::Failed)
+                )
+            })
+        })
+        .map(|(key, _)| key)
+        .collect()
 }

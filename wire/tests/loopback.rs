@@ -3,14 +3,12 @@
 
 use std::time::Duration;
 
+use test_peers::wait::{WAIT, within};
 use wire::config::{loopback, loopback_endpoint};
 use wire::msg::{self, CellState, CellStatus, PlanReply, PlanRequest, PlanStep};
 use wire::{FleetKey, FleetKeys, session};
 use zenoh::Session;
 use zenoh::sample::SampleKind;
-
-/// Generous: only a bound on waiting for something that should arrive, never an assertion.
-const WAIT: Duration = Duration::from_secs(20);
 
 /// A listening session and one connected to it.
 async fn pair() -> (Session, Session, u16) {
@@ -22,12 +20,6 @@ async fn pair() -> (Session, Session, u16) {
         .await
         .unwrap();
     (a, b, port)
-}
-
-async fn within<T>(what: &str, fut: impl Future<Output = T>) -> T {
-    tokio::time::timeout(WAIT, fut)
-        .await
-        .unwrap_or_else(|_| panic!("{what} did not arrive within {WAIT:?}"))
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

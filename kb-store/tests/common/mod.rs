@@ -2,37 +2,17 @@
 //! skill files to push.
 #![allow(dead_code)]
 
-use std::future::Future;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 use kb_store::{KbServer, ServeOptions, Store};
+#[allow(unused_imports)] // each test binary uses some of them
+pub use test_peers::bus::{connector, listener};
+#[allow(unused_imports)] // each test binary uses some of them
+pub use test_peers::skills::{push_of, shipped};
+#[allow(unused_imports)] // each test binary uses some of them
+pub use test_peers::wait::{WAIT, within};
 use wire::{FleetKeys, msg};
 use zenoh::Session;
-
-/// Generous: only a hang fails on it, never a slow machine's normal pace.
-pub const WAIT: Duration = Duration::from_secs(60);
-
-/// Await `fut`, failing the test with `what` if it hangs.
-pub async fn within<T>(what: &str, fut: impl Future<Output = T>) -> T {
-    tokio::time::timeout(WAIT, fut)
-        .await
-        .unwrap_or_else(|_| panic!("timed out waiting for {what}"))
-}
-
-/// A peer listening on a fresh loopback port, and its endpoint.
-pub async fn listener() -> (Session, String) {
-    let port = test_peers::free_port();
-    let config = wire::config::loopback(Some(port), &[]).unwrap();
-    let session = wire::session::open(config).await.unwrap();
-    (session, wire::config::loopback_endpoint(port))
-}
-
-/// A peer connected to `endpoint`.
-pub async fn connector(endpoint: &str) -> Session {
-    let config = wire::config::loopback(None, &[endpoint.to_string()]).unwrap();
-    wire::session::open(config).await.unwrap()
-}
 
 /// The fleet's keys; each test uses its own fleet name besides its own ports.
 pub fn keys(fleet: &str) -> FleetKeys {
@@ -81,26 +61,6 @@ pub fn workstations_dir() -> PathBuf {
 /// A NIST workstation file.
 pub fn nist_ws(file: &str) -> PathBuf {
     test_peers::nist("xml/kittingWorkstation/xmlInstanceFiles").join(file)
-}
-
-/// The text of a shipped skill file (`ontology/skills/<rel>`).
-pub fn shipped(rel: &str) -> String {
-    std::fs::read_to_string(ontology::skill::shipped_dir().join(rel)).unwrap()
-}
-
-/// A push of (file label, xml) pairs.
-pub fn push_of(files: &[(&str, String)]) -> msg::SkillPush {
-    msg::SkillPush {
-        sources: files
-            .iter()
-            .map(|(file, xml)| msg::SkillSource {
-                file: file.to_string(),
-                xml: xml.clone(),
-            })
-            .collect(),
-        origin: "test".into(),
-        ..Default::default()
-    }
 }
 
 /// `constants.xml` with one more constant: a valid change, so version 2.

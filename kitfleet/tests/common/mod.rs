@@ -9,6 +9,8 @@ use std::process::{Child, Command, Output, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+#[allow(unused_imports)] // each test binary uses some of them
+pub use test_peers::wait::{WAIT, within};
 use wire::msg::{self, KitPhase};
 
 /// The binary under test.
@@ -576,16 +578,6 @@ enum Secure {
     Flagless,
     /// Explicit flags, mutual TLS and the fleet's policy.
     Yes,
-}
-
-/// Generous: only a hang fails on it.
-pub const WAIT: Duration = Duration::from_secs(60);
-
-/// `fut`, or a panic naming `what` after [`WAIT`].
-pub async fn within<T>(what: &str, fut: impl std::future::Future<Output = T>) -> T {
-    tokio::time::timeout(WAIT, fut)
-        .await
-        .unwrap_or_else(|_| panic!("timed out waiting for {what}"))
 }
 
 /// Run the real binary off the async runtime's threads (it blocks until the CLI exits).

@@ -11,13 +11,16 @@
 #![allow(dead_code)]
 
 use std::collections::HashSet;
-use std::future::Future;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use orchestrator::service::{Orchestrator, OrchestratorConfig};
 use orchestrator::store::Store;
 use orchestrator::{FailurePolicy, KitDesign};
+#[allow(unused_imports)] // each test binary uses some of them
+pub use test_peers::bus::connector;
+#[allow(unused_imports)] // each test binary uses some of them
+pub use test_peers::wait::{WAIT, eventually, within};
 use tokio::sync::mpsc;
 use tokio::task::JoinHandle;
 use wire::{FleetKeys, msg};
@@ -25,8 +28,6 @@ use zenoh::Session;
 use zenoh::liveliness::LivelinessToken;
 use zenoh::sample::SampleKind;
 
-/// Only a hang fails on it.
-pub const WAIT: Duration = Duration::from_secs(60);
 pub const ASK: Duration = Duration::from_secs(10);
 
 pub const TRAY: &str = "stock_keeping_unit_kit_tray";
@@ -34,26 +35,6 @@ pub const PART_A: &str = "stock_keeping_unit_part_a";
 pub const PART_B: &str = "stock_keeping_unit_part_b";
 pub const PART_C: &str = "stock_keeping_unit_part_c";
 pub const PART_D: &str = "stock_keeping_unit_part_d";
-
-pub async fn within<T>(what: &str, fut: impl Future<Output = T>) -> T {
-    tokio::time::timeout(WAIT, fut)
-        .await
-        .unwrap_or_else(|_| panic!("timed out waiting for {what}"))
-}
-
-/// Poll `check` until it holds (or the test hangs on WAIT).
-pub async fn eventually<F, Fut>(what: &str, mut check: F)
-where
-    F: FnMut() -> Fut,
-    Fut: Future<Output = bool>,
-{
-    within(what, async {
-        while !check().await {
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-    })
-    .await
-}
 
 /// NIST's kit_design_a2b1c1 from the Goal1 workstation file.
 pub fn a2b1c1() -> KitDesign {
@@ -206,12 +187,6 @@ pub fn order(design: &str, quantity: u32, priority: msg::Priority) -> msg::KitOr
         priority: priority as i32,
         ..Default::default()
     }
-}
-
-pub async fn connector(endpoint: &str) -> Session {
-    wire::session::open(wire::config::loopback(None, &[endpoint.to_string()]).unwrap())
-        .await
-        .unwrap()
 }
 
 pub type Seen = (String, u32, u64);

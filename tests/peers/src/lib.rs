@@ -3,8 +3,11 @@
 //! `.ci/deps` installs them; a test that cannot find one fails with the install command rather
 //! than passing silently.
 
+pub mod bus;
 pub mod http;
 pub mod postgres;
+pub mod skills;
+pub mod wait;
 
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
