@@ -15,7 +15,7 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use kb_store::{SkillFeed, VersionedSet, feed};
+use kb_client::{SkillFeed, VersionedSet, feed};
 use ontology::skill::SkillSet;
 use tokio::sync::{mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
@@ -39,7 +39,7 @@ pub enum FleetError {
     Wire(#[from] WireError),
     /// The skill feed could not start.
     #[error("starting the skill feed: {0}")]
-    Feed(#[from] kb_store::ClientError),
+    Feed(#[from] kb_client::ClientError),
 }
 
 /// Events queued for the publisher at most. A cell emits a few events per action, and the
@@ -180,7 +180,7 @@ impl FleetLink {
                 // Swapped and visible through `applied()` before any ack goes out, so whoever
                 // sees an ack sees the set in force.
                 let old_set = swap(&skills, &set);
-                let acks = feed::acks(&cell_name, &set, before.as_deref());
+                let acks = feed::acks(&cell_name, &set, before.as_deref(), sql_store::now_ms());
                 let old_before = before.replace(Arc::clone(&set));
                 let old_applied = applied_tx.send_replace(Some(Arc::clone(&set)));
                 for ack in acks {

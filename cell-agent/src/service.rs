@@ -50,7 +50,7 @@ use crate::buildkit::{CellAgent, KitJob, KitOutcome, KitReport};
 use crate::events::EventSink;
 use crate::fleet::{FleetError, FleetLink};
 use crate::plan::PlanStep;
-use kb_store::PlanClient;
+use kb_client::PlanClient;
 
 /// How a serving cell behaves.
 #[derive(Debug, Clone)]

@@ -7,7 +7,8 @@ use std::time::Duration;
 
 use cell_agent::buildkit::SkillHandle;
 use cell_agent::fleet::FleetLink;
-use kb_store::{KbClient, KbServer, ServeOptions, Store};
+use kb_client::KbClient;
+use kb_store::{KbServer, ServeOptions, Store};
 use ontology::skill::SkillSet;
 use wire::{FleetKeys, msg};
 use zenoh::Session;

@@ -1,4 +1,5 @@
-//! The errors of the store, the server and the client side, each with what was being done.
+//! The errors of the store and the server, each with what was being done (the client side's
+//! are `kb_client::ClientError`).
 
 pub use sql_store::StoreError;
 
@@ -30,28 +31,6 @@ pub enum ServeError {
         /// The file or stored name.
         file: String,
         /// What went wrong.
-        reason: String,
-    },
-}
-
-/// Why a client-side call (push, list, show, plan, feed) failed.
-#[derive(Debug, thiserror::Error)]
-pub enum ClientError {
-    /// A key, decode or Zenoh operation failed.
-    #[error(transparent)]
-    Wire(#[from] wire::WireError),
-    /// Nobody answered: kb-store is not reachable.
-    #[error("no reply from kb-store on {key} (is `kitfleet kb serve` running and reachable?)")]
-    NoReply {
-        /// The key queried.
-        key: String,
-    },
-    /// kb-store answered with an error.
-    #[error("kb-store refused {key}: {reason}")]
-    Refused {
-        /// The key queried.
-        key: String,
-        /// Its reason.
         reason: String,
     },
 }

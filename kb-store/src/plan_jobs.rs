@@ -2,7 +2,7 @@
 //! cancelled once its asker has gone.
 //!
 //! **Gone** means the asker has stopped waiting for the reply: its deadline (the `wait_ms` it
-//! sends, [`ASKER_WAIT_PARAM`], else kb-store's plan timeout) has passed, or kb-store dropped
+//! sends, [`kb_client::client::ASKER_WAIT_PARAM`], else kb-store's plan timeout) has passed, or kb-store dropped
 //! the query's task (it is stopping). Zenoh 1.x gives a queryable neither the querier's
 //! timeout nor word that it left, so the asker says how long it waits.
 
@@ -13,9 +13,6 @@ use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 use tokio::time::Instant;
 
 use crate::plans::PlanFailure;
-
-/// The selector parameter in which a plan asker says how many milliseconds it waits.
-pub const ASKER_WAIT_PARAM: &str = "wait_ms";
 
 /// Plan requests that may wait for a slot by default; past them the asker is told "busy".
 pub const DEFAULT_QUEUE: usize = 16;

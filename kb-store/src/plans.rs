@@ -17,14 +17,16 @@ use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use ontology::pddl::ast::{Atom, Problem};
-use ontology::workstation::{ObjectClass, Workstation};
+use ontology::workstation::Workstation;
 use ontology::{pddl, workstation};
 use sha2::{Digest, Sha256};
 use wire::msg;
 
 use crate::plan_jobs::PlanJobs;
-use crate::skillset::VersionedSet;
 use crate::store::{Store, StoredPlan};
+use kb_client::Catalog;
+use kb_client::VersionedSet;
+use kb_client::catalog::has_kit_of;
 
 /// A registered workstation file, parsed.
 #[derive(Debug, Clone)]
@@ -80,10 +82,16 @@ pub enum PlanFailure {
     Gone(&'static str),
 }
 
-/// Whether `ws` holds a finished kit of `design`.
-pub fn has_kit_of(ws: &Workstation, design: &str) -> bool {
-    ws.objects_of(&ObjectClass::Kit)
-        .any(|k| k.properties.get("DesignName").is_some_and(|d| d == design))
+/// Every workstation of `catalog` as the plan library takes them.
+pub fn registered(catalog: &Catalog) -> Vec<Registered> {
+    catalog
+        .workstations
+        .iter()
+        .map(|(name, ws)| Registered {
+            name: name.clone(),
+            workstation: (**ws).clone(),
+        })
+        .collect()
 }
 
 /// The goal workstation for `design` at `station` (any station when `None`).

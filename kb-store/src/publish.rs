@@ -2,7 +2,7 @@
 //! partition.
 //!
 //! **The choice: a queryable on `kb/skills/**` answering from the store, plus a live put on
-//! `kb/skills/<name>` for every accepted version.** A cell ([`crate::feed::SkillFeed`])
+//! `kb/skills/<name>` for every accepted version.** A cell ((`kb_client::SkillFeed`))
 //! subscribes to the puts, and queries the whole set at start and whenever kb-store's
 //! liveliness token (`alive/kb`) appears — which it does again after kb-store restarts and
 //! after a partition heals — so it never depends on having seen a put.
@@ -18,8 +18,8 @@ use zenoh::Session;
 use zenoh::key_expr::KeyExpr;
 use zenoh::query::Query;
 
-use crate::skillset::VersionedSet;
 use crate::store::{Store, StoredSkill};
+use kb_client::VersionedSet;
 
 /// Put each newly accepted version on its skill key, vouched for as part of `set` (the set
 /// kb-store validated and made current with them).

@@ -10,8 +10,8 @@ use std::sync::Arc;
 use ontology::skill::{self, SkillError};
 use wire::msg;
 
-use crate::skillset::{VersionedSet, content_hash};
 use crate::store::NewVersion;
+use kb_client::skillset::{VersionedSet, content_hash};
 
 /// What an accepted push will change.
 #[derive(Debug, Clone)]

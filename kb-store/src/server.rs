@@ -25,13 +25,15 @@ use zenoh::liveliness::LivelinessToken;
 use zenoh::query::Query;
 
 use crate::error::ServeError;
-use crate::ontology::{Catalog, apply, publish as ontology_publish};
-use crate::plan_jobs::{self, ASKER_WAIT_PARAM, PlanJobs, SolveHook};
+use crate::ontology::{apply, publish as ontology_publish};
+use crate::plan_jobs::{self, PlanJobs, SolveHook};
 use crate::plans::{self, PlanFailure, Registered};
 use crate::publish;
 use crate::push;
-use crate::skillset::{ParsedDocs, VersionedSet, content_hash};
 use crate::store::{NewVersion, Store, StoredSkill};
+use kb_client::Catalog;
+use kb_client::client::ASKER_WAIT_PARAM;
+use kb_client::skillset::{ParsedDocs, VersionedSet, content_hash};
 
 /// Skill and ontology pushes that may be in flight at once; past them a push is refused busy.
 const MAX_PUSHES_IN_FLIGHT: usize = 8;
@@ -133,7 +135,7 @@ pub async fn seed(store: &Store) -> Result<Vec<StoredSkill>, ServeError> {
         return Ok(Vec::new());
     }
     let docs = shipped_sources()?;
-    let hash = crate::skillset::set_hash(
+    let hash = kb_client::skillset::set_hash(
         docs.iter()
             .map(|d| (d.name.as_str(), d.content_hash.as_str())),
     );
@@ -221,7 +223,7 @@ impl KbServer {
         let mut parsed = ParsedDocs::default();
         let current = current_set(&store, &mut parsed).await?;
         let catalog = load_ontology(&store).await?;
-        let registered = Arc::new(catalog.registered());
+        let registered = Arc::new(plans::registered(&catalog));
         tracing::info!(
             skills = current.documents.len(),
             set = %current.hash,
@@ -432,7 +434,7 @@ impl Inner {
                 members.push((new.name.clone(), 0));
             }
         }
-        let set_hash = crate::skillset::set_hash(hashes);
+        let set_hash = kb_client::skillset::set_hash(hashes);
         let stored = if accepted.new.is_empty() {
             Vec::new()
         } else {
@@ -550,7 +552,7 @@ impl Inner {
         let current = Arc::clone(&self.ontology.read().await.0);
         let outcome = match apply::apply(&self.store, &current, push).await {
             Ok(applied) => {
-                let registered = Arc::new(applied.catalog.registered());
+                let registered = Arc::new(plans::registered(&applied.catalog));
                 *self.ontology.write().await = (Arc::clone(&applied.catalog), registered);
                 let changed = &applied.changed;
                 if let Err(e) =

@@ -11,8 +11,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use common::*;
+use kb_client::{KbClient, PlanClient};
 use kb_store::plan_jobs::SolveHook;
-use kb_store::{KbClient, KbServer, PlanClient, ServeOptions, Store};
+use kb_store::{KbServer, ServeOptions, Store};
 use wire::admission::GateLimits;
 use wire::limits::{MAX_WORKSTATION_BYTES, MessageKind};
 use wire::msg;
@@ -41,7 +42,7 @@ async fn refusal(plans: &PlanClient, xml: &str) -> String {
     )
     .await;
     match got {
-        Err(kb_store::ClientError::Refused { reason, .. }) => reason,
+        Err(kb_client::ClientError::Refused { reason, .. }) => reason,
         other => panic!("expected a refusal, got {other:?}"),
     }
 }
@@ -146,7 +147,7 @@ async fn held_kb(
 async fn two_held_plans(
     kb: &KbServer,
     plans: &PlanClient,
-) -> [tokio::task::JoinHandle<Result<msg::PlanReply, kb_store::ClientError>>; 2] {
+) -> [tokio::task::JoinHandle<Result<msg::PlanReply, kb_client::ClientError>>; 2] {
     let ask = || {
         let plans = plans.clone();
         tokio::spawn(async move { plans.plan_for_workstation("c1", DESIGN, &init1(), "").await })
@@ -288,7 +289,7 @@ async fn past_a_queryables_queries_in_flight_a_query_is_busy_and_past_its_rate_a
     for _ in 0..40 {
         match within("a list", flooder.list()).await {
             Ok(_) => {}
-            Err(kb_store::ClientError::Refused { reason, .. }) => {
+            Err(kb_client::ClientError::Refused { reason, .. }) => {
                 limited = Some(reason);
                 break;
             }

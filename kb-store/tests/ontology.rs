@@ -7,8 +7,9 @@ mod common;
 use std::time::Duration;
 
 use common::*;
+use kb_client::{Catalog, KbClient, OntologyFeed};
+use kb_store::Store;
 use kb_store::ontology::apply::{self, Refused};
-use kb_store::{Catalog, KbClient, OntologyFeed, Store};
 use wire::msg;
 
 const DESIGN: &str = "kit_design_a2b1c1";

@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use kb_store::PlanClient;
+use kb_client::PlanClient;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a2b1c1_is_planned_then_served_from_the_library_then_replanned_after_a_skill_change() {

@@ -4,7 +4,8 @@
 mod common;
 
 use common::*;
-use kb_store::{KbClient, SkillFeed, Store, VersionedSet};
+use kb_client::{KbClient, SkillFeed, VersionedSet};
+use kb_store::Store;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_fresh_store_serves_the_shipped_set_and_a_valid_push_becomes_version_2() {
@@ -139,7 +140,7 @@ async fn a_late_joiner_gets_the_current_set_through_its_feed() {
     assert_eq!(set.versions()["constants"], 2);
     assert_eq!(set.versions()["inspect-part"], 1);
     assert!(set.set.vision_action("inspect-part").is_some());
-    let acks = kb_store::feed::acks("c1", &set, None);
+    let acks = kb_client::feed::acks("c1", &set, None, sql_store::now_ms());
     assert_eq!(acks.len(), set.documents.len());
     assert!(feed.latest().is_none(), "nothing newer has arrived");
     kb.stop().await;

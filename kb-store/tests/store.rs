@@ -3,8 +3,9 @@
 mod common;
 
 use common::*;
+use kb_client::KbClient;
+use kb_store::Store;
 use kb_store::store::{NewVersion, StoredPlan};
-use kb_store::{KbClient, Store};
 
 /// Seed, version, record sets, register workstations and keep plans; then reopen.
 async fn store_cycle(url: &str) {
@@ -23,7 +24,7 @@ async fn store_cycle(url: &str) {
     let xml = constants_v2();
     let new = NewVersion {
         name: "constants".into(),
-        content_hash: kb_store::skillset::content_hash(&xml),
+        content_hash: kb_client::skillset::content_hash(&xml),
         xml: xml.clone(),
     };
     let members = vec![("constants".to_string(), 0), ("isrs".to_string(), 1)];

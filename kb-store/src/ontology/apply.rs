@@ -11,10 +11,10 @@ use std::sync::Arc;
 
 use wire::msg;
 
-use super::catalog::Catalog;
 use super::check::{self, Checked};
 use crate::error::{ServeError, StoreError};
 use crate::store::{Store, StoredOntology};
+use kb_client::Catalog;
 
 /// The origin of the files `kb serve --ontology DIR` pushes at start.
 pub const DIR_ORIGIN: &str = "kb serve --ontology";

@@ -12,9 +12,10 @@ use std::sync::Arc;
 use ontology::workstation::{self, Workstation};
 use wire::msg;
 
-use super::catalog::{Catalog, defined_designs};
-use crate::skillset::content_hash;
 use crate::store::NewOntologyVersion;
+use kb_client::Catalog;
+use kb_client::catalog::defined_designs;
+use kb_client::skillset::content_hash;
 
 /// The largest workstation file a push may carry; NIST's are under 200 KiB.
 pub const MAX_FILE_BYTES: usize = 4 * 1024 * 1024;

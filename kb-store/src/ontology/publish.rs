@@ -8,9 +8,9 @@ use zenoh::Session;
 use zenoh::key_expr::KeyExpr;
 use zenoh::query::Query;
 
-use super::catalog::Catalog;
 use crate::publish::{Wanted, wanted};
 use crate::store::{Store, StoredOntology};
+use kb_client::Catalog;
 
 /// Put each changed document on its key.
 pub async fn put_documents(

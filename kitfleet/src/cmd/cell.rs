@@ -33,7 +33,7 @@ use wire::msg::{BuildKitEvent, CellState, CellStatus, CrclCommandState, EventPha
 
 use ontology::workstation::Workstation;
 
-use kb_store::{Catalog, OntologyFeed};
+use kb_client::{Catalog, OntologyFeed};
 
 use super::fleet_args::{FleetArgs, runtime, shutdown};
 

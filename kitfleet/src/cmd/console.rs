@@ -157,7 +157,7 @@ impl write::Writer for FleetWriter {
 
     fn push_skill(&self, skill: SkillForm) -> BoxFuture<'_, Result<Pushed, WriteError>> {
         Box::pin(async move {
-            let client = kb_store::KbClient::new(self.session.clone(), self.keys.clone());
+            let client = kb_client::KbClient::new(self.session.clone(), self.keys.clone());
             let sources = vec![msg::SkillSource {
                 file: skill.name,
                 xml: skill.xml,

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Args;
-use kb_store::KbClient;
+use kb_client::KbClient;
 use kb_store::ontology::check::MAX_FILE_BYTES;
 use wire::msg;
 

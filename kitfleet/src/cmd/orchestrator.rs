@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
-use kb_store::{Catalog, OntologyFeed};
+use kb_client::{Catalog, OntologyFeed};
 use orchestrator::service::{Orchestrator, OrchestratorConfig};
 use orchestrator::store::Store;
 use orchestrator::{KitDesign, PolicyName};

@@ -179,7 +179,7 @@ pub fn kit_order(
 
 async fn designs(args: DesignsArgs) -> anyhow::Result<ExitCode> {
     let (keys, session) = args.fleet.open(security::operator()).await?;
-    let docs = kb_store::KbClient::new(session.clone(), keys)
+    let docs = kb_client::KbClient::new(session.clone(), keys)
         .ontology_list()
         .await;
     close(session).await?;

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
-use kb_store::KbClient;
+use kb_client::KbClient;
 use wire::{FleetKey, FleetKeys, msg};
 use zenoh::Session;
 
@@ -170,7 +170,7 @@ pub async fn push_sources(
     sources: Vec<msg::SkillSource>,
     origin: String,
     seal: Option<&trust::Seal>,
-) -> Result<msg::SkillPushReply, kb_store::ClientError> {
+) -> Result<msg::SkillPushReply, kb_client::ClientError> {
     let mut push = msg::SkillPush {
         sources,
         origin,

@@ -203,7 +203,7 @@ fn short_slot(slot: &str) -> &str {
 }
 
 /// The kit designs of kb-store's ontology, for the header.
-fn known_designs(catalog: Option<&kb_store::Catalog>) -> String {
+fn known_designs(catalog: Option<&kb_client::Catalog>) -> String {
     match catalog {
         None => "- (no answer from kb-store yet)".into(),
         Some(c) if c.designs.is_empty() => "none (push a goal: kitfleet ontology push)".into(),
@@ -261,7 +261,7 @@ async fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
         .history(true)
         .await
         .map_err(zerr(keys.alive_cells()))?;
-    let feed = kb_store::OntologyFeed::start(&session, &keys).await?;
+    let feed = kb_client::OntologyFeed::start(&session, &keys).await?;
     let mut catalogs = feed.subscribe();
     let mut health = follow_health(&session, &keys);
     let mut designs = "-".to_string();

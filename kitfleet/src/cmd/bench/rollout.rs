@@ -32,7 +32,8 @@ use anyhow::Context;
 use cell_agent::buildkit::SkillHandle;
 use cell_agent::fleet::FleetLink;
 use clap::Args;
-use kb_store::{KbClient, KbServer, ServeOptions, Store, VersionedSet};
+use kb_client::{KbClient, VersionedSet};
+use kb_store::{KbServer, ServeOptions, Store};
 use ontology::skill::SkillSet;
 use tokio::io::{AsyncBufReadExt, BufReader};
 use tokio::sync::mpsc;
@@ -485,7 +486,7 @@ fn apply_cost(set: &VersionedSet) -> anyhow::Result<ApplyCost> {
         Ok(())
     })?;
     // A feed that has the set, then sees inspect-part change: each run is a new version.
-    let mut feed = kb_store::skillset::ParsedDocs::default();
+    let mut feed = kb_client::skillset::ParsedDocs::default();
     feed.build(set.documents.values().cloned())
         .map_err(|e| bad(&e))?;
     let mut version = set.documents.get("inspect-part").map_or(1, |d| d.version);

@@ -16,7 +16,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use clap::Args;
-use kb_store::{KbClient, KbServer, ServeOptions};
+use kb_client::KbClient;
+use kb_store::{KbServer, ServeOptions};
 use orchestrator::KitDesign;
 use orchestrator::service::{Orchestrator, OrchestratorConfig};
 use sim_cell::{FaultPlan, TimeScale};

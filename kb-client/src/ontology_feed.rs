@@ -17,7 +17,7 @@ use tokio::sync::watch;
 use wire::{FleetKeys, msg};
 use zenoh::Session;
 
-use super::catalog::Catalog;
+use crate::catalog::Catalog;
 use crate::error::ClientError;
 use crate::follow::{Followed, Follower, follow};
 

@@ -9,6 +9,9 @@ use zenoh::query::ConsolidationMode;
 
 use crate::error::ClientError;
 
+/// The selector parameter in which a plan asker says how many milliseconds it waits.
+pub const ASKER_WAIT_PARAM: &str = "wait_ms";
+
 /// Every reply of a query, decoded; an error reply becomes [`ClientError::Refused`].
 pub(crate) async fn query_all<M>(
     session: &Session,
@@ -232,11 +235,7 @@ impl PlanClient {
             .plan(&request.kit_design)
             .map_err(WireError::from)?;
         // kb-store cancels the plan job once this wait is over: nobody is left to read it.
-        let selector = format!(
-            "{key}?{}={}",
-            crate::plan_jobs::ASKER_WAIT_PARAM,
-            self.timeout.as_millis()
-        );
+        let selector = format!("{key}?{}={}", ASKER_WAIT_PARAM, self.timeout.as_millis());
         let reply: msg::PlanReply = query_one(
             &self.session,
             &selector,

@@ -2,7 +2,7 @@
 //!
 //! It subscribes to `kb/skills/**` and, whenever kb-store's liveliness token `alive/kb`
 //! appears (at start if kb-store is up, after kb-store restarts, after a partition heals),
-//! queries the whole current set; see [`crate::publish`] for why. Documents are merged by
+//! queries the whole current set; kb-store's `publish` module says why. Documents are merged by
 //! version (a higher version of a name replaces a lower one, never the reverse); only the
 //! documents not seen before are parsed (see [`ParsedDocs`]). Each document kb-store sends
 //! names the set it validated it in (`set_hash`): merged documents that hash to such a set are
@@ -151,14 +151,15 @@ impl SkillFeed {
     }
 }
 
-/// The acknowledgements a cell publishes on `cells/<cell>/acks` after swapping `set` in:
-/// one per document whose version differs from `before` (all of them when `before` is none).
+/// The acknowledgements a cell publishes on `cells/<cell>/acks` after swapping `set` in at
+/// `at` (Unix ms): one per document whose version differs from `before` (all of them when
+/// `before` is none).
 pub fn acks(
     cell: &str,
     set: &VersionedSet,
     before: Option<&VersionedSet>,
+    at: i64,
 ) -> Vec<msg::SkillApplied> {
-    let at = sql_store::now_ms();
     set.documents
         .values()
         .filter(|d| {

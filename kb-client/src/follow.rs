@@ -1,7 +1,7 @@
-//! The loop every kb-store feed runs ([`crate::SkillFeed`], [`crate::ontology::OntologyFeed`]):
+//! The loop every kb-store feed runs ([`crate::SkillFeed`], [`crate::OntologyFeed`]):
 //! live puts on a key expression, and a query of everything under it whenever kb-store's
 //! liveliness token `alive/kb` appears (at start, after a restart, after a partition heals),
-//! so that a feed never depends on having seen a put (see [`crate::publish`] for why).
+//! so that a feed never depends on having seen a put (kb-store's `publish` module says why).
 //!
 //! A DELETE sample or a payload that does not decode is logged and skipped: neither may jam
 //! the feed or reach the consumer. In a secured fleet, so is a document that kb-store's key

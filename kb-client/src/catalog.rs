@@ -7,10 +7,8 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use ontology::workstation::{self, Workstation};
+use ontology::workstation::{self, ObjectClass, Workstation};
 use wire::msg;
-
-use crate::plans::{Registered, has_kit_of};
 
 /// Why a set of documents is not a catalog.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -58,6 +56,12 @@ pub fn defined_designs(ws: &Workstation) -> Vec<String> {
         .filter(|d| has_kit_of(ws, d))
         .cloned()
         .collect()
+}
+
+/// Whether `ws` holds a finished kit of `design`.
+pub fn has_kit_of(ws: &Workstation, design: &str) -> bool {
+    ws.objects_of(&ObjectClass::Kit)
+        .any(|k| k.properties.get("DesignName").is_some_and(|d| d == design))
 }
 
 /// A cell's model: its workstation document and the workstation parsed.
@@ -152,17 +156,6 @@ impl Catalog {
             document: Arc::clone(self.documents.get(name)?),
             workstation: Arc::clone(self.workstations.get(name)?),
         })
-    }
-
-    /// Every workstation as the plan library takes them.
-    pub fn registered(&self) -> Vec<Registered> {
-        self.workstations
-            .iter()
-            .map(|(name, ws)| Registered {
-                name: name.clone(),
-                workstation: (**ws).clone(),
-            })
-            .collect()
     }
 }
 
