@@ -60,7 +60,7 @@ fn every_command() -> String {
 }
 
 /// A sim of NIST's Init1 in instant time, serving CRCL on a loopback port; its address.
-async fn sim_on_loopback(config: sim_cell::server::ServeConfig) -> std::net::SocketAddr {
+async fn sim_on_loopback(config: sim_cell::net::crcl::ServeConfig) -> std::net::SocketAddr {
     let sim = SimCell::load(
         &nist_file("kittingInstancesInit1.xml"),
         SimConfig {
@@ -73,7 +73,7 @@ async fn sim_on_loopback(config: sim_cell::server::ServeConfig) -> std::net::Soc
         .await
         .expect("bind");
     let addr = listener.local_addr().expect("addr");
-    tokio::spawn(sim_cell::server::serve_with(listener, sim, config));
+    tokio::spawn(sim_cell::net::crcl::serve_with(listener, sim, config));
     addr
 }
 
@@ -82,7 +82,7 @@ async fn every_executable_basis_command_binds_and_runs_on_the_sim() {
     let text = every_command();
     let set = skills(&[&text]);
     let action = set.robot_action("exercise").expect("the action validates");
-    let addr = sim_on_loopback(sim_cell::server::ServeConfig::default()).await;
+    let addr = sim_on_loopback(sim_cell::net::crcl::ServeConfig::default()).await;
     let mut robot = Robot::connect(&addr.to_string(), TIMEOUT)
         .await
         .expect("CRCL connects");
@@ -157,9 +157,9 @@ async fn a_take_part_that_slows_down_and_dwells_builds_the_kit() {
 /// again instead of failing.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_link_the_controller_closed_while_idle_is_opened_again() {
-    let addr = sim_on_loopback(sim_cell::server::ServeConfig {
+    let addr = sim_on_loopback(sim_cell::net::crcl::ServeConfig {
         idle_timeout: Some(std::time::Duration::from_millis(200)),
-        ..sim_cell::server::ServeConfig::default()
+        ..sim_cell::net::crcl::ServeConfig::default()
     })
     .await;
     let mut robot = Robot::connect(&addr.to_string(), TIMEOUT)

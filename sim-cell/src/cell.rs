@@ -1,5 +1,5 @@
 //! The simulated cell: the world, the arm, the faults and the clock behind one handle, executing
-//! transport-neutral commands. The CRCL server ([`crate::server`]) translates CRCL into
+//! transport-neutral commands. The CRCL server ([`crate::net::crcl`]) translates CRCL into
 //! [`Action`]s; tests and the vision queryable use the same handle.
 
 use nalgebra::Isometry3;

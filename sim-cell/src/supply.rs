@@ -4,18 +4,14 @@
 //! conveyor and the parts trays and the empty-tray supply are refilled. [`SimCell::ship_and_restock`]
 //! does that, drawing from a finite supply per SKU, so that a fleet's cells run out of stock
 //! the way real ones do. On the network it is the queryable `cells/<cell>/supply`
-//! ([`serve_supply`]), taking a `kitfleet.v1.SupplyRequest` and answering a `SupplyReply`.
+//! ([`crate::net::supply`]).
 //!
 //! [`SimCell::ship_and_restock`]: crate::SimCell::ship_and_restock
 
 use std::collections::BTreeMap;
 
 use ontology::workstation::ObjectClass;
-use tokio::task::JoinHandle;
-use wire::msg::{SupplyReply, SupplyRequest};
 
-use crate::SimCell;
-use crate::queryable::{QueryableError, serve_protobuf};
 use crate::world::{Mount, World};
 
 /// What a supply that never runs out adds to each SKU's count: more than any fleet asks of
@@ -111,57 +107,4 @@ pub fn draw(world: &mut World, supply: &mut BTreeMap<String, u32>) {
             world.remove(&name);
         }
     }
-}
-
-/// The running supply queryable; dropping it undeclares it.
-#[derive(Debug)]
-pub struct SupplyQueryable {
-    task: JoinHandle<()>,
-}
-
-impl Drop for SupplyQueryable {
-    fn drop(&mut self) {
-        self.task.abort();
-    }
-}
-
-/// Answer one request: ship and restock, or only count.
-pub fn answer(cell: &SimCell, request: &SupplyRequest) -> SupplyReply {
-    let counted = if request.ship_finished_kit {
-        cell.ship_and_restock().map_err(|e| e.to_string())
-    } else {
-        Ok(cell.stock())
-    };
-    match counted {
-        Ok(stock) => SupplyReply {
-            stock: stock.by_sku.into_iter().collect(),
-            kits_shipped: stock.kits_shipped,
-            error: String::new(),
-        },
-        Err(error) => SupplyReply {
-            error,
-            ..SupplyReply::default()
-        },
-    }
-}
-
-/// Declare the supply queryable on `key` (`cells/<cell>/supply`) and answer until dropped.
-pub async fn serve_supply(
-    session: &zenoh::Session,
-    key: &str,
-    cell: SimCell,
-) -> Result<SupplyQueryable, QueryableError> {
-    let task = serve_protobuf(
-        session,
-        key,
-        move |r: Result<SupplyRequest, String>| match r {
-            Ok(r) => answer(&cell, &r),
-            Err(e) => SupplyReply {
-                error: format!("not a SupplyRequest: {e}"),
-                ..SupplyReply::default()
-            },
-        },
-    )
-    .await?;
-    Ok(SupplyQueryable { task })
 }

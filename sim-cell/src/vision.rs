@@ -3,7 +3,7 @@
 //! Vision sees the true simulated world (so it sees offsets, drops and missing parts that the
 //! ontology does not), adds seeded Gaussian noise to the poses it reports, stamps each answer
 //! with the sim clock, and answers nothing during a blackout. The Rust API is
-//! [`crate::SimCell::vision`]; the network face is the Zenoh queryable in [`crate::queryable`].
+//! [`crate::SimCell::vision`]; the network face is the Zenoh queryable in [`crate::net::vision`].
 
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use rand::Rng;

@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use crcl::{CommandState, CrclClient, CrclCommand, CrclError, CrclStatus, Rate, Vector};
 use sim_cell::FaultPlan;
-use sim_cell::server::ServeConfig;
+use sim_cell::net::crcl::ServeConfig;
 use std::time::{Duration, Instant};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
@@ -17,7 +17,7 @@ async fn serve_bounded(config: ServeConfig) -> u16 {
     let cell = cell(FaultPlan::default());
     let port = test_peers::free_port();
     let listener = TcpListener::bind(("127.0.0.1", port)).await.expect("bind");
-    tokio::spawn(sim_cell::server::serve_with(listener, cell, config));
+    tokio::spawn(sim_cell::net::crcl::serve_with(listener, cell, config));
     port
 }
 

@@ -8,7 +8,7 @@ mod common;
 use common::*;
 use crcl::CrclCommand;
 use sim_cell::FaultPlan;
-use sim_cell::server::ServeConfig;
+use sim_cell::net::crcl::ServeConfig;
 use std::time::Duration;
 use tokio::net::{TcpListener, TcpStream};
 
@@ -42,7 +42,7 @@ async fn running_out_of_file_descriptors_does_not_stop_the_server() {
         max_clients: 10_000,
         idle_timeout: None,
     };
-    tokio::spawn(sim_cell::server::serve_with(listener, cell, config));
+    tokio::spawn(sim_cell::net::crcl::serve_with(listener, cell, config));
     limit_open_files(HEADROOM);
 
     let mut idle = Vec::new();

@@ -72,7 +72,7 @@ async fn the_supply_queryable_ships_and_counts() {
     .unwrap();
     let keys = wire::FleetKeys::new("sim-supply-test").unwrap();
     let key = keys.cell_supply("cell-1").unwrap();
-    let _served = sim_cell::supply::serve_supply(&a, &key, cell.clone())
+    let _served = sim_cell::net::supply::serve_supply(&a, &key, cell.clone())
         .await
         .unwrap();
     let ask = |ship: bool| {

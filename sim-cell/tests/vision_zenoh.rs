@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use sim_cell::faults::{Blackout, FaultPlan, PartChoice};
-use sim_cell::queryable::serve_vision;
+use sim_cell::net::vision::serve_vision;
 use std::time::Duration;
 use wire::msg::{self, VisionQuery, VisionReply, vision_query::Query};
 

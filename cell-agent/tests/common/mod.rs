@@ -16,7 +16,7 @@ use cell_agent::vision::{VisionSource, ZenohVision};
 use cell_agent::world_model::WorldModel;
 use ontology::skill::SkillSet;
 use ontology::workstation::Workstation;
-use sim_cell::queryable::VisionQueryable;
+use sim_cell::net::vision::VisionQueryable;
 use sim_cell::{FaultPlan, SimCell, SimConfig, TimeScale};
 use wire::msg::{self, VisionQuery, vision_query::Query};
 
@@ -200,7 +200,7 @@ pub async fn rig_at(
     let listener = tokio::net::TcpListener::bind(("127.0.0.1", port))
         .await
         .expect("bind CRCL");
-    tokio::spawn(sim_cell::server::serve(listener, sim.clone()));
+    tokio::spawn(sim_cell::net::crcl::serve(listener, sim.clone()));
 
     let zport = test_peers::free_port();
     let a = zenoh::open(wire::config::loopback(Some(zport), &[]).expect("config"))
@@ -213,7 +213,7 @@ pub async fn rig_at(
     .expect("agent session");
     let keys = wire::FleetKeys::new("buildkit-test").expect("keys");
     let key = keys.cell_vision("cell-1").expect("key");
-    let served = sim_cell::queryable::serve_vision(&a, &key, sim.vision())
+    let served = sim_cell::net::vision::serve_vision(&a, &key, sim.vision())
         .await
         .expect("vision queryable");
     let vision = ZenohVision::new(b.clone(), key, Duration::from_secs(5));
@@ -304,7 +304,7 @@ impl VisionSource for SimVision {
         q: VisionQuery,
     ) -> futures::future::BoxFuture<'_, Result<msg::VisionReply, cell_agent::vision::VisionError>>
     {
-        let reply = sim_cell::queryable::answer(&self.0, &q);
+        let reply = sim_cell::net::vision::answer(&self.0, &q);
         Box::pin(async move { Ok(reply) })
     }
 }

@@ -2,7 +2,7 @@
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
-use sim_cell::server::ServeConfig;
+use sim_cell::net::crcl::ServeConfig;
 use sim_cell::volume::VolumePolicy;
 use sim_cell::{FaultPlan, SimCell, SimConfig, TimeScale};
 use std::path::PathBuf;
@@ -48,13 +48,13 @@ pub struct ServeArgs {
     #[arg(long)]
     exact_work_volume: bool,
     /// CRCL connections served at once; one past them is closed on arrival.
-    #[arg(long, default_value_t = sim_cell::server::DEFAULT_MAX_CLIENTS as u16,
+    #[arg(long, default_value_t = sim_cell::net::crcl::DEFAULT_MAX_CLIENTS as u16,
           value_parser = clap::value_parser!(u16).range(1..))]
     max_clients: u16,
     /// Seconds a CRCL connection that is not commanding the arm may send nothing before it is
     /// closed; 0 never closes one.
     #[arg(long, value_name = "SECS",
-          default_value_t = sim_cell::server::DEFAULT_IDLE_TIMEOUT.as_secs())]
+          default_value_t = sim_cell::net::crcl::DEFAULT_IDLE_TIMEOUT.as_secs())]
     idle_timeout: u64,
     #[command(flatten)]
     fleet: FleetArgs,
@@ -105,15 +105,15 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         .open_service(wire::HostRole::Client, &security)
         .await?;
     let key = keys.cell_vision(&args.cell).context("--cell")?;
-    let _vision = sim_cell::queryable::serve_vision(&session, &key, cell.vision()).await?;
+    let _vision = sim_cell::net::vision::serve_vision(&session, &key, cell.vision()).await?;
     let supply_key = keys.cell_supply(&args.cell).context("--cell")?;
-    let _supply = sim_cell::supply::serve_supply(&session, &supply_key, cell.clone()).await?;
+    let _supply = sim_cell::net::supply::serve_supply(&session, &supply_key, cell.clone()).await?;
     eprintln!(
         "kitfleet sim: {} serving CRCL on {addr}, vision on {key}, supply on {supply_key}",
         args.workstation.display()
     );
     tokio::select! {
-        never = sim_cell::server::serve_with(listener, cell, args.limits()) => match never {},
+        never = sim_cell::net::crcl::serve_with(listener, cell, args.limits()) => match never {},
         stop = shutdown() => stop?,
     }
     Ok(ExitCode::SUCCESS)

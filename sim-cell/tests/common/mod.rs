@@ -33,7 +33,7 @@ pub fn cell(faults: FaultPlan) -> SimCell {
 pub async fn serve(cell: &SimCell) -> u16 {
     let port = test_peers::free_port();
     let listener = TcpListener::bind(("127.0.0.1", port)).await.expect("bind");
-    tokio::spawn(sim_cell::server::serve(listener, cell.clone()));
+    tokio::spawn(sim_cell::net::crcl::serve(listener, cell.clone()));
     port
 }
 

@@ -333,7 +333,7 @@ impl Bench {
         )?;
         let listener = tokio::net::TcpListener::bind(("127.0.0.1", 0)).await?;
         let addr = listener.local_addr()?;
-        let server = tokio::spawn(sim_cell::server::serve(listener, sim.clone()));
+        let server = tokio::spawn(sim_cell::net::crcl::serve(listener, sim.clone()));
         let mut agent = self.agent(&sim, addr, k, verify, counts).await?;
         let job = KitJob {
             order_id: "bench".into(),
@@ -417,7 +417,7 @@ impl VisionSource for InProcessVision {
         &self,
         q: VisionQuery,
     ) -> Pin<Box<dyn Future<Output = Result<VisionReply, VisionError>> + Send + '_>> {
-        let reply = sim_cell::queryable::answer(&self.0, &q);
+        let reply = sim_cell::net::vision::answer(&self.0, &q);
         Box::pin(async move { Ok(reply) })
     }
 }

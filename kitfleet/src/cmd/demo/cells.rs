@@ -13,8 +13,8 @@ use cell_agent::events::NoSink;
 use cell_agent::join::{CellSpec, join_fleet};
 use cell_agent::service::{CellService, ServiceConfig, ServiceSummary};
 use ontology::workstation::Workstation;
-use sim_cell::queryable::VisionQueryable;
-use sim_cell::supply::SupplyQueryable;
+use sim_cell::net::supply::SupplyQueryable;
+use sim_cell::net::vision::VisionQueryable;
 use sim_cell::{FaultPlan, SimCell, SimConfig, TimeScale};
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
@@ -84,7 +84,7 @@ impl DemoCell {
         let crcl = tokio::spawn({
             let sim = sim.clone();
             async move {
-                let never = sim_cell::server::serve(listener, sim).await;
+                let never = sim_cell::net::crcl::serve(listener, sim).await;
                 match never {}
             }
         });
@@ -92,9 +92,10 @@ impl DemoCell {
             wire::session::open((shared.peer)(Identity::Sim(plan.name.clone()))?).await?;
         let vision_key = shared.keys.cell_vision(&plan.name)?;
         let vision =
-            sim_cell::queryable::serve_vision(&sim_session, &vision_key, sim.vision()).await?;
+            sim_cell::net::vision::serve_vision(&sim_session, &vision_key, sim.vision()).await?;
         let supply_key = shared.keys.cell_supply(&plan.name)?;
-        let supply = sim_cell::supply::serve_supply(&sim_session, &supply_key, sim.clone()).await?;
+        let supply =
+            sim_cell::net::supply::serve_supply(&sim_session, &supply_key, sim.clone()).await?;
 
         let agent_session =
             wire::session::open((shared.peer)(Identity::Cell(plan.name.clone()))?).await?;

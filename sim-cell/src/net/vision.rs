@@ -19,6 +19,7 @@ use nalgebra::Vector3;
 use tokio::task::JoinHandle;
 use wire::msg::{self, VisionQuery, VisionReply, vision_query::Query};
 
+use super::queryable::{QueryableError, serve_protobuf};
 use crate::arm::PoseSpec;
 use crate::cell::Vision;
 use crate::vision::{LocateQuery, Sighting, VisionError};
@@ -26,16 +27,6 @@ use crate::volume::Aabb3;
 
 /// The orientation check's tolerance when the query gives none, radians.
 pub const DEFAULT_ORIENTATION_TOLERANCE: f64 = 0.1;
-
-/// Why the queryable could not be declared.
-#[derive(Debug, thiserror::Error)]
-#[error("declaring the queryable on {key}: {source}")]
-pub struct QueryableError {
-    /// The key expression.
-    pub key: String,
-    /// Zenoh's error.
-    pub source: zenoh::Error,
-}
 
 /// The running queryable; dropping it undeclares it.
 #[derive(Debug)]
@@ -76,42 +67,6 @@ pub async fn serve_vision(
         task,
         key: key.to_string(),
     })
-}
-
-/// Declare a queryable on `key` that decodes each query's payload as `Q` and replies with
-/// what `respond` makes of it (given the decoding error when it is not a `Q`): every query is
-/// answered, none is left to time out.
-pub(crate) async fn serve_protobuf<Q, R>(
-    session: &zenoh::Session,
-    key: &str,
-    respond: impl Fn(Result<Q, String>) -> R + Send + 'static,
-) -> Result<JoinHandle<()>, QueryableError>
-where
-    Q: prost::Message + prost::Name + Default,
-    R: prost::Message,
-{
-    let queryable = session
-        .declare_queryable(key.to_string())
-        .await
-        .map_err(|source| QueryableError {
-            key: key.to_string(),
-            source,
-        })?;
-    Ok(tokio::spawn(async move {
-        while let Ok(query) = queryable.recv_async().await {
-            let bytes = query
-                .payload()
-                .map(|p| p.to_bytes().into_owned())
-                .unwrap_or_default();
-            let reply = respond(msg::decode::<Q>(&bytes).map_err(|e| e.to_string()));
-            if let Err(e) = query
-                .reply(query.key_expr().clone(), msg::encode(&reply))
-                .await
-            {
-                tracing::warn!("reply on {} not sent: {e}", query.key_expr());
-            }
-        }
-    }))
 }
 
 /// The reply to one query.
