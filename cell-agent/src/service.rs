@@ -53,7 +53,7 @@ use crate::events::EventSink;
 use crate::fleet::{FleetError, FleetLink};
 use crate::plan::PlanStep;
 use crate::world_model::WorldModel;
-use kb_store::PlanClient;
+use kb_client::PlanClient;
 
 /// How a serving cell behaves.
 #[derive(Debug, Clone)]

@@ -5,7 +5,8 @@ use std::sync::{Arc, RwLock};
 
 use cell_agent::buildkit::SkillHandle;
 use cell_agent::fleet::FleetLink;
-use kb_store::{KbClient, KbServer, ServeOptions, Store};
+use kb_client::KbClient;
+use kb_store::{KbServer, ServeOptions, Store};
 use ontology::skill::SkillSet;
 use test_peers::bus::{connector, listener};
 use test_peers::skills::{push_one as push_of, shipped};
