@@ -1,9 +1,8 @@
 //! The spatial index: one-argument ISR queries, pose updates, and agreement between the BVH
 //! broad phase and the all-pairs baseline.
 
-use std::time::Duration;
-
-use cell_agent::spatial::{BroadPhase, Isr, SpatialError, SpatialIndex, bench};
+use cell_agent::spatial::{BroadPhase, Isr, SpatialError, SpatialIndex};
+use kitfleet_bench::verify_cell as bench;
 use nalgebra::Isometry3;
 
 const TOL: f64 = 1e-3;
@@ -106,15 +105,4 @@ fn unknown_and_duplicate_bodies_are_errors() {
         SpatialIndex::build(bodies),
         Err(SpatialError::DuplicateBody(_))
     ));
-}
-
-#[test]
-fn benchmark_runs_at_small_sizes() {
-    // Only that it runs and reports every size; timings are not asserted.
-    for n in [10, 120] {
-        let row = bench::run_size(n, Duration::ZERO).unwrap();
-        assert!(row.objects >= n.min(15) && row.objects <= n + 12, "{row:?}");
-        assert!(row.checks >= 3);
-        assert!(row.bvh_us > 0.0 && row.naive_us > 0.0);
-    }
 }

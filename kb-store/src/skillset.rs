@@ -90,7 +90,7 @@ impl ParsedDocs {
     /// [`Self::build`], except that when `vouched` says kb-store validated the set these
     /// documents hash to, they are only merged ([`SkillSet::from_validated`]): the hash names
     /// the exact documents, so the cross-reference checks would find what kb-store found.
-    pub fn build_vouched<D: Into<Arc<msg::SkillDocument>>>(
+    pub(crate) fn build_vouched<D: Into<Arc<msg::SkillDocument>>>(
         &mut self,
         documents: impl IntoIterator<Item = D>,
         vouched: impl FnOnce(&str) -> bool,

@@ -62,9 +62,9 @@ enum Command {
     /// The fleet's keys: CA, certificates, signing keys, roster and access-control policy.
     #[command(subcommand)]
     Keys(cmd::keys::KeysCommand),
-    /// Benchmarks that print their figures beside a baseline.
+    /// Benchmarks that print their figures beside a baseline (the kitfleet-bench crate).
     #[command(subcommand)]
-    Bench(cmd::bench::BenchCommand),
+    Bench(kitfleet_bench::BenchCommand),
 }
 
 fn main() -> std::process::ExitCode {
@@ -91,7 +91,7 @@ fn main() -> std::process::ExitCode {
         Command::Skill(c) => cmd::skill::run(c),
         Command::Watch(a) => cmd::watch::run(a),
         Command::Console(a) => cmd::console::run(a),
-        Command::Bench(c) => cmd::bench::run(c),
+        Command::Bench(c) => kitfleet_bench::run(c, nist::workstations),
         Command::Keys(c) => cmd::keys::run(c),
     };
     match result {

@@ -67,6 +67,13 @@ pub fn write_to(dir: &Path) -> anyhow::Result<PathBuf> {
     Ok(dir.to_path_buf())
 }
 
+/// The init and goal workstations, written with the other files under `dir`: what
+/// `kitfleet bench faults` runs on ([`kitfleet_bench::NistWorkstations`]).
+pub fn workstations(dir: &Path) -> anyhow::Result<(PathBuf, PathBuf)> {
+    let root = write_to(dir)?;
+    Ok((root.join(INIT1), root.join(GOAL1)))
+}
+
 /// The embedded files, written out under the user's data directory (see [`crate::data_home`]).
 pub fn default_dir() -> anyhow::Result<PathBuf> {
     write_to(&crate::data_home::dir()?.join("nist/el-robotics-core"))

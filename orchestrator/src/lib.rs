@@ -7,14 +7,12 @@
 //! - [`policy`]: which eligible cell takes a kit: quickest finish, or round-robin.
 //! - [`attempt`], [`breaker`]: a kit's attempts and a cell's circuit breaker, for the core.
 //! - [`store`]: durable orders and kit states in SQL (SQLite or PostgreSQL).
-//! - [`bench`]: `kitfleet bench orchestrate` in simulated time, against round-robin.
 //! - [`service`]: the orchestrator on Zenoh: the orders and kits queryables, cell status and
 //!   liveliness, dispatch to cells and their kit reports, every change persisted first.
 //! - [`client`]: submitting and listing orders from another process.
 
 pub mod assign;
 pub mod attempt;
-pub mod bench;
 pub mod breaker;
 pub mod cell;
 pub mod client;

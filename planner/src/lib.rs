@@ -10,10 +10,8 @@
 //! ```
 
 pub mod ast;
-pub mod bench_family;
 pub mod error;
 pub mod external;
-pub mod families;
 pub mod ground;
 pub mod heuristic;
 pub mod landmarks;

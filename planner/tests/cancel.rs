@@ -3,7 +3,8 @@
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use planner::bench_family::{Variant, generate};
+use kitfleet_bench::families::Variant;
+use kitfleet_bench::families::tied::generate;
 use planner::{Outcome, SearchOptions};
 
 #[test]

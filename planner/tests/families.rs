@@ -4,8 +4,8 @@
 mod common;
 
 use common::*;
+use kitfleet_bench::families::{Family, Variant};
 use planner::SearchOptions;
-use planner::families::Family;
 
 #[test]
 fn every_family_at_small_sizes_is_solved_and_val_valid() {
@@ -30,7 +30,7 @@ fn every_family_at_small_sizes_is_solved_and_val_valid() {
 #[test]
 fn the_interchangeable_family_optimum_is_what_optimal_search_finds() {
     for parts in [4, 9] {
-        let inst = Family::Slots.generate(planner::families::Variant::Strips, parts, 1);
+        let inst = Family::Slots.generate(Variant::Strips, parts, 1);
         let (d, p) = load_text(&inst.domain, &inst.problem);
         let opts = SearchOptions {
             optimal: true,

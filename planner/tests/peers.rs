@@ -3,7 +3,8 @@
 mod common;
 
 use common::*;
-use planner::bench_family::{Variant, generate};
+use kitfleet_bench::families::Variant;
+use kitfleet_bench::families::tied::generate;
 use planner::external::ExternalPlanner;
 use planner::{Outcome, SearchOptions};
 use std::time::Duration;

@@ -11,7 +11,6 @@
 //! `DEFAULT_TOLERANCE` is only for benches and tests of geometry alone.
 
 pub mod band;
-pub mod bench;
 pub mod body;
 pub mod error;
 pub mod expr;

@@ -1,11 +1,10 @@
 //! One module per subcommand; each owns its arguments and its `run`.
 
 /// The inspect-part skill document of the paper's section 3.4, shipped beside the core set:
-/// the demo pushes it, and the faults benchmark runs with it.
+/// the demo pushes it.
 pub const INSPECT_PART: &str = include_str!("../../../ontology/skills/extra/inspect-part.xml");
 
 pub mod admission_args;
-pub mod bench;
 pub mod cell;
 pub mod cell_reset;
 pub mod console;

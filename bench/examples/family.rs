@@ -1,7 +1,8 @@
-//! Write a generated domain and problem: `cargo run --example family FAMILY strips|numeric N DIR [SEED]`
+//! Write a generated domain and problem:
+//! `cargo run -p kitfleet-bench --example family FAMILY strips|numeric N DIR [SEED]`
 //! (FAMILY: tied, slots, many, gripper, logistics, blocksworld, depots, miconic, childsnack).
 
-use planner::families::{Family, Variant};
+use kitfleet_bench::families::{Family, Variant};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();

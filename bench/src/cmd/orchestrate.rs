@@ -1,8 +1,8 @@
 //! `kitfleet bench orchestrate`: assignment speed and makespan in simulated time, quickest finish
 //! against round-robin, in one run.
 
+use crate::fleet_sim as bench;
 use clap::Args;
-use orchestrator::bench;
 use std::process::ExitCode;
 
 /// Seconds allowed to assign 10,000 orders over 100 cells.

@@ -15,12 +15,10 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry3, Vector3};
 
-use super::body::{Body, Solid};
-use super::error::SpatialError;
-use super::index::{BroadPhase, SpatialIndex};
-use super::isr::{self, Isr};
-use super::rcc8::{Plane, Rcc8};
-use super::relation::DEFAULT_TOLERANCE;
+use cell_agent::spatial::isr::{self, Isr};
+use cell_agent::spatial::{
+    Body, BroadPhase, DEFAULT_TOLERANCE, Plane, Rcc8, Solid, SpatialError, SpatialIndex,
+};
 
 /// The object counts the benchmark runs unless told otherwise.
 pub const DEFAULT_SIZES: [usize; 4] = [10, 100, 1_000, 10_000];

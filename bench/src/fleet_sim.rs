@@ -5,7 +5,7 @@
 //! planetary set, and one whose plan inspects each part), cells of speed 0.6–1.6 with different
 //! tool racks (a universal gripper, or a vacuum cup for trays and a parallel gripper for gears),
 //! some without the ring-gear effector, some without the `inspect-part` skill, some out of one SKU.
-//! Durations come from each design's plan through the duration model of [`crate::cost`]; nothing
+//! Durations come from each design's plan through the duration model of [`orchestrator::cost`]; nothing
 //! moves.
 //!
 //! Orders are submitted one by one, as they would arrive (no batch reordering), all at time 0,
@@ -18,12 +18,11 @@
 //! `w(k, c) = d(k, c) · speed(c)` is the kit's work in nominal seconds on that cell; cells differ
 //! in tool changes as well as speed, so the fluid bound is the tighter one (see `lower_bound`).
 
-use crate::assign::Schedule;
-use crate::cell::{CellReport, EndEffector};
-use crate::cost;
-use crate::design::{KitDesign, PlanStep};
-use crate::order::{CellId, Kit, KitId, KitState, Order, OrderId, Priority};
-use crate::policy::PolicyName;
+use orchestrator::cost;
+use orchestrator::{
+    CellId, CellReport, EndEffector, Kit, KitDesign, KitId, KitState, Order, OrderId, PlanStep,
+    PolicyName, Priority, Schedule,
+};
 use std::cmp::{Ordering, Reverse};
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 use std::time::Instant;

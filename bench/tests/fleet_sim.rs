@@ -1,8 +1,7 @@
-//! The benchmark at small sizes: every kit is placed, the bound holds, quickest finish beats
-//! round-robin. `cargo test --release -p orchestrator --test bench -- --ignored --nocapture`
-//! prints the full-size figures.
+//! The orchestrate bench's simulated fleet at small sizes: every kit is placed, the bound holds,
+//! quickest finish beats round-robin. Figures at full size are `kitfleet bench orchestrate`'s.
 
-use orchestrator::bench;
+use kitfleet_bench::fleet_sim as bench;
 
 #[test]
 fn small_fleets_place_every_kit_and_beat_round_robin() {
@@ -27,14 +26,4 @@ fn the_same_sizes_give_the_same_fleet_and_figures() {
     let (a, b) = (bench::run(5, 100), bench::run(5, 100));
     assert_eq!(a.lower_bound_secs, b.lower_bound_secs);
     assert_eq!(a.quickest, b.quickest);
-}
-
-#[test]
-#[ignore = "full sizes: run in release with --nocapture"]
-fn full_sizes() {
-    for cells in [10, 100] {
-        for orders in [1000, 10000] {
-            println!("{:?}", bench::run(cells, orders));
-        }
-    }
 }

@@ -4,7 +4,7 @@
 use clap::Args;
 use std::process::ExitCode;
 
-use cell_agent::spatial::bench;
+use crate::verify_cell as bench;
 
 /// Microseconds a check may take at 1,000 objects.
 const TARGET_US: f64 = 50.0;

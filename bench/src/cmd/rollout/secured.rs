@@ -79,11 +79,11 @@ impl Secured {
         let kb = Seal::load(&self.dir, &Identity::KbStore)?;
         let verifier = self.verifier()?;
         let mut sealed = doc.clone();
-        let seal = super::median(|| {
+        let seal = crate::measure::median(|| {
             kb.skill_document(&mut sealed);
             Ok(())
         })?;
-        let check = super::median(|| Ok(verifier.skill_document(&sealed)?))?;
+        let check = crate::measure::median(|| Ok(verifier.skill_document(&sealed)?))?;
         Ok((seal, check))
     }
 

@@ -1,18 +1,11 @@
-//! The benchmark problem family: N parts over K kits built one at a time on a work table, with
-//! three end effectors (kit trays, vacuum for SKUs a and b, fingers for SKU c) so that every kit
-//! forces tool changes. Two variants: STRIPS with negative preconditions, and numeric with
+//! The project's own kitting family ([`super::Family::Tied`]): N parts over K kits built one at
+//! a time on a work table, with three end effectors (kit trays, vacuum for SKUs a and b, fingers
+//! for SKU c) so that every kit forces tool changes. Two variants: STRIPS with negative preconditions, and numeric with
 //! NIST's `part-found-flag` / `slot-found-flag` functions and quantity counters.
 
 use std::fmt::Write;
 
-/// Which variant of the family.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Variant {
-    /// Pure STRIPS with negative preconditions (Fast Downward can run it).
-    Strips,
-    /// Numeric fluents as in NIST's kitting domain (ENHSP can run it).
-    Numeric,
-}
+use super::Variant;
 
 /// Parts per kit; the number of kits is `ceil(parts / PARTS_PER_KIT)`.
 pub const PARTS_PER_KIT: usize = 4;

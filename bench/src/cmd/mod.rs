@@ -1,4 +1,5 @@
-//! `kitfleet bench ...`: benchmarks that print their figure beside a baseline, in one run.
+//! `kitfleet bench ...`: benchmarks that print their figure beside a baseline, in one run. The
+//! `kitfleet` binary parses these arguments and forwards them here.
 
 mod faults;
 mod orchestrate;
@@ -8,7 +9,13 @@ mod rollout;
 mod verify;
 
 use clap::Subcommand;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// Writes NIST's init and goal workstations (with their schema) under a folder and returns
+/// their paths: the `kitfleet` binary embeds them, so that its faults bench runs from an
+/// installed binary with nothing beside it.
+pub type NistWorkstations = fn(&Path) -> anyhow::Result<(PathBuf, PathBuf)>;
 
 /// Benchmarks.
 #[derive(Subcommand)]
@@ -25,13 +32,13 @@ pub enum BenchCommand {
     Faults(faults::FaultsBenchArgs),
 }
 
-/// Run a benchmark.
-pub fn run(cmd: BenchCommand) -> anyhow::Result<ExitCode> {
+/// Run a benchmark; `nist` writes the workstations the faults bench runs on.
+pub fn run(cmd: BenchCommand, nist: NistWorkstations) -> anyhow::Result<ExitCode> {
     match cmd {
         BenchCommand::Planner(a) => planner::run(a),
         BenchCommand::Orchestrate(a) => orchestrate::run(a),
         BenchCommand::Verify(a) => verify::run(a),
         BenchCommand::Rollout(a) => rollout::run(a),
-        BenchCommand::Faults(a) => faults::run(a),
+        BenchCommand::Faults(a) => faults::run(a, nist),
     }
 }

@@ -173,7 +173,7 @@ fn percent(part: usize, whole: usize) -> f64 {
 }
 
 /// Run the benchmark and print one line per fault kind and noise level.
-pub fn run(args: FaultsBenchArgs) -> anyhow::Result<ExitCode> {
+pub fn run(args: FaultsBenchArgs, nist: super::NistWorkstations) -> anyhow::Result<ExitCode> {
     if cfg!(debug_assertions) {
         eprintln!("note: a debug build; run `cargo run --release` for figures worth quoting");
     }
@@ -182,16 +182,15 @@ pub fn run(args: FaultsBenchArgs) -> anyhow::Result<ExitCode> {
         .enable_all()
         .build()
         .context("starting the runtime")?;
-    runtime.block_on(bench(args))
+    runtime.block_on(bench(args, nist))
 }
 
-async fn bench(args: FaultsBenchArgs) -> anyhow::Result<ExitCode> {
+async fn bench(args: FaultsBenchArgs, nist: super::NistWorkstations) -> anyhow::Result<ExitCode> {
     let dir = std::env::temp_dir().join(format!("kitfleet-bench-faults-{}", std::process::id()));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let nist = crate::nist::write_to(&dir.join("nist"))?;
-    let init_path = nist.join(crate::nist::INIT1);
+    let (init_path, goal_path) = nist(&dir.join("nist"))?;
     let init = ontology::workstation::load_file(&init_path)?;
-    let goal = ontology::workstation::load_file(&nist.join(crate::nist::GOAL1))?;
+    let goal = ontology::workstation::load_file(&goal_path)?;
     let skills = Arc::new(bench_skills()?);
     let problem = plan::problem(&skills, &init, &goal)?;
     let steps = plan::solve(&skills, &problem, Duration::from_secs(60))?;
@@ -284,7 +283,7 @@ fn bench_skills() -> anyhow::Result<SkillSet> {
         anyhow::anyhow!("{what}: {}", lines.join("; "))
     };
     let set = ontology::skill::shipped().map_err(|e| listed("the shipped skills", e))?;
-    let doc = ontology::skill::parse_str("inspect-part.xml", crate::cmd::INSPECT_PART)?;
+    let doc = ontology::skill::parse_str("inspect-part.xml", crate::INSPECT_PART)?;
     set.with(doc).map_err(|e| listed("inspect-part", e))
 }
 

@@ -3,9 +3,9 @@
 //! every plan checked by VAL in the same run, with the issue-16 targets checked at the end.
 
 use super::planner_runs::{Peers, Row, Who};
+use crate::families::{Family, Variant};
 use anyhow::Context;
 use clap::Args;
-use planner::families::{Family, Variant};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 

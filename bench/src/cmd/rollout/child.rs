@@ -22,7 +22,7 @@ pub const CELL: &str = "rss-probe";
 
 /// Join `fleet` through `endpoint` as [`CELL`]; report each applied set; leave on stdin EOF.
 pub fn run(endpoint: &str, fleet: &str) -> anyhow::Result<ExitCode> {
-    let rt = crate::cmd::fleet_args::runtime()?;
+    let rt = crate::measure::runtime()?;
     rt.block_on(agent(endpoint, fleet))
 }
 

@@ -39,6 +39,8 @@ use tokio::sync::mpsc;
 use wire::{FleetKeys, msg};
 use zenoh::{Session, Wait};
 
+use crate::measure::{Series, free_port, load_average, median, proc_status_kib};
+
 /// p99 wanted for 100 cells, in milliseconds.
 const TARGET_P99_MS: f64 = 50.0;
 /// Rollout p99 wanted within this factor of the raw fan-out's p99.
@@ -96,36 +98,7 @@ pub fn run(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
     if cfg!(debug_assertions) {
         eprintln!("note: a debug build; run `cargo run --release` for figures worth quoting");
     }
-    crate::cmd::fleet_args::runtime()?.block_on(bench(args))
-}
-
-/// Latencies of one path at one cell count.
-#[derive(Default)]
-struct Series(Vec<Duration>);
-
-impl Series {
-    fn ms(&self, q: f64) -> f64 {
-        let mut v = self.0.clone();
-        v.sort();
-        if v.is_empty() {
-            return f64::NAN;
-        }
-        // Nearest rank: the smallest sample with at least q of them at or below it.
-        let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
-        v[rank - 1].as_secs_f64() * 1e3
-    }
-
-    fn p50(&self) -> f64 {
-        self.ms(0.50)
-    }
-
-    fn p99(&self) -> f64 {
-        self.ms(0.99)
-    }
-
-    fn max(&self) -> f64 {
-        self.ms(1.0)
-    }
+    crate::measure::runtime()?.block_on(bench(args))
 }
 
 /// Everything measured at one cell count.
@@ -141,12 +114,6 @@ struct Row {
     raw_last: Series,
     echo: Series,
     echo_last: Series,
-}
-
-/// A free loopback port (bound then released, as the tests' `free_port` does).
-fn free_port() -> anyhow::Result<u16> {
-    let listener = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port")?;
-    Ok(listener.local_addr().context("finding a free port")?.port())
 }
 
 /// The pushed document: inspect-part with a comment naming the push, so each is new.
@@ -423,7 +390,7 @@ impl Fanout {
             while got.len() < self.subscribers {
                 match self.arrivals.recv().await {
                     Some((i, s, at)) if s == seq && got.insert(i) => {
-                        each.0.push(at.duration_since(start));
+                        each.push(at.duration_since(start));
                         latest = latest.max(at);
                     }
                     Some(_) => {}
@@ -435,7 +402,7 @@ impl Fanout {
         tokio::time::timeout(ROUND_TIMEOUT, collect)
             .await
             .with_context(|| format!("raw round {seq}"))??;
-        last.0.push(latest.duration_since(start));
+        last.push(latest.duration_since(start));
         Ok(())
     }
 }
@@ -449,10 +416,12 @@ fn seq_of(sample: &zenoh::sample::Sample) -> Option<u32> {
 
 /// What one cell's apply costs in CPU, median of 21 runs each.
 struct ApplyCost {
-    /// A warm `ParsedDocs::build_vouched` after one document changed: what a cell's feed does
-    /// on a push of a set kb-store vouched for.
+    /// Parsing the changed document and merging it into the running set without checks
+    /// (`SkillSet::from_validated_like`): what a cell's feed does on a push of a set kb-store
+    /// vouched for.
     build: Duration,
-    /// The same, validating the set in full (a set nobody vouched for).
+    /// A warm `ParsedDocs::build` after one document changed, validating the set in full (a
+    /// set nobody vouched for).
     build_full: Duration,
     /// `VersionedSet::build` of the whole set from nothing (a cell joining).
     cold: Duration,
@@ -464,17 +433,6 @@ struct ApplyCost {
     parse_pushed: Duration,
     /// Documents in the set.
     documents: usize,
-}
-
-fn median(mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<Duration> {
-    let mut times = Vec::new();
-    for _ in 0..21 {
-        let start = Instant::now();
-        f()?;
-        times.push(start.elapsed());
-    }
-    times.sort();
-    Ok(times[times.len() / 2])
 }
 
 fn apply_cost(set: &VersionedSet) -> anyhow::Result<ApplyCost> {
@@ -495,17 +453,11 @@ fn apply_cost(set: &VersionedSet) -> anyhow::Result<ApplyCost> {
         set.documents.values().cloned().map(move |mut d| {
             if d.name == "inspect-part" {
                 // A copy, as a cell decodes the pushed document; the others are shared.
-                std::sync::Arc::make_mut(&mut d).version = version;
+                Arc::make_mut(&mut d).version = version;
             }
             d
         })
     };
-    let build = median(|| {
-        // kb-store vouches for the set these documents hash to, as on every live put.
-        feed.build_vouched(next_docs(), |_| true)
-            .map_err(|e| bad(&e))?;
-        Ok(())
-    })?;
     let build_full = median(|| {
         feed.build(next_docs()).map_err(|e| bad(&e))?;
         Ok(())
@@ -531,6 +483,22 @@ fn apply_cost(set: &VersionedSet) -> anyhow::Result<ApplyCost> {
         .get("inspect-part")
         .context("inspect-part is not in the served set")?;
     let parse_pushed = median(|| parse(pushed).map(|_| ()))?;
+    // What a cell's feed does on a push of a set kb-store vouched for, through the ontology's
+    // public API: parse the changed document and merge it with the parsed others, without the
+    // cross-reference checks kb-store already made (the feed's own entry to it is internal).
+    let shared: Vec<Arc<skill::SkillDocument>> = parsed.iter().cloned().map(Arc::new).collect();
+    let running = SkillSet::from_shared(shared.clone()).map_err(|e| bad(&e))?;
+    let at = set
+        .documents
+        .keys()
+        .position(|name| name == "inspect-part")
+        .context("inspect-part is not in the served set")?;
+    let build = median(|| {
+        let mut docs = shared.clone();
+        docs[at] = Arc::new(parse(pushed)?);
+        SkillSet::from_validated_like(&running, docs).map_err(|e| bad(&e))?;
+        Ok(())
+    })?;
     Ok(ApplyCost {
         build,
         build_full,
@@ -653,13 +621,13 @@ async fn push_round(
 ) -> anyhow::Result<()> {
     let start = Instant::now();
     let version = push(pusher.client, pusher.seal, xml).await?;
-    row.push_reply.0.push(start.elapsed());
+    row.push_reply.push(start.elapsed());
     let acked = acks_of(seen.acks, names, version).await?;
     for at in acked.values() {
-        row.rollout.0.push(at.duration_since(start));
+        row.rollout.push(at.duration_since(start));
     }
     if let Some(latest) = acked.values().max() {
-        row.rollout_last.0.push(latest.duration_since(start));
+        row.rollout_last.push(latest.duration_since(start));
     }
     // kb-store's own put, seen by a local subscriber on its session as it is made.
     let mut put_at = None;
@@ -669,24 +637,12 @@ async fn push_round(
         }
     }
     let put_at = put_at.with_context(|| format!("no put of inspect-part v{version} seen"))?;
-    row.published.0.push(put_at.duration_since(start));
+    row.published.push(put_at.duration_since(start));
     for at in acked.values() {
         row.applied_after_publish
-            .0
             .push(at.saturating_duration_since(put_at));
     }
     Ok(())
-}
-
-/// A `/proc/<pid>/status` field in KiB.
-fn proc_status_kib(pid: u32, field: &str) -> anyhow::Result<u64> {
-    let path = format!("/proc/{pid}/status");
-    let status = std::fs::read_to_string(&path).with_context(|| format!("reading {path}"))?;
-    status
-        .lines()
-        .find_map(|l| l.strip_prefix(field))
-        .and_then(|rest| rest.trim().trim_end_matches("kB").trim().parse().ok())
-        .with_context(|| format!("no {field} in {path}"))
 }
 
 /// Resident memory of one agent child process, after it applied the set and one push.
@@ -850,10 +806,7 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
     };
     let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
     // Others' load on the machine moves the p99s most; say what it was.
-    let load = std::fs::read_to_string("/proc/loadavg")
-        .ok()
-        .and_then(|l| l.split_whitespace().next().map(str::to_string))
-        .unwrap_or_else(|| "unknown".into());
+    let load = load_average();
     kb.stop().await;
     if let Some(s) = secured {
         s.remove();
@@ -934,7 +887,7 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
             s.p50(),
             s.p99(),
             s.max(),
-            s.0.len()
+            s.len()
         );
     };
     let mut met = true;

@@ -1,6 +1,6 @@
 //! Benchmark and test data, not planning API: generators of kitting families and of classic IPC
 //! STRIPS domains (written from their standard definitions, random instances seeded), used by
-//! `kitfleet bench planner --family` and the planner's tests.
+//! `kitfleet bench planner --family` and the planner's tests (a dev-dependency there).
 
 pub mod blocksworld;
 pub mod childsnack;
@@ -10,8 +10,16 @@ pub mod kitting_slots;
 pub mod logistics;
 pub mod miconic;
 pub mod rng;
+pub mod tied;
 
-pub use crate::bench_family::Variant;
+/// Which variant of the family.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variant {
+    /// Pure STRIPS with negative preconditions (Fast Downward can run it).
+    Strips,
+    /// Numeric fluents as in NIST's kitting domain (ENHSP can run it).
+    Numeric,
+}
 
 /// A problem family.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -136,7 +144,7 @@ impl Family {
         };
         let mut optimal_length = None;
         let (domain, problem) = match self {
-            Family::Tied => crate::bench_family::generate(variant, size),
+            Family::Tied => tied::generate(variant, size),
             Family::Slots | Family::Many => {
                 let shape = if self == Family::Slots {
                     kitting_slots::Shape::interchangeable(size)
