@@ -52,7 +52,8 @@ impl BenchRow {
 const TABLE: &str = "work_table_1";
 const KIT_TRAY: &str = "kit_tray_1";
 const GRIPPER: &str = "part_gripper";
-const HELD: &str = "held_part";
+/// The part held under the gripper: the body a vision fix moves.
+pub const HELD: &str = "held_part";
 const FLOOR_TRAY: &str = "parts_tray_0";
 const FLOOR_PART: &str = "part_0";
 
@@ -86,8 +87,9 @@ pub fn run_size(objects: usize, budget: Duration) -> Result<BenchRow, SpatialErr
     })
 }
 
-/// The outcome of one check: how many ISRs held, so both broad phases can be compared.
-fn check(index: &SpatialIndex) -> Result<usize, SpatialError> {
+/// One check, the ten ISR queries of a `take-part` / `place-part` step (see the module doc);
+/// how many ISRs held, so both broad phases can be compared.
+pub fn check(index: &SpatialIndex) -> Result<usize, SpatialError> {
     let tol = DEFAULT_TOLERANCE;
     let mut held = 0;
     // Precondition: the gripper holds exactly one part (Figure 10's MatchSKU input).
