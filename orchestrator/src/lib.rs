@@ -7,7 +7,6 @@
 //! - [`policy`]: which eligible cell takes a kit: quickest finish, or round-robin.
 //! - [`attempt`], [`breaker`]: a kit's attempts and a cell's circuit breaker, for the core.
 //! - [`store`]: durable orders and kit states in SQL (SQLite or PostgreSQL).
-//! - [`bench`]: `kitfleet bench orchestrate` in simulated time, against round-robin.
 //! - [`dispatch`]: the protocol with the cells as a pure state machine ([`Dispatcher`]): event
 //!   in, effects (persist, put, revoke) out.
 //! - [`messages`]: the schedule's values as the wire shows them, and back.
@@ -17,7 +16,6 @@
 
 pub mod assign;
 pub mod attempt;
-pub mod bench;
 pub mod breaker;
 pub mod cell;
 pub mod client;

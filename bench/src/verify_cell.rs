@@ -15,12 +15,10 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry3, Vector3};
 
-use super::body::{Body, Solid};
-use super::error::SpatialError;
-use super::index::{BroadPhase, SpatialIndex};
-use super::isr::{self, Isr};
-use super::rcc8::{Plane, Rcc8};
-use super::relation::DEFAULT_TOLERANCE;
+use cell_agent::spatial::isr::{self, Isr};
+use cell_agent::spatial::{
+    Body, BroadPhase, DEFAULT_TOLERANCE, Plane, Rcc8, Solid, SpatialError, SpatialIndex,
+};
 
 /// The object counts the benchmark runs unless told otherwise.
 pub const DEFAULT_SIZES: [usize; 4] = [10, 100, 1_000, 10_000];
@@ -54,7 +52,8 @@ impl BenchRow {
 const TABLE: &str = "work_table_1";
 const KIT_TRAY: &str = "kit_tray_1";
 const GRIPPER: &str = "part_gripper";
-const HELD: &str = "held_part";
+/// The part held under the gripper: the body a vision fix moves.
+pub const HELD: &str = "held_part";
 const FLOOR_TRAY: &str = "parts_tray_0";
 const FLOOR_PART: &str = "part_0";
 
@@ -88,8 +87,9 @@ pub fn run_size(objects: usize, budget: Duration) -> Result<BenchRow, SpatialErr
     })
 }
 
-/// The outcome of one check: how many ISRs held, so both broad phases can be compared.
-fn check(index: &SpatialIndex) -> Result<usize, SpatialError> {
+/// One check, the ten ISR queries of a `take-part` / `place-part` step (see the module doc);
+/// how many ISRs held, so both broad phases can be compared.
+pub fn check(index: &SpatialIndex) -> Result<usize, SpatialError> {
     let tol = DEFAULT_TOLERANCE;
     let mut held = 0;
     // Precondition: the gripper holds exactly one part (Figure 10's MatchSKU input).
