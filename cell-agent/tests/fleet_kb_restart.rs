@@ -116,9 +116,8 @@ async fn next_ack(acks: &Subscriber<FifoChannelHandler<Sample>>, what: &str) -> 
 
 async fn restart_case(url: &str, fleet: &str) {
     let keys = FleetKeys::new(fleet).unwrap();
-    let observer_port = test_peers::free_port();
-    let observer = open(Some(observer_port), &[]).await;
-    let observer_ep = wire::config::loopback_endpoint(observer_port);
+    let (observer, observer_ep) = test_peers::bus::listener().await;
+    // kb-store comes back on the same port, so it is chosen before kb-store first starts.
     let kb_port = test_peers::free_port();
     let kb_ep = wire::config::loopback_endpoint(kb_port);
     let acks = observer

@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use test_peers::wait::{WAIT, within};
-use wire::config::{loopback, loopback_endpoint};
+use wire::config::loopback;
 use wire::msg::{self, CellState, CellStatus, PlanReply, PlanRequest, PlanStep};
 use wire::{FleetKey, FleetKeys, session};
 use zenoh::Session;
@@ -12,13 +12,9 @@ use zenoh::sample::SampleKind;
 
 /// A listening session and one connected to it.
 async fn pair() -> (Session, Session, u16) {
-    let port = test_peers::free_port();
-    let a = session::open(loopback(Some(port), &[]).unwrap())
-        .await
-        .unwrap();
-    let b = session::open(loopback(None, &[loopback_endpoint(port)]).unwrap())
-        .await
-        .unwrap();
+    let (a, endpoint) = test_peers::bus::listener().await;
+    let port = test_peers::bus::port_of(&endpoint);
+    let b = test_peers::bus::connector(&endpoint).await;
     (a, b, port)
 }
 

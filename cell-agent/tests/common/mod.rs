@@ -196,21 +196,15 @@ pub async fn rig_at(
         },
     )
     .expect("sim loads");
-    let port = test_peers::free_port();
-    let listener = tokio::net::TcpListener::bind(("127.0.0.1", port))
+    // Port 0: the kernel picks a free port and nothing can take it in between.
+    let listener = tokio::net::TcpListener::bind(("127.0.0.1", 0))
         .await
         .expect("bind CRCL");
+    let port = listener.local_addr().expect("a bound address").port();
     tokio::spawn(sim_cell::net::crcl::serve(listener, sim.clone()));
 
-    let zport = test_peers::free_port();
-    let a = zenoh::open(wire::config::loopback(Some(zport), &[]).expect("config"))
-        .await
-        .expect("sim session");
-    let b = zenoh::open(
-        wire::config::loopback(None, &[wire::config::loopback_endpoint(zport)]).expect("config"),
-    )
-    .await
-    .expect("agent session");
+    let (a, endpoint) = test_peers::bus::listener().await;
+    let b = test_peers::bus::connector(&endpoint).await;
     let keys = wire::FleetKeys::new("buildkit-test").expect("keys");
     let key = keys.cell_vision("cell-1").expect("key");
     let served = sim_cell::net::vision::serve_vision(&a, &key, sim.vision())

@@ -82,11 +82,7 @@ impl Fleet {
     }
 
     pub async fn on(fleet: &str, url: String, dir: Option<tempfile::TempDir>) -> Fleet {
-        let port = test_peers::free_port();
-        let session = wire::session::open(wire::config::loopback(Some(port), &[]).unwrap())
-            .await
-            .unwrap();
-        let endpoint = wire::config::loopback_endpoint(port);
+        let (session, endpoint) = test_peers::bus::listener().await;
         let client = connector(&endpoint).await;
         Fleet {
             keys: FleetKeys::new(fleet).unwrap(),
