@@ -150,6 +150,11 @@ pub struct CellService {
     stock: BTreeMap<String, u32>,
     status: CellStatus,
     summary: ServiceSummary,
+    /// The last kit's leftovers are still in the cell: its restock went unanswered.
+    uncleared: bool,
+    /// The cell's material flow has answered at least once (a cell without one never
+    /// ships kits out, and is never taken for uncleared).
+    supplied: bool,
 }
 
 /// Everything the serving loop reads, merged from its streams.
@@ -267,6 +272,8 @@ impl CellService {
             inbox: Inbox::default(),
             stock,
             summary: ServiceSummary::default(),
+            uncleared: false,
+            supplied: false,
         };
         service.stock_at_start().await;
         service.publish_status().await;
@@ -457,6 +464,23 @@ impl CellService {
                 .await;
             return None;
         };
+        // A cell whose last kit was never shipped out (its material flow did not answer, a
+        // partition, say) still holds that kit's tray and parts: a new kit would fail on
+        // them. It tries again; if the cell stays uncleared, the kit goes elsewhere.
+        if self.uncleared {
+            self.restock().await;
+            if self.uncleared {
+                let reason = format!(
+                    "cell {} is not clear: the last kit was not shipped out (its material flow \
+                     on {} does not answer)",
+                    self.link.cell(),
+                    self.supply_key
+                );
+                self.finish(&current, KitPhase::Blocked, reason, |_| {})
+                    .await;
+                return None;
+            }
+        }
         if let Err(e) = self
             .world
             .mark_unfinished(&current.assignment.assignment_id)
@@ -672,9 +696,13 @@ impl CellService {
 
     /// Ship the finished kit and restock; the reply's stock is the cell's from now on.
     async fn restock(&mut self) {
-        if let Some(stock) = self.supply(true).await {
-            self.stock = stock;
-            self.cleared().await;
+        match self.supply(true).await {
+            Some(stock) => {
+                self.stock = stock;
+                self.uncleared = false;
+                self.cleared().await;
+            }
+            None => self.uncleared = self.supplied,
         }
     }
 
@@ -710,7 +738,7 @@ impl CellService {
     }
 
     /// Ask the material flow; `None` (logged) when it does not answer.
-    async fn supply(&self, ship: bool) -> Option<BTreeMap<String, u32>> {
+    async fn supply(&mut self, ship: bool) -> Option<BTreeMap<String, u32>> {
         let request = msg::SupplyRequest {
             ship_finished_kit: ship,
         };
@@ -743,7 +771,10 @@ impl CellService {
             }
         };
         match msg::decode::<msg::SupplyReply>(&bytes) {
-            Ok(r) if r.error.is_empty() => Some(r.stock.into_iter().collect()),
+            Ok(r) if r.error.is_empty() => {
+                self.supplied = true;
+                Some(r.stock.into_iter().collect())
+            }
             Ok(r) => {
                 tracing::warn!("{}: {}", self.supply_key, r.error);
                 None

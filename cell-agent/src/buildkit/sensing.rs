@@ -14,7 +14,10 @@ pub enum SenseError {
         /// The camera's own word.
         why: String,
     },
-    /// The robot, vision or the world model failed otherwise.
+    /// The robot's controller could not be reached (even after connecting again).
+    #[error("controller unreachable: {0}")]
+    Controller(String),
+    /// Vision or the world model failed otherwise.
     #[error("{0}")]
     Other(String),
 }
@@ -26,11 +29,12 @@ impl From<SenseError> for String {
 }
 
 impl SenseError {
-    /// How a kit ends on it: a camera that stays dark is a cell fault (its kits go
-    /// elsewhere); anything else fails the kit.
+    /// How a kit ends on it: a camera that stays dark or a controller that cannot be
+    /// reached is a cell fault (its kits go elsewhere, no attempt spent: executing a command
+    /// on an unreachable controller already faults the cell); anything else fails the kit.
     pub(super) fn outcome(self, stage: Stage) -> KitFailure {
         match self {
-            SenseError::Blackout { .. } => KitFailure::Faulted {
+            SenseError::Blackout { .. } | SenseError::Controller(_) => KitFailure::Faulted {
                 state_description: self.to_string(),
             },
             SenseError::Other(reason) => KitFailure::Failed {
@@ -49,7 +53,7 @@ impl CellAgent {
             .robot
             .report()
             .await
-            .map_err(|e| SenseError::Other(e.to_string()))?;
+            .map_err(|e| SenseError::Controller(e.to_string()))?;
         let reply = self.locate_everything().await?;
         let at = reply.timestamp_ms as f64 / 1000.0;
         let sightings: BTreeMap<String, Sighting> = reply
