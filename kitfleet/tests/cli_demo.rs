@@ -23,7 +23,9 @@ fn the_demo_builds_every_kit_with_a_skill_pushed_and_a_cell_killed() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stdout}\n{stderr}");
+    // The status says how it ended (a signal shows as `signal: N`): once, in a loaded
+    // fresh-clone run, the demo ended 2 s after its cell kill with no word on either stream.
+    assert!(out.status.success(), "{:?}\n{stdout}\n{stderr}", out.status);
     assert!(stdout.contains("pushed inspect-part v1"), "{stdout}");
     assert!(stdout.contains("killed cell-"), "{stdout}");
     assert!(stdout.contains("kits built and verified: 8 ("), "{stdout}");
