@@ -245,6 +245,14 @@ struct Outstanding {
     persisted: bool,
 }
 
+/// A kit a cell holds under an epoch, as a report or a write's result names it.
+#[derive(Clone, Copy)]
+struct Held<'a> {
+    cell: &'a CellId,
+    kit: KitId,
+    epoch: u32,
+}
+
 /// The dispatcher's settings.
 #[derive(Clone, Copy, Debug)]
 pub struct DispatchConfig {
@@ -276,16 +284,6 @@ pub struct Dispatcher {
     /// Each kit's last final check, slot by slot, as its cell reported it (ARIAC's quality
     /// check); kept in memory with the schedule, not persisted.
     quality: HashMap<KitId, Vec<msg::SlotQuality>>,
-}
-
-/// Why an order is refused before anything is written.
-pub type OrderRefusal = String;
-
-/// An order the dispatcher would take: what the store needs to write it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Admitted {
-    /// Its priority, read from the wire.
-    pub priority: Priority,
 }
 
 impl Dispatcher {
@@ -343,12 +341,21 @@ impl Dispatcher {
                 epoch,
                 verified,
                 recorded,
-            } => self.completed(&cell, kit, epoch, verified, recorded, now_ms, &mut fx),
+            } => {
+                let held = Held {
+                    cell: &cell,
+                    kit,
+                    epoch,
+                };
+                self.completed(held, verified, recorded, now_ms, &mut fx)
+            }
             Event::Unpersisted { cell, kit, epoch } => {
-                if let Some(out) = self.outstanding.get_mut(&cell)
-                    && out.kit == kit
-                    && out.epoch == epoch
-                {
+                let held = Held {
+                    cell: &cell,
+                    kit,
+                    epoch,
+                };
+                if let Some(out) = self.outstanding_mut(held) {
                     out.persisted = false;
                 }
             }
@@ -357,14 +364,9 @@ impl Dispatcher {
         fx
     }
 
-    /// Whether an order for `quantity` kits of `design` at wire priority `priority` would be
-    /// taken; the reason if not.
-    pub fn admit(
-        &self,
-        design: &str,
-        quantity: u32,
-        priority: i32,
-    ) -> Result<Admitted, OrderRefusal> {
+    /// The priority an order for `quantity` kits of `design` at wire priority `priority`
+    /// would be taken with; the reason it is refused if not.
+    pub fn admit(&self, design: &str, quantity: u32, priority: i32) -> Result<Priority, String> {
         let priority = match msg::Priority::try_from(priority) {
             Ok(msg::Priority::Normal) => Priority::Normal,
             Ok(msg::Priority::High) => Priority::High,
@@ -392,7 +394,7 @@ impl Dispatcher {
             }
             return Err(reason);
         }
-        Ok(Admitted { priority })
+        Ok(priority)
     }
 
     /// Schedule a stored order's kits; the effects, or why the schedule refuses them.
@@ -514,39 +516,35 @@ impl Dispatcher {
         if !slots.is_empty() && self.schedule.kit(kit).is_some() {
             self.quality.insert(kit, slots);
         }
+        let held = Held {
+            cell: &cell,
+            kit,
+            epoch,
+        };
         match phase {
-            Reported::Building(action) => self.building(&cell, kit, epoch, &action, fx),
+            Reported::Building(action) => self.building(held, &action, fx),
             Reported::Built(verified) => fx.push(Effect::Complete {
-                cell,
+                cell: cell.clone(),
                 kit,
                 epoch,
                 verified,
             }),
-            Reported::Blocked(reason) => self.blocked(&cell, kit, epoch, &reason, now_ms, fx),
-            Reported::Failed(reason) => self.failed(&cell, kit, epoch, &reason, now_ms, fx),
+            Reported::Blocked(reason) => self.blocked(held, &reason, now_ms, fx),
+            Reported::Failed(reason) => self.failed(held, &reason, now_ms, fx),
             Reported::Other(phase) => {
                 tracing::debug!(%cell, %kit, phase, "ignoring a kit report")
             }
         }
     }
 
-    fn building(
-        &mut self,
-        cell: &CellId,
-        kit: KitId,
-        epoch: u32,
-        action: &str,
-        fx: &mut Vec<Effect>,
-    ) {
+    fn building(&mut self, held: Held<'_>, action: &str, fx: &mut Vec<Effect>) {
+        let Held { cell, kit, epoch } = held;
         let before = self.schedule.kit(kit).map(|k| k.state.clone());
         if let Err(stale) = self.schedule.kit_started(kit, cell, epoch, action) {
             tracing::debug!(%cell, "ignoring a building report: {stale}");
             return;
         }
-        if let Some(out) = self.outstanding.get_mut(cell)
-            && out.kit == kit
-            && out.epoch == epoch
-        {
+        if let Some(out) = self.outstanding_mut(held) {
             out.acked = true;
         }
         if let Some(now) = self.schedule.kit(kit)
@@ -556,17 +554,15 @@ impl Dispatcher {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn completed(
         &mut self,
-        cell: &CellId,
-        kit: KitId,
-        epoch: u32,
+        held: Held<'_>,
         verified: bool,
         recorded: Completed,
         now_ms: i64,
         fx: &mut Vec<Effect>,
     ) {
+        let Held { cell, kit, epoch } = held;
         match recorded {
             Completed::First { reconciled } => {
                 self.stats.completed += 1;
@@ -583,7 +579,7 @@ impl Dispatcher {
                 tracing::debug!(%kit, %cell, "duplicate completion (first by {first} at epoch {e})")
             }
         }
-        self.finished_at(cell, kit, epoch);
+        self.finished_at(held);
         match self.schedule.kit_done(kit, cell, epoch, verified, now_ms) {
             Completion::Reconciled { revoked } => {
                 tracing::info!(%kit, %cell, ?revoked, "stale completion reconciled");
@@ -598,15 +594,8 @@ impl Dispatcher {
         self.settle(now_ms, fx);
     }
 
-    fn blocked(
-        &mut self,
-        cell: &CellId,
-        kit: KitId,
-        epoch: u32,
-        reason: &str,
-        now_ms: i64,
-        fx: &mut Vec<Effect>,
-    ) {
+    fn blocked(&mut self, held: Held<'_>, reason: &str, now_ms: i64, fx: &mut Vec<Effect>) {
+        let Held { cell, kit, epoch } = held;
         // A cell given back a kit it once reported blocked (its stock changed since) may
         // answer the new assignment with that old final state: it is not building the kit, so
         // the report is taken for the epoch it holds now, rather than leaving the kit (and the
@@ -623,42 +612,38 @@ impl Dispatcher {
         match self.schedule.kit_blocked(kit, cell, epoch, reason) {
             Ok(changes) => {
                 self.stats.blocked += 1;
-                self.finished_at(cell, kit, epoch);
+                self.finished_at(Held { epoch, ..held });
                 self.commit(changes, now_ms, fx);
             }
             Err(stale) => tracing::debug!(%cell, "ignoring a blocked report: {stale}"),
         }
     }
 
-    fn failed(
-        &mut self,
-        cell: &CellId,
-        kit: KitId,
-        epoch: u32,
-        reason: &str,
-        now_ms: i64,
-        fx: &mut Vec<Effect>,
-    ) {
+    fn failed(&mut self, held: Held<'_>, reason: &str, now_ms: i64, fx: &mut Vec<Effect>) {
+        let Held { cell, kit, epoch } = held;
         match self.schedule.kit_failed(kit, cell, epoch, reason, now_ms) {
             Ok(changes) => {
                 self.stats.failed += 1;
                 tracing::warn!(%kit, %cell, epoch, "kit failed: {reason}");
                 self.record_last_attempt(kit, fx);
-                self.finished_at(cell, kit, epoch);
+                self.finished_at(held);
                 self.commit(changes, now_ms, fx);
             }
             Err(stale) => tracing::debug!(%cell, "ignoring a failed report: {stale}"),
         }
     }
 
-    /// The cell finished `kit` at `epoch`: its dispatch slot is free.
-    fn finished_at(&mut self, cell: &CellId, kit: KitId, epoch: u32) {
-        if self
-            .outstanding
-            .get(cell)
-            .is_some_and(|o| o.kit == kit && o.epoch == epoch)
-        {
-            self.outstanding.remove(cell);
+    /// The assignment outstanding at `held`'s cell, if it is of `held`'s kit and epoch.
+    fn outstanding_mut(&mut self, held: Held<'_>) -> Option<&mut Outstanding> {
+        self.outstanding
+            .get_mut(held.cell)
+            .filter(|o| o.kit == held.kit && o.epoch == held.epoch)
+    }
+
+    /// The cell finished the kit it held: its dispatch slot is free.
+    fn finished_at(&mut self, held: Held<'_>) {
+        if self.outstanding_mut(held).is_some() {
+            self.outstanding.remove(held.cell);
         }
     }
 

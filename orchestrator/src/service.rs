@@ -763,7 +763,7 @@ impl Shell {
         let Some(order) = submit.order else {
             return submit_error("the submission has no order".to_string());
         };
-        let admitted = match self.dispatcher.admit(
+        let priority = match self.dispatcher.admit(
             &order.kit_design,
             order.quantity,
             order.priority,
@@ -785,7 +785,7 @@ impl Shell {
             request_id,
             design: order.kit_design.clone(),
             quantity: order.quantity,
-            priority: admitted.priority,
+            priority,
             due_ms: (order.due_at_ms != 0).then_some(order.due_at_ms),
         };
         let submitted = match self.store.submit(&request).await {
@@ -806,7 +806,7 @@ impl Shell {
         }
         match self.dispatcher.accept(submitted.kits, sql_store::now_ms()) {
             Ok(effects) => {
-                tracing::info!(order = %id, design = %request.design, quantity = request.quantity, priority = admitted.priority.as_str(), "order accepted");
+                tracing::info!(order = %id, design = %request.design, quantity = request.quantity, priority = priority.as_str(), "order accepted");
                 self.carry_all(effects).await;
                 accepted
             }

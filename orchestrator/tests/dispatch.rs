@@ -132,15 +132,11 @@ fn a_dispatch_is_written_before_it_is_put_and_put_again_until_the_cell_acknowled
 
     // Unacknowledged: put again on every tick, nothing new dispatched.
     let fx = d.handle(Event::Tick, 500);
-    assert_eq!(
-        fx,
-        vec![Effect::Put {
-            cell: id("a"),
-            assignment: match &fx[0] {
-                Effect::Put { assignment, .. } => assignment.clone(),
-                other => panic!("{other:?}"),
-            },
-        }]
+    assert!(
+        matches!(fx.as_slice(), [Effect::Put { cell, assignment }]
+            if *cell == id("a") && !assignment.revoked && assignment.epoch == 1
+                && assignment.kit_index == 0),
+        "{fx:?}"
     );
     // Building acknowledges it: its row is written once, and ticks put nothing more.
     let fx = d.handle(
