@@ -3,10 +3,14 @@
 //! `.ci/deps` installs them; a test that cannot find one fails with the install command rather
 //! than passing silently.
 
+#[cfg(feature = "fleet")]
 pub mod bus;
+#[cfg(feature = "fleet")]
 pub mod http;
 pub mod postgres;
+#[cfg(feature = "fleet")]
 pub mod skills;
+#[cfg(feature = "fleet")]
 pub mod wait;
 
 use std::net::TcpListener;

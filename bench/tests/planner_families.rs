@@ -1,6 +1,9 @@
 //! Every generated family at small sizes: solved, VAL-valid, and optimal where the family
 //! knows its optimum.
 
+// The planner's own test helpers, shared rather than copied: these tests live here only because
+// they solve kitfleet-bench's families, and kitfleet-bench depends on the planner.
+#[path = "../../planner/tests/common/mod.rs"]
 mod common;
 
 use common::*;

@@ -1,5 +1,8 @@
 //! Optimal mode against Fast Downward, the external adapter, and the benchmark family, with VAL.
 
+// The planner's own test helpers, shared rather than copied: these tests live here only because
+// they solve kitfleet-bench's families, and kitfleet-bench depends on the planner.
+#[path = "../../planner/tests/common/mod.rs"]
 mod common;
 
 use common::*;
