@@ -79,8 +79,8 @@ pub struct EventRecord {
 pub struct RecoveryRecord {
     /// `dropped part`, `flipped part`, ...
     pub cause: &'static str,
-    /// `retry`, `replan`, `abort`, ...
-    pub strategy: String,
+    /// `replan`, `wait` or `rebind`.
+    pub strategy: &'static str,
     /// Which attempt it was.
     pub attempt: u32,
     /// Whether it worked (known once it ended).
@@ -440,21 +440,6 @@ pub fn phase_name(phase: msg::EventPhase) -> &'static str {
     }
 }
 
-/// A recovery cause as the pages name it.
-pub fn cause_name(cause: msg::RecoveryCause) -> &'static str {
-    match cause {
-        msg::RecoveryCause::Unspecified => "unspecified",
-        msg::RecoveryCause::Predicate => "failed predicate",
-        msg::RecoveryCause::LateBinding => "late binding",
-        msg::RecoveryCause::DroppedPart => "dropped part",
-        msg::RecoveryCause::FlippedPart => "flipped part",
-        msg::RecoveryCause::FaultyPart => "faulty part",
-        msg::RecoveryCause::KitCheck => "kit check",
-        msg::RecoveryCause::VisionBlackout => "vision blackout",
-        msg::RecoveryCause::SkillSetChanged => "skill set changed",
-    }
-}
-
 fn event_record(seq: u64, e: &msg::BuildKitEvent) -> EventRecord {
     let phase = phase_name(e.phase());
     // A rebind is late binding at work, not a recovery (the proto says none is counted).
@@ -463,8 +448,8 @@ fn event_record(seq: u64, e: &msg::BuildKitEvent) -> EventRecord {
         .as_ref()
         .filter(|r| r.attempted && e.phase() != msg::EventPhase::Rebind)
         .map(|r| RecoveryRecord {
-            cause: cause_name(r.cause()),
-            strategy: r.strategy.clone(),
+            cause: r.cause().label(),
+            strategy: r.strategy_kind().label(),
             attempt: r.attempt,
             succeeded: r.succeeded,
             detail: r.detail.clone(),

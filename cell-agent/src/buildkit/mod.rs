@@ -18,7 +18,7 @@ use ontology::skill::{ActionSignature, Definition, Operand, SkillSet, Statement}
 use ontology::workstation::{ObjectClass, Workstation};
 use wire::msg::{
     self, ActionTimings, BuildKitEvent, CrclCommandRecord, EventPhase, PredicateResult,
-    RecoveryInfo, SlotIssue, VisionQuery, vision_query::Query,
+    RecoveryInfo, RecoveryStrategy, SlotIssue, VisionQuery, vision_query::Query,
 };
 
 use crate::evaluate::PredicateEvaluation;

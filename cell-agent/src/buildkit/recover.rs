@@ -238,7 +238,7 @@ impl CellAgent {
         ev.failure_reason = detail.clone();
         ev.recovery = Some(RecoveryInfo {
             attempted: true,
-            strategy: "replan".into(),
+            strategy_kind: RecoveryStrategy::Replan as i32,
             attempt: attempt.number,
             succeeded: outcome.is_ok(),
             detail: match &outcome {

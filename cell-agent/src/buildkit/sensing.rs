@@ -157,7 +157,7 @@ impl CellAgent {
         ev.failure_reason = detail.clone();
         ev.recovery = Some(RecoveryInfo {
             attempted: true,
-            strategy: "wait".into(),
+            strategy_kind: RecoveryStrategy::Wait as i32,
             attempt,
             succeeded: waiting,
             detail,

@@ -271,7 +271,7 @@ impl CellAgent {
         }
         ev.recovery = Some(RecoveryInfo {
             attempted: true,
-            strategy: "rebind".into(),
+            strategy_kind: RecoveryStrategy::Rebind as i32,
             attempt: 0,
             succeeded: outcome.is_ok(),
             detail,

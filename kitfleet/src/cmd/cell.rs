@@ -530,7 +530,9 @@ fn print_event(e: &BuildKitEvent) {
             if let Some(r) = &e.recovery {
                 println!(
                     "        recovery {} #{}: {}",
-                    r.strategy, r.attempt, r.detail
+                    r.strategy_kind().label(),
+                    r.attempt,
+                    r.detail
                 );
             }
         }

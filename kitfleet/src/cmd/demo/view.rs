@@ -279,7 +279,7 @@ fn on_kit(
 
 fn on_event(seen: &Mutex<Seen>, bars: &BTreeMap<String, ProgressBar>, e: &BuildKitEvent) {
     if let Some(r) = e.recovery.as_ref().filter(|r| r.cause != 0) {
-        let cause = cause_name(r.cause());
+        let cause = r.cause().label();
         *lock(seen).causes.entry(cause.to_string()).or_insert(0) += 1;
     }
     if EventPhase::try_from(e.phase) != Ok(EventPhase::Done) {
@@ -299,21 +299,5 @@ fn on_event(seen: &Mutex<Seen>, bars: &BTreeMap<String, ProgressBar>, e: &BuildK
             "order {} kit {}: {} verified",
             e.order_id, e.kit_index, e.action
         ));
-    }
-}
-
-/// How the summary names a recovery's cause.
-pub fn cause_name(c: msg::RecoveryCause) -> &'static str {
-    use msg::RecoveryCause as C;
-    match c {
-        C::Unspecified => "unspecified",
-        C::Predicate => "failed predicate",
-        C::LateBinding => "late binding",
-        C::DroppedPart => "dropped part",
-        C::FlippedPart => "flipped part",
-        C::FaultyPart => "faulty part",
-        C::KitCheck => "kit check",
-        C::VisionBlackout => "vision blackout",
-        C::SkillSetChanged => "skill set changed",
     }
 }
