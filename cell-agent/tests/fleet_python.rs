@@ -38,11 +38,8 @@ fn python_watcher(endpoint: &str, fleet: &str) -> Watcher {
 
 #[tokio::test(flavor = "multi_thread")]
 async fn a_python_subscriber_decodes_a_cells_status() {
-    let port = test_peers::free_port();
-    let session = wire::session::open(wire::config::loopback(Some(port), &[]).unwrap())
-        .await
-        .unwrap();
-    let fleet = format!("py{port}");
+    let (session, endpoint) = test_peers::bus::listener().await;
+    let fleet = format!("py{}", test_peers::bus::port_of(&endpoint));
     let keys = FleetKeys::new(&fleet).unwrap();
     let handle = Arc::new(RwLock::new(Arc::new(
         SkillSet::from_documents(Vec::new()).unwrap(),
@@ -51,7 +48,7 @@ async fn a_python_subscriber_decodes_a_cells_status() {
         .await
         .unwrap();
 
-    let mut watcher = python_watcher(&wire::config::loopback_endpoint(port), &fleet);
+    let mut watcher = python_watcher(&endpoint, &fleet);
     let (lines_tx, lines_rx) = mpsc::channel::<String>();
     let stdout = watcher.0.stdout.take().unwrap();
     std::thread::spawn(move || {

@@ -51,7 +51,7 @@ async fn a_cell_put_on_the_bus_shows_and_turns_lost_when_its_token_goes() {
     let session = zenoh::open(wire::config::loopback(None, &[]).unwrap())
         .await
         .unwrap();
-    let keys = FleetKeys::new(&format!("serve{}", test_peers::free_port())).unwrap();
+    let keys = FleetKeys::new("console-serve").unwrap();
     let console = Console::start(&session, &keys, "127.0.0.1:0".parse().unwrap())
         .await
         .unwrap();

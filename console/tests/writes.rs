@@ -59,7 +59,7 @@ async fn console(writer: Option<Arc<dyn Writer>>) -> (zenoh::Session, Console) {
     let session = zenoh::open(wire::config::loopback(None, &[]).unwrap())
         .await
         .unwrap();
-    let keys = FleetKeys::new(&format!("writes{}", test_peers::free_port())).unwrap();
+    let keys = FleetKeys::new("console-writes").unwrap();
     let console = Console::start_with(&session, &keys, "127.0.0.1:0".parse().unwrap(), writer)
         .await
         .unwrap();

@@ -10,11 +10,8 @@ async fn one_kit_is_built_with_progress_and_a_verification_report() {
     let mut fleet = Fleet::start(0, "instant").await;
     let init = path(&nist_file("kittingInstancesInit1.xml"));
     let goal = path(&nist_file("kittingInstancesGoal1.xml"));
-    let port = test_peers::free_port();
-    fleet.spawn_sim("sim", "solo", &init, port, "instant");
-    fleet.wait_for_port("the sim's CRCL port", port).await;
+    let crcl = fleet.start_sim("sim", "solo", &init, "instant").await;
     let world = fleet.db("solo.sqlite");
-    let crcl = format!("127.0.0.1:{port}");
     let stdout = fleet.run_ok(&[
         "cell",
         "run",

@@ -36,13 +36,14 @@ fn goal1() -> String {
         .to_string()
 }
 
-/// Start `orchestrator serve` and wait for its serving line.
-fn serve(fleet: &str, port: u16, db: &str) -> (Served, String) {
-    serve_with(fleet, port, db, &[])
+/// Start `orchestrator serve` on a loopback port the system picks and wait for its serving
+/// line; with the endpoint it listens on.
+fn serve(fleet: &str, db: &str) -> (Served, String, String) {
+    serve_with(fleet, db, &[])
 }
 
 /// [`serve`] with more flags.
-fn serve_with(fleet: &str, port: u16, db: &str, extra: &[&str]) -> (Served, String) {
+fn serve_with(fleet: &str, db: &str, extra: &[&str]) -> (Served, String, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_kitfleet"))
         .args([
             "orchestrator",
@@ -54,19 +55,39 @@ fn serve_with(fleet: &str, port: u16, db: &str, extra: &[&str]) -> (Served, Stri
             "--fleet",
             fleet,
             "--listen",
-            &format!("tcp/127.0.0.1:{port}"),
+            "tcp/127.0.0.1:0",
         ])
         .args(extra)
         .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
+        .stderr(Stdio::piped())
         .spawn()
         .expect("the kitfleet binary starts");
+    let endpoint = listening_endpoint(child.stderr.take().expect("piped stderr"));
     let stdout = child.stdout.take().expect("piped stdout");
     let mut line = String::new();
     BufReader::new(stdout)
         .read_line(&mut line)
         .expect("reading the serving line");
-    (Served(child), line)
+    (Served(child), line, endpoint)
+}
+
+/// The loopback endpoint a service's stderr says it listens on; the rest of its stderr is
+/// passed on to the test's, read by a thread so that the service never blocks on it.
+fn listening_endpoint(stderr: std::process::ChildStderr) -> String {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            if let Some((_, said)) = line.split_once(common::LISTENING) {
+                let loopback = said.split(", ").find(|l| l.starts_with("tcp/127.0.0.1:"));
+                let _ = tx.send(loopback.map(str::to_string));
+            }
+            eprintln!("{line}");
+        }
+    });
+    rx.recv_timeout(common::WAIT)
+        .ok()
+        .flatten()
+        .expect("the service says which loopback endpoint it listens on")
 }
 
 /// A cell peer: token, status every 200 ms, kit reports on demand.
@@ -175,10 +196,8 @@ impl Cell {
 async fn serve_submit_list_status_and_refusals() {
     let dir = tempfile::tempdir().unwrap();
     let fleet = "cli-orders";
-    let port = test_peers::free_port();
-    let endpoint = format!("tcp/127.0.0.1:{port}");
     let db = dir.path().join("orders.sqlite").display().to_string();
-    let (mut served, line) = serve(fleet, port, &db);
+    let (mut served, line, endpoint) = serve(fleet, &db);
     assert!(
         line.contains("orchestrator serving fleet cli-orders")
             && line.contains("kit_design_a2b1c1"),
@@ -369,10 +388,8 @@ async fn serve_submit_list_status_and_refusals() {
 async fn a_retried_kit_lists_its_attempts_and_cell_reset_answers() {
     let dir = tempfile::tempdir().unwrap();
     let fleet = "cli-attempts";
-    let port = test_peers::free_port();
-    let endpoint = format!("tcp/127.0.0.1:{port}");
     let db = dir.path().join("orders.sqlite").display().to_string();
-    let (_served, _) = serve_with(fleet, port, &db, &["--max-attempts", "2"]);
+    let (_served, _, endpoint) = serve_with(fleet, &db, &["--max-attempts", "2"]);
     let with_fleet = |rest: &[&str]| {
         let mut args = strings(rest);
         args.extend(strings(&["--fleet", fleet, "--connect", &endpoint]));

@@ -74,11 +74,7 @@ impl Cell {
 async fn push_reports_each_cells_applied_version_and_rejects_an_invalid_document() {
     let fleet = "cli-skill-push";
     let keys = FleetKeys::new(fleet).unwrap();
-    let port = test_peers::free_port();
-    let session = wire::session::open(wire::config::loopback(Some(port), &[]).unwrap())
-        .await
-        .unwrap();
-    let endpoint = wire::config::loopback_endpoint(port);
+    let (session, endpoint) = test_peers::bus::listener().await;
 
     let dir = tempfile::tempdir().unwrap();
     let store = Store::open(&format!("sqlite://{}", dir.path().join("kb.db").display()))

@@ -223,9 +223,18 @@ impl Chaos {
     /// Router, kb-store, orchestrator and `cells` cells (the last inside `net`, when there is
     /// one); started once the orchestrator lists all three alive.
     async fn start(cells: usize, net: Option<CellNet>) -> Chaos {
-        let port = test_peers::free_port();
-        let via_net = net.as_ref().map(|n| format!("tcp/{}:{port}", n.host_addr));
+        let via_net = net.as_ref().map(|n| format!("tcp/{}:0", n.host_addr));
         let fleet = Fleet::start_bare_router(via_net.as_slice()).await;
+        // The port the system gave the router on the namespace's side.
+        let via_net = net.as_ref().map(|n| {
+            let prefix = format!("tcp/{}:", n.host_addr);
+            fleet
+                .router_locators
+                .iter()
+                .find(|l| l.starts_with(&prefix))
+                .unwrap_or_else(|| panic!("the router listens on no {prefix}"))
+                .clone()
+        });
         let mut chaos = Chaos {
             fleet,
             services: Vec::new(),
@@ -241,7 +250,7 @@ impl Chaos {
                 (Some(n), Some(endpoint)) => (n.wrapper(), chaos.client_flags(endpoint)),
                 _ => (Vec::new(), chaos.fleet.flags()),
             };
-            chaos.add_cell(i, wrapper, flags);
+            chaos.add_cell(i, wrapper, flags).await;
         }
         chaos.fleet.wait_for_cells(cells).await;
         chaos
@@ -256,29 +265,21 @@ impl Chaos {
     }
 
     /// Sim `i` and its agent `cell-<i>` on NIST's Init1, the agent's world model in
-    /// `cell-<i>.sqlite`.
-    fn add_cell(&mut self, i: usize, wrapper: Vec<String>, flags: Vec<String>) {
+    /// `cell-<i>.sqlite`. The sim's first start takes a port the system picks; its restarts
+    /// take that same port, which its agent keeps connecting to.
+    async fn add_cell(&mut self, i: usize, wrapper: Vec<String>, flags: Vec<String>) {
         let init = path(&nist_file("kittingInstancesInit1.xml"));
         let goal = path(&nist_file("kittingInstancesGoal1.xml"));
         let cell = format!("cell-{i}");
-        let port = test_peers::free_port().to_string();
-        let mut sim: Vec<String> = [
-            "sim",
-            "serve",
-            "--workstation",
-            &init,
-            "--port",
-            &port,
-            "--time-scale",
-            TIME_SCALE,
-            "--cell",
-            &cell,
-        ]
-        .map(String::from)
-        .to_vec();
+        let sim_name = format!("sim-{i}");
+        let mut sim = common::sim_args(&cell, &init, "0", TIME_SCALE);
         sim.extend(flags.iter().cloned());
-        self.add(Kind::Sim, &format!("sim-{i}"), wrapper.clone(), sim);
-        let crcl = format!("127.0.0.1:{port}");
+        self.add(Kind::Sim, &sim_name, wrapper.clone(), sim);
+        let crcl = self.fleet.crcl_address(&sim_name).await;
+        let port = crcl.rsplit(':').next().unwrap_or_default().to_string();
+        let service = self.services.last_mut().expect("the sim was just added");
+        service.args = common::sim_args(&cell, &init, &port, TIME_SCALE);
+        service.args.extend(flags.iter().cloned());
         let db = self.fleet.db(&format!("{cell}.sqlite"));
         let mut agent = common::agent_args(&init, &goal, &crcl, &cell);
         agent.extend(["--db".to_string(), db]);

@@ -78,7 +78,8 @@ fn demo(faults: &str, cell: usize, seed: u64) -> Output {
     let dir = tempfile::tempdir().unwrap();
     let plan = dir.path().join("faults.json");
     std::fs::write(&plan, format!("{{ \"seed\": {seed}, {faults} }}")).unwrap();
-    let port = test_peers::free_port();
+    static RUNS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let run = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     Command::new(env!("CARGO_BIN_EXE_kitfleet"))
         .args([
             "demo",
@@ -91,8 +92,9 @@ fn demo(faults: &str, cell: usize, seed: u64) -> Output {
         .arg("--faults")
         .arg(&plan)
         .args(["--fault-cell", &cell.to_string()])
-        .args(["--fleet", &format!("faults{port}")])
-        .args(["--listen", &format!("tcp/127.0.0.1:{port}")])
+        .args(["--fleet", &format!("faults{}n{run}", std::process::id())])
+        // The demo's router takes a port the system picks and tells its cells which.
+        .args(["--listen", "tcp/127.0.0.1:0"])
         // The matrix is about recovery, and runs four fleets at once on the test machine: on
         // plain TCP, as before the fleet was secured by default (cli_demo and fleet_trust run
         // it secured).

@@ -74,7 +74,7 @@ async fn a_cell_with_only_its_id_builds_from_kb_stores_ontology_and_a_bad_push_s
     let pushed = push(&fleet, &[&goal], None).await;
     assert!(pushed.contains(&format!("designs {DESIGN}")), "{pushed}");
     fleet.start_orchestrator_without_designs("orchestrator");
-    fleet.start_cell_from_ontology(1, "100");
+    fleet.start_cell_from_ontology(1, "100").await;
     fleet.submit_accepted(1).await;
     fleet.all_built(1).await;
 }
@@ -85,7 +85,7 @@ async fn a_kit_design_pushed_to_a_running_fleet_is_ordered_and_built() {
     let init = path(&nist_file("kittingInstancesInit1.xml"));
     push(&fleet, &[&init], Some("cell-1")).await;
     fleet.start_orchestrator_without_designs("orchestrator");
-    fleet.start_cell_from_ontology(1, "100");
+    fleet.start_cell_from_ontology(1, "100").await;
     // The cell is up (and knows no design) before the design exists.
     let alive = fleet.keys.alive_cell("cell-1").unwrap();
     fleet

@@ -10,13 +10,12 @@ use sim_cell::FaultPlan;
 use sim_cell::net::crcl::ServeConfig;
 use std::time::{Duration, Instant};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
-use tokio::net::{TcpListener, TcpStream};
+use tokio::net::TcpStream;
 
 /// Serve the Init1 cell with these bounds on a free port; returns the port.
 async fn serve_bounded(config: ServeConfig) -> u16 {
     let cell = cell(FaultPlan::default());
-    let port = test_peers::free_port();
-    let listener = TcpListener::bind(("127.0.0.1", port)).await.expect("bind");
+    let (listener, port) = bind_loopback().await;
     tokio::spawn(sim_cell::net::crcl::serve_with(listener, cell, config));
     port
 }

@@ -10,7 +10,7 @@ use crcl::CrclCommand;
 use sim_cell::FaultPlan;
 use sim_cell::net::crcl::ServeConfig;
 use std::time::Duration;
-use tokio::net::{TcpListener, TcpStream};
+use tokio::net::TcpStream;
 
 /// Descriptors the process may open beyond those it holds now.
 const HEADROOM: u64 = 64;
@@ -35,8 +35,7 @@ fn limit_open_files(headroom: u64) {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn running_out_of_file_descriptors_does_not_stop_the_server() {
     let cell = cell(FaultPlan::default());
-    let port = test_peers::free_port();
-    let listener = TcpListener::bind(("127.0.0.1", port)).await.expect("bind");
+    let (listener, port) = bind_loopback().await;
     // A cap above the limit, so that accepting itself runs out of descriptors.
     let config = ServeConfig {
         max_clients: 10_000,

@@ -61,15 +61,8 @@ fn restocking_draws_from_the_supply_until_it_runs_out() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_supply_queryable_ships_and_counts() {
     let cell = with_supply(None);
-    let port = test_peers::free_port();
-    let a = zenoh::open(wire::config::loopback(Some(port), &[]).unwrap())
-        .await
-        .unwrap();
-    let b = zenoh::open(
-        wire::config::loopback(None, &[wire::config::loopback_endpoint(port)]).unwrap(),
-    )
-    .await
-    .unwrap();
+    let (a, endpoint) = test_peers::bus::listener().await;
+    let b = test_peers::bus::connector(&endpoint).await;
     let keys = wire::FleetKeys::new("sim-supply-test").unwrap();
     let key = keys.cell_supply("cell-1").unwrap();
     let _served = sim_cell::net::supply::serve_supply(&a, &key, cell.clone())

@@ -34,14 +34,8 @@ async fn vision_answers_over_zenoh_on_the_cell_key() {
         }],
         ..FaultPlan::default()
     });
-    let port = test_peers::free_port();
-    let server = wire::session::open(wire::config::loopback(Some(port), &[]).expect("config"))
-        .await
-        .expect("sim peer");
-    let endpoint = wire::config::loopback_endpoint(port);
-    let client = wire::session::open(wire::config::loopback(None, &[endpoint]).expect("config"))
-        .await
-        .expect("agent peer");
+    let (server, endpoint) = test_peers::bus::listener().await;
+    let client = test_peers::bus::connector(&endpoint).await;
     let key = wire::FleetKeys::new("test")
         .expect("fleet")
         .cell_vision("cell-1")

@@ -22,14 +22,13 @@ fn via(mode: Mode, router: &str) -> zenoh::Config {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_peer_and_a_client_talk_through_a_router_only() {
-    let port = test_peers::free_port();
     let router = ZenohArgs {
         mode: Some(Mode::Router),
-        listen: vec![loopback_endpoint(port)],
+        listen: vec![loopback_endpoint(0)],
         ..Default::default()
     };
     let router = session::open(router.to_config().unwrap()).await.unwrap();
-    let endpoint = loopback_endpoint(port);
+    let endpoint = test_peers::bus::endpoint_of(&router).await;
     let cell = session::open(via(Mode::Peer, &endpoint)).await.unwrap();
     let operator = session::open(via(Mode::Client, &endpoint)).await.unwrap();
     let keys = FleetKeys::new("router-test").unwrap();
@@ -98,14 +97,14 @@ fn example(name: &str) -> std::path::PathBuf {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_example_files_with_endpoint_flags_make_a_working_fleet() {
-    let port = test_peers::free_port();
-    let endpoint = loopback_endpoint(port);
     // The flags replace the files' endpoints, as `--listen` and `--connect` do on a real host.
     let router = ZenohArgs {
         config_file: Some(example("router.json5")),
-        listen: vec![endpoint.clone()],
+        listen: vec![loopback_endpoint(0)],
         ..Default::default()
     };
+    let router = session::open(router.to_config().unwrap()).await.unwrap();
+    let endpoint = test_peers::bus::endpoint_of(&router).await;
     let service = ZenohArgs {
         config_file: Some(example("cell.json5")),
         connect: vec![endpoint.clone()],
@@ -115,7 +114,6 @@ async fn the_example_files_with_endpoint_flags_make_a_working_fleet() {
         mode: Some(Mode::Client),
         ..service.clone()
     };
-    let router = session::open(router.to_config().unwrap()).await.unwrap();
     let service = session::open(service.to_config().unwrap()).await.unwrap();
     let operator = session::open(operator.to_config().unwrap()).await.unwrap();
     let keys = FleetKeys::new("files-test").unwrap();

@@ -142,8 +142,37 @@ impl FleetArgs {
                 _ => anyhow::Error::new(e).context("opening the Zenoh session"),
             }
         })?;
+        announce_listening(&session, &args, role).await;
         Ok((keys, session))
     }
+}
+
+/// One line naming the endpoints a listening session got, so that `--listen tcp/HOST:0` (a
+/// port the system picks, as tests start fleets) can be read back by whoever started it.
+async fn announce_listening(session: &zenoh::Session, args: &wire::ZenohArgs, role: HostRole) {
+    let listens = if args.is_unset() {
+        role == HostRole::Router
+    } else {
+        !args.listen.is_empty()
+    };
+    if !listens {
+        return;
+    }
+    eprintln!(
+        "kitfleet: Zenoh listening on {}",
+        bound_endpoints(session).await.join(", ")
+    );
+}
+
+/// The endpoints `session` listens on, with the ports it got (port 0 resolved).
+pub async fn bound_endpoints(session: &zenoh::Session) -> Vec<String> {
+    session
+        .info()
+        .locators()
+        .await
+        .iter()
+        .map(ToString::to_string)
+        .collect()
 }
 
 /// A multi-threaded Tokio runtime for a command's `run`.

@@ -25,7 +25,7 @@ pub struct ServeArgs {
     /// The NIST workstation instance file the cell is built from.
     #[arg(long, value_name = "FILE")]
     workstation: PathBuf,
-    /// The CRCL TCP port.
+    /// The CRCL TCP port (0: one the system picks, named in the start-up line).
     #[arg(long, default_value_t = crcl::DEFAULT_PORT)]
     port: u16,
     /// The address the CRCL server binds.
@@ -97,6 +97,10 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     let listener = tokio::net::TcpListener::bind(&addr)
         .await
         .with_context(|| format!("binding the CRCL port {addr}"))?;
+    // With --port 0 the system picks the port: the line below names the one it got.
+    let addr = listener
+        .local_addr()
+        .with_context(|| format!("reading the address bound for {addr}"))?;
     let security = args
         .fleet
         .security(trust::Identity::Sim(args.cell.clone()))?;

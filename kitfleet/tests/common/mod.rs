@@ -13,6 +13,29 @@ use std::time::{Duration, Instant};
 pub use test_peers::wait::{WAIT, within};
 use wire::msg::{self, KitPhase};
 
+/// What a listening `kitfleet` service says at start-up, before its endpoints.
+pub const LISTENING: &str = "Zenoh listening on ";
+/// What `kitfleet sim serve` says at start-up, before its CRCL address.
+pub const SERVING_CRCL: &str = "serving CRCL on ";
+
+/// `sim serve` of `workstation` for `cell` on CRCL port `port`, without fleet flags.
+pub fn sim_args(cell: &str, workstation: &str, port: &str, time_scale: &str) -> Vec<String> {
+    [
+        "sim",
+        "serve",
+        "--workstation",
+        workstation,
+        "--port",
+        port,
+        "--time-scale",
+        time_scale,
+        "--cell",
+        cell,
+    ]
+    .map(String::from)
+    .to_vec()
+}
+
 /// The binary under test.
 pub const KITFLEET: &str = env!("CARGO_BIN_EXE_kitfleet");
 /// The kit every test orders.
@@ -28,8 +51,12 @@ pub struct Fleet {
     children: Vec<(String, Child)>,
     /// Where logs and databases go.
     pub dir: tempfile::TempDir,
-    /// The router's endpoint.
+    /// The router's loopback endpoint (`tcp/127.0.0.1:0` until [`Fleet::attach`] reads the
+    /// port the router got, unless [`Fleet::flagless`]).
     pub endpoint: String,
+    /// Every endpoint the router listens on, as it said at start-up (after
+    /// [`Fleet::attach`]).
+    pub router_locators: Vec<String>,
     /// The fleet's name (unique per test).
     pub name: String,
     /// The fleet's keys.
@@ -103,13 +130,18 @@ impl Fleet {
             }
         }
         // Clients that find no router at start give up, so the router goes first.
-        fleet.attach().await;
+        fleet
+            .attach(match router {
+                Router::KbStore => "kb",
+                Router::Orchestrator => "orchestrator",
+            })
+            .await;
         match router {
             Router::KbStore => fleet.start_orchestrator("orchestrator"),
             Router::Orchestrator => fleet.start_kb("kb"),
         }
         for i in 1..=cells {
-            fleet.start_cell(i, time_scale);
+            fleet.start_cell(i, time_scale).await;
         }
         // Kits ordered before a cell has joined all go to the others, and a test about that
         // cell then waits for ever: the fleet is started when the orchestrator knows every cell.
@@ -133,15 +165,20 @@ impl Fleet {
         .await
     }
 
-    /// A fleet named `<prefix><port>` with no process yet; its router is to listen on
-    /// loopback `port`, and its session is isolated until [`Fleet::attach`].
+    /// A fleet with a name of its own and no process yet; its router is to listen on a
+    /// loopback port the system picks (a free one chosen now when [`Fleet::flagless`]: the
+    /// host default is read from the environment before the router starts), and its session
+    /// is isolated until [`Fleet::attach`].
     async fn empty(prefix: &str, flagless: bool) -> Fleet {
-        let port = test_peers::free_port();
-        let name = format!("{prefix}{port}");
+        static FLEETS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let n = FLEETS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let name = format!("{prefix}{}n{n}", std::process::id());
+        let port = if flagless { test_peers::free_port() } else { 0 };
         Fleet {
             children: Vec::new(),
             dir: tempfile::tempdir().unwrap(),
             endpoint: wire::config::loopback_endpoint(port),
+            router_locators: Vec::new(),
             keys: wire::FleetKeys::new(&name).unwrap(),
             name,
             // An isolated peer (no endpoints, no scouting), replaced once the router is up.
@@ -191,15 +228,32 @@ impl Fleet {
         .await;
     }
 
-    /// Wait for the router's port, then make the test's session its client.
-    async fn attach(&mut self) {
-        let port = self
-            .endpoint
-            .rsplit(':')
-            .next()
-            .and_then(|p| p.parse().ok())
-            .expect("a loopback endpoint has a port");
-        self.wait_for_port("the router", port).await;
+    /// Wait for process `router` to listen, read back its endpoints, then make the test's
+    /// session its client.
+    async fn attach(&mut self, router: &str) {
+        if self.flagless {
+            let port = self
+                .endpoint
+                .rsplit(':')
+                .next()
+                .and_then(|p| p.parse().ok())
+                .expect("a loopback endpoint has a port");
+            self.wait_for_port("the router", port).await;
+        } else {
+            let said = self.logged(router, LISTENING).await;
+            self.router_locators = said.split(", ").map(str::to_string).collect();
+            // `tls/...` on a secured fleet; the flags keep naming it `tcp/...`, which `--keys`
+            // turns into TLS.
+            let port = self
+                .router_locators
+                .iter()
+                .find_map(|l| {
+                    l.split_once("/127.0.0.1:")
+                        .map(|(_, port)| port.to_string())
+                })
+                .unwrap_or_else(|| panic!("{router} listens on no loopback endpoint: {said}"));
+            self.endpoint = format!("tcp/127.0.0.1:{port}");
+        }
         let me = self.secured.as_ref().map(|_| "operator/admin");
         self.session = zenoh::open(self.client_config(me)).await.unwrap();
     }
@@ -317,15 +371,15 @@ impl Fleet {
         args
     }
 
-    fn start_cell(&mut self, i: usize, time_scale: &str) {
+    async fn start_cell(&mut self, i: usize, time_scale: &str) {
         let (init, goal) = (
             path(&nist_file("kittingInstancesInit1.xml")),
             path(&nist_file("kittingInstancesGoal1.xml")),
         );
         let cell = format!("cell-{i}");
-        let crcl_port = test_peers::free_port();
-        self.spawn_sim(&format!("sim-{i}"), &cell, &init, crcl_port, time_scale);
-        let crcl = format!("127.0.0.1:{crcl_port}");
+        let crcl = self
+            .start_sim(&format!("sim-{i}"), &cell, &init, time_scale)
+            .await;
         let mut agent = agent_args(&init, &goal, &crcl, &cell);
         if !self.flagless {
             agent.extend(["--db".into(), self.db(&format!("{cell}.sqlite"))]);
@@ -335,31 +389,42 @@ impl Fleet {
     }
 
     /// Start `kitfleet sim serve` of `workstation` as process `name`, for `cell`, with its
-    /// CRCL server on loopback `port`.
-    pub fn spawn_sim(
+    /// CRCL server on a loopback port the system picks; the `HOST:PORT` it got.
+    pub async fn start_sim(
         &mut self,
         name: &str,
         cell: &str,
         workstation: &str,
-        port: u16,
         time_scale: &str,
-    ) {
-        let mut sim: Vec<String> = [
-            "sim",
-            "serve",
-            "--workstation",
-            workstation,
-            "--port",
-            &port.to_string(),
-            "--time-scale",
-            time_scale,
-            "--cell",
-            cell,
-        ]
-        .map(String::from)
-        .to_vec();
+    ) -> String {
+        let mut sim = sim_args(cell, workstation, "0", time_scale);
         sim.extend(self.flags());
         self.spawn_owned(name, sim);
+        self.crcl_address(name).await
+    }
+
+    /// The `HOST:PORT` sim process `name` serves CRCL on, once it says so.
+    pub async fn crcl_address(&self, name: &str) -> String {
+        let said = self.logged(name, SERVING_CRCL).await;
+        said.split(',').next().unwrap_or_default().to_string()
+    }
+
+    /// The rest of the first whole line of process `name`'s log that contains `marker`, after
+    /// it; waited for.
+    pub async fn logged(&self, name: &str, marker: &str) -> String {
+        let log = self.dir.path().join(format!("{name}.log"));
+        let what = format!("{name} to say {marker:?}");
+        self.wait_until(&what, WAIT, async || {
+            let text = std::fs::read_to_string(&log).ok()?;
+            // A line still being written is not read: stderr takes it in several writes.
+            text.split_inclusive('\n')
+                .filter(|l| l.ends_with('\n'))
+                .find_map(|l| {
+                    l.split_once(marker)
+                        .map(|(_, rest)| rest.trim().to_string())
+                })
+        })
+        .await
     }
 
     /// Run `kitfleet ARGS... <fleet flags>` to its end; its stdout, once it exited 0 (the
@@ -619,7 +684,7 @@ impl Fleet {
         let mut fleet = Fleet::empty("onto", false).await;
         let args = fleet.kb_router_args();
         fleet.spawn_owned("kb", args);
-        fleet.attach().await;
+        fleet.attach("kb").await;
         // The router's port opens before kb-store's queryables are declared; its token last.
         fleet.wait_for_kb().await;
         fleet
@@ -661,12 +726,12 @@ impl Fleet {
 
     /// Sim `i` on NIST's Init1 and its agent `cell-<i>` given only `--cell` and `--crcl`
     /// (and the fleet flags); its world model goes to `$KITFLEET_DATA`, the fleet's directory.
-    pub fn start_cell_from_ontology(&mut self, i: usize, time_scale: &str) {
+    pub async fn start_cell_from_ontology(&mut self, i: usize, time_scale: &str) {
         let cell = format!("cell-{i}");
-        let crcl_port = test_peers::free_port();
         let init = path(&nist_file("kittingInstancesInit1.xml"));
-        self.spawn_sim(&format!("sim-{i}"), &cell, &init, crcl_port, time_scale);
-        let crcl = format!("127.0.0.1:{crcl_port}");
+        let crcl = self
+            .start_sim(&format!("sim-{i}"), &cell, &init, time_scale)
+            .await;
         let mut args: Vec<String> = ["cell", "run", "--cell", &cell, "--crcl", &crcl]
             .map(String::from)
             .to_vec();
@@ -714,7 +779,7 @@ impl Fleet {
             args.extend(["--listen".to_string(), endpoint.clone()]);
         }
         fleet.spawn_owned("router", args);
-        fleet.attach().await;
+        fleet.attach("router").await;
         fleet
     }
 

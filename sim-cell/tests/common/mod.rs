@@ -29,10 +29,17 @@ pub fn cell(faults: FaultPlan) -> SimCell {
     SimCell::load(&init1(), config).expect("Init1 loads")
 }
 
-/// Serve a cell on a free port; returns the port.
+/// A loopback listener on a port the kernel picks, and that port: nothing is probed and
+/// released first, so no parallel test can take it in between.
+pub async fn bind_loopback() -> (TcpListener, u16) {
+    let listener = TcpListener::bind(("127.0.0.1", 0)).await.expect("bind");
+    let port = listener.local_addr().expect("a bound address").port();
+    (listener, port)
+}
+
+/// Serve a cell on a loopback port; returns the port.
 pub async fn serve(cell: &SimCell) -> u16 {
-    let port = test_peers::free_port();
-    let listener = TcpListener::bind(("127.0.0.1", port)).await.expect("bind");
+    let (listener, port) = bind_loopback().await;
     tokio::spawn(sim_cell::net::crcl::serve(listener, cell.clone()));
     port
 }
@@ -46,10 +53,7 @@ pub async fn client(port: u16) -> CrclClient {
 
 /// A proxy in front of `port` that records every byte the server sends; returns its port.
 pub async fn recording_proxy(port: u16, record: Arc<Mutex<Vec<u8>>>) -> u16 {
-    let front = test_peers::free_port();
-    let listener = TcpListener::bind(("127.0.0.1", front))
-        .await
-        .expect("bind proxy");
+    let (listener, front) = bind_loopback().await;
     tokio::spawn(async move {
         while let Ok((down, _)) = listener.accept().await {
             let up = TcpStream::connect(("127.0.0.1", port))

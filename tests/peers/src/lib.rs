@@ -137,7 +137,10 @@ pub fn xsd_valid(schema: &Path, file: &Path) -> Result<(), String> {
     }
 }
 
-/// A TCP port on 127.0.0.1 that was free a moment ago.
+/// A TCP port on 127.0.0.1 that was free a moment ago: only for a process that must be told
+/// its port before it starts and cannot take port 0 and say which it got (the host-default
+/// router of `fleet_flagless`, `cli_demo` and `fresh_clone`, PostgreSQL, a kb-store that must
+/// come back on the same port). Everything else listens on port 0 and reads the port back.
 pub fn free_port() -> u16 {
     TcpListener::bind("127.0.0.1:0")
         .and_then(|l| l.local_addr())

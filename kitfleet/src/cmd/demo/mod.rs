@@ -28,7 +28,7 @@ use wire::{FleetKeys, Mode, ZenohArgs};
 use self::cells::{CellPlan, DemoCell, Shared};
 use self::view::View;
 use super::failure_args::FailureArgs;
-use super::fleet_args::{FleetArgs, runtime};
+use super::fleet_args::{FleetArgs, bound_endpoints, runtime};
 use super::security::{self, Credentials, Security};
 
 /// The skill the demo pushes partway through: the paper's own example (section 3.4).
@@ -119,7 +119,14 @@ async fn open_hub(
     };
     if !fleet.listen.is_empty() {
         let config = hub_config(fleet.listen.clone())?;
-        return Ok((wire::session::open(config).await?, fleet.listen.clone()));
+        let hub = wire::session::open(config).await?;
+        // A port 0 is the system's pick: the cells must be told the one it got.
+        let listen = if fleet.listen.iter().any(|e| e.ends_with(":0")) {
+            bound_endpoints(&hub).await
+        } else {
+            fleet.listen.clone()
+        };
+        return Ok((hub, listen));
     }
     let host = vec![wire::config::host_router()];
     match wire::session::open(hub_config(host.clone())?).await {
@@ -129,9 +136,10 @@ async fn open_hub(
                 "{} is taken ({e}); the demo's router takes a free port",
                 host[0]
             );
-            let free = vec![wire::config::loopback_endpoint(free_loopback_port()?)];
-            let config = hub_config(free.clone())?;
-            Ok((wire::session::open(config).await?, free))
+            let config = hub_config(vec![wire::config::loopback_endpoint(0)])?;
+            let hub = wire::session::open(config).await?;
+            let free = bound_endpoints(&hub).await;
+            Ok((hub, free))
         }
     }
 }
@@ -209,11 +217,6 @@ fn print_how_to_watch(
 /// Where a process on this host connects to reach a router listening on `endpoint`.
 fn connect_to(endpoint: &str) -> String {
     endpoint.replace("0.0.0.0", "127.0.0.1")
-}
-
-fn free_loopback_port() -> anyhow::Result<u16> {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port")?;
-    Ok(l.local_addr().context("finding a free port")?.port())
 }
 
 /// The varied cells: a stock room that never runs out, one for half the kits, one with a
