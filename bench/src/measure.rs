@@ -87,10 +87,14 @@ pub fn load_average() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// A free loopback port (bound then released, as the tests' `free_port` does).
-pub fn free_port() -> anyhow::Result<u16> {
-    let listener = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port")?;
-    Ok(listener.local_addr().context("finding a free port")?.port())
+/// The loopback port `session` listens on (`tcp/` or, secured, `tls/`), once it has one.
+pub async fn loopback_port(session: &zenoh::Session) -> Option<u16> {
+    session
+        .info()
+        .locators()
+        .await
+        .iter()
+        .find_map(|l| l.to_string().split_once("/127.0.0.1:")?.1.parse().ok())
 }
 
 /// The multi-threaded tokio runtime the Zenoh benches run on.

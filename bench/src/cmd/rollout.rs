@@ -40,7 +40,7 @@ use tokio::sync::mpsc;
 use wire::{FleetKeys, msg};
 use zenoh::{Session, Wait};
 
-use crate::measure::{Series, free_port, load_average, median, proc_status_kib};
+use crate::measure::{Series, load_average, loopback_port, median, proc_status_kib};
 
 /// p99 wanted for 100 cells, in milliseconds.
 const TARGET_P99_MS: f64 = 50.0;
@@ -710,19 +710,22 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
     let pid = std::process::id();
     let keys = FleetKeys::new(&format!("bench-rollout-{pid}")).context("fleet name")?;
     let db: PathBuf = std::env::temp_dir().join(format!("kitfleet-bench-rollout-{pid}.db"));
-    let port = free_port()?;
-    let endpoint = wire::config::loopback_endpoint(port);
     let secured = if args.secured {
         let most = args.cells.iter().copied().max().unwrap_or(0);
         Some(secured::Secured::init(keys.fleet(), most)?)
     } else {
         None
     };
+    // Port 0: the system picks it, and the cells are told the one the session got.
     let hub_config = match &secured {
-        Some(s) => s.hub_config(port)?,
-        None => wire::config::loopback(Some(port), &[])?,
+        Some(s) => s.hub_config(0)?,
+        None => wire::config::loopback(Some(0), &[])?,
     };
     let hub = wire::session::open(hub_config).await?;
+    let endpoint = loopback_port(&hub)
+        .await
+        .map(wire::config::loopback_endpoint)
+        .context("kb-store's session listens on no loopback port")?;
     let url = args
         .db
         .clone()
