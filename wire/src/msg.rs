@@ -39,6 +39,35 @@ pub fn decode_payload<M: Message + Name + Default>(payload: &ZBytes) -> Result<M
     decode(&payload.to_bytes())
 }
 
+impl RecoveryCause {
+    /// How people read the cause: the console's log and the demo's summary.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Unspecified => "unspecified",
+            Self::Predicate => "failed predicate",
+            Self::LateBinding => "late binding",
+            Self::DroppedPart => "dropped part",
+            Self::FlippedPart => "flipped part",
+            Self::FaultyPart => "faulty part",
+            Self::KitCheck => "kit check",
+            Self::VisionBlackout => "vision blackout",
+            Self::SkillSetChanged => "skill set changed",
+        }
+    }
+}
+
+impl RecoveryStrategy {
+    /// How people read the strategy: the console's log and `cell run`'s.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Unspecified => "?",
+            Self::Replan => "replan",
+            Self::Wait => "wait",
+            Self::Rebind => "rebind",
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -108,34 +137,5 @@ mod tests {
     fn the_proto_source_is_the_compiled_one() {
         assert!(PROTO.contains("package kitfleet.v1;"));
         assert_eq!(SkillDocument::full_name(), "kitfleet.v1.SkillDocument");
-    }
-}
-
-impl RecoveryCause {
-    /// How people read the cause: the console's log and the demo's summary.
-    pub fn label(self) -> &'static str {
-        match self {
-            Self::Unspecified => "unspecified",
-            Self::Predicate => "failed predicate",
-            Self::LateBinding => "late binding",
-            Self::DroppedPart => "dropped part",
-            Self::FlippedPart => "flipped part",
-            Self::FaultyPart => "faulty part",
-            Self::KitCheck => "kit check",
-            Self::VisionBlackout => "vision blackout",
-            Self::SkillSetChanged => "skill set changed",
-        }
-    }
-}
-
-impl RecoveryStrategy {
-    /// How people read the strategy: the console's log and `cell run`'s.
-    pub fn label(self) -> &'static str {
-        match self {
-            Self::Unspecified => "?",
-            Self::Replan => "replan",
-            Self::Wait => "wait",
-            Self::Rebind => "rebind",
-        }
     }
 }
