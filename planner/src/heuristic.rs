@@ -6,8 +6,12 @@
 //! `h_ff` extracts a relaxed plan (and its applicable actions as preferred operators); `h_max`
 //! is admissible and drives the optimal search.
 
+mod factor;
+
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+
+use factor::{Family, Origin};
 
 use crate::ast::{AssignOp, CmpOp};
 use crate::state::State;
@@ -59,8 +63,7 @@ pub struct Heuristic<'t> {
     op_pre: Csr<u32>,
     op_add: Csr<u32>,
     op_moves: Csr<(u32, Option<f64>)>,
-    /// Operators having each node as precondition.
-    /// Per fact: the operators adding it.
+    /// Per node: the operators adding it.
     achievers: Csr<u32>,
     node_ops_start: Vec<u32>,
     node_ops_list: Vec<u32>,
@@ -94,6 +97,13 @@ pub struct Heuristic<'t> {
     is_goal_node: Vec<bool>,
     settled_goal: Vec<bool>,
     mult: Vec<u32>,
+    /// Per operator: a ground action's, or part of a factored family ([`factor`]).
+    origin: Vec<Origin>,
+    families: Vec<Family>,
+    /// The first auxiliary node of factored families.
+    aux_start: usize,
+    /// Per auxiliary node: the member its relaxed-plan supporter stands for (this epoch).
+    choice: Vec<u32>,
 }
 
 impl<'t> Heuristic<'t> {
@@ -153,6 +163,45 @@ impl<'t> Heuristic<'t> {
                 }
             }
         }
+        let goal_nodes: Vec<u32> = task
+            .goal
+            .pos
+            .iter()
+            .copied()
+            .chain(task.goal.num.iter().map(|&c| n_facts as u32 + c))
+            .chain(task.goal.neg.iter().map(|&f| neg.node[f as usize]))
+            .collect();
+        prune_irrelevant(&mut ops, &goal_nodes, n_nodes, n_facts);
+        let mut best_step = vec![(0.0f64, 0.0f64, INF); task.num_conds.len()];
+        for op in &ops {
+            for &(c, d) in &op.moves {
+                let b = &mut best_step[c as usize];
+                match d {
+                    Some(d) if d > 0.0 => b.0 = b.0.max(d),
+                    Some(d) if d < 0.0 => b.1 = b.1.max(-d),
+                    _ => {}
+                }
+                b.2 = b.2.min(op.cost);
+            }
+        }
+        let node_text = |n: u32| -> String {
+            let n = n as usize;
+            if n & factor::MOVE_BIT as usize != 0 {
+                task.num_conds[n & !(factor::MOVE_BIT as usize)]
+                    .text
+                    .clone()
+            } else if n < n_facts {
+                task.facts[n].clone()
+            } else if n < neg.base {
+                task.num_conds[n - n_facts].text.clone()
+            } else {
+                task.facts[neg.facts[n - neg.base] as usize].clone()
+            }
+        };
+        let factored = factor::factor(task, ops, n_nodes as u32, &node_text);
+        let aux_start = n_nodes;
+        let n_nodes = n_nodes + factored.n_aux;
+        let ops = factored.ops;
         let mut node_ops = vec![Vec::new(); n_nodes];
         let mut free_ops = Vec::new();
         let pre_count: Vec<u32> = ops.iter().map(|o| o.pre_nodes.len() as u32).collect();
@@ -172,33 +221,13 @@ impl<'t> Heuristic<'t> {
         }
         node_ops_start.push(node_ops_list.len() as u32);
         drop(node_ops);
-        let mut adders = vec![Vec::new(); n_facts];
+        let mut adders = vec![Vec::new(); n_nodes];
         for (i, op) in ops.iter().enumerate() {
-            for &f in op.add.iter().filter(|&&f| (f as usize) < n_facts) {
+            for &f in &op.add {
                 adders[f as usize].push(i as u32);
             }
         }
         let achievers = Csr::new(adders.iter().map(|l| &l[..]));
-        let mut best_step = vec![(0.0f64, 0.0f64, INF); task.num_conds.len()];
-        for op in &ops {
-            for &(c, d) in &op.moves {
-                let b = &mut best_step[c as usize];
-                match d {
-                    Some(d) if d > 0.0 => b.0 = b.0.max(d),
-                    Some(d) if d < 0.0 => b.1 = b.1.max(-d),
-                    _ => {}
-                }
-                b.2 = b.2.min(op.cost);
-            }
-        }
-        let goal_nodes = task
-            .goal
-            .pos
-            .iter()
-            .copied()
-            .chain(task.goal.num.iter().map(|&c| n_facts as u32 + c))
-            .chain(task.goal.neg.iter().map(|&f| neg.node[f as usize]))
-            .collect();
         let n_ops = ops.len();
         let mut is_goal_node = vec![false; n_nodes];
         for &g in &goal_nodes {
@@ -234,6 +263,10 @@ impl<'t> Heuristic<'t> {
             mark: vec![0; n_nodes],
             epoch: 0,
             mult: vec![0; task.actions.len()],
+            origin: factored.origin,
+            families: factored.families,
+            aux_start,
+            choice: vec![0; n_nodes],
         }
     }
 
@@ -458,7 +491,24 @@ impl<'t> Heuristic<'t> {
                 continue;
             }
             let op = self.reusing_supporter(n, op);
-            let a = self.op_action[op as usize] as usize;
+            let a = match self.origin[op as usize] {
+                Origin::Action => self.op_action[op as usize] as usize,
+                Origin::Side {
+                    family,
+                    member,
+                    aux,
+                    first,
+                } => {
+                    let chosen = self.resolve_aux(aux, &mut stack);
+                    self.families[family as usize].action(member, chosen, first) as usize
+                }
+                Origin::Aux { .. } => {
+                    // Auxiliary nodes are resolved with their side operator, never popped
+                    // unmarked.
+                    stack.extend_from_slice(self.op_pre.get(op as usize));
+                    continue;
+                }
+            };
             if self.mult[a] == 0 {
                 chosen.push(a as u32);
                 levels.push((self.level[op as usize].to_bits(), a as u32));
@@ -497,9 +547,11 @@ impl Heuristic<'_> {
     /// the order the exploration met them, which in families of interchangeable objects makes
     /// the relaxed plan use a different part for each slot and count several needless steps.
     fn reusing_supporter(&self, n: u32, op: u32) -> u32 {
-        if n as usize >= self.n_facts || self.satisfied(op) {
+        let fact_or_aux = (n as usize) < self.n_facts || n as usize >= self.aux_start;
+        if !fact_or_aux || self.satisfied(op) {
             return op;
         }
+
         let target = self.cost[n as usize];
         let candidates = self.achievers.get(n as usize);
         // A long achiever list is scanned only in part: the search is per relaxed-plan fact.
@@ -514,12 +566,84 @@ impl Heuristic<'_> {
             .unwrap_or(op)
     }
 
+    /// The member auxiliary node `aux` stands for in this relaxed plan: chosen (and its
+    /// preconditions queued) on first use, so every side operator of a family shares it.
+    fn resolve_aux(&mut self, aux: u32, stack: &mut Vec<u32>) -> u32 {
+        if self.mark[aux as usize] == self.epoch {
+            return self.choice[aux as usize];
+        }
+        self.mark[aux as usize] = self.epoch;
+        // The first cheapest supporter in operator order rather than the first one reached:
+        // an unfactored family's operators are triggered in that order when the other side's
+        // preconditions are reached last, and on Childsnack the first reached one took 6x the
+        // evaluations.
+        let target = self.cost[aux as usize];
+        let first = self
+            .achievers
+            .get(aux as usize)
+            .iter()
+            .copied()
+            .find(|&o| self.level[o as usize] <= target)
+            .unwrap_or(self.supp[aux as usize].0);
+        let op = self.reusing_supporter(aux, first);
+        let Origin::Aux { member } = self.origin[op as usize] else {
+            unreachable!("only auxiliary operators add auxiliary nodes")
+        };
+        self.choice[aux as usize] = member;
+        stack.extend_from_slice(self.op_pre.get(op as usize));
+        member
+    }
+
     /// Whether every precondition of `op` holds in the state or is in the relaxed plan so far.
     fn satisfied(&self, op: u32) -> bool {
         self.op_pre
             .get(op as usize)
             .iter()
             .all(|&p| self.cost[p as usize] == 0.0 || self.mark[p as usize] == self.epoch)
+    }
+}
+
+/// Drop effects no goal needs, even through other operators (backward relevance to a
+/// fixpoint), and operators left with none. Their nodes would never enter a relaxed plan, yet
+/// the exploration pushed each one: `part-in-slot` in the slots family, one per ground
+/// `put-part`, about 33,000 at 1,024 parts.
+fn prune_irrelevant(ops: &mut Vec<ROp>, goal_nodes: &[u32], n_nodes: usize, n_facts: usize) {
+    let mut relevant = vec![false; n_nodes];
+    for &g in goal_nodes {
+        relevant[g as usize] = true;
+    }
+    let mut useful = vec![false; ops.len()];
+    loop {
+        let mut changed = false;
+        for (i, op) in ops.iter().enumerate() {
+            if useful[i] {
+                continue;
+            }
+            let reaches = op.add.iter().any(|&n| relevant[n as usize])
+                || op
+                    .moves
+                    .iter()
+                    .any(|&(c, _)| relevant[n_facts + c as usize]);
+            if reaches {
+                useful[i] = true;
+                changed = true;
+                for &p in &op.pre_nodes {
+                    relevant[p as usize] = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let mut i = 0;
+    ops.retain(|_| {
+        i += 1;
+        useful[i - 1]
+    });
+    for op in ops.iter_mut() {
+        op.add.retain(|&n| relevant[n as usize]);
+        op.moves.retain(|&(c, _)| relevant[n_facts + c as usize]);
     }
 }
 

@@ -142,7 +142,7 @@ pub(crate) fn lazy_gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, Searc
     let mut search = Lazy {
         task,
         opts,
-        reg: Registry::new(task.init.bits.len()),
+        reg: Registry::new(task.init.bits.len(), task.init.vals.len()),
         parent: vec![(u32::MAX, u32::MAX)],
         open: OpenLists::new(heuristics, opts.preferred_operators, lifo_ties(task)),
         succ: Successors::new(task, opts.symmetry),
@@ -163,7 +163,7 @@ pub(crate) fn lazy_gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, Searc
         },
     };
     let outcome = search.run();
-    search.stats.stored = search.reg.keys.len() as u64;
+    search.stats.stored = search.reg.len() as u64;
     (outcome, search.stats)
 }
 
@@ -184,7 +184,7 @@ impl Lazy<'_> {
                     };
                     match self.generate(p, a) {
                         Some(id) => (id, Some(p)),
-                        None if self.reg.keys.len() > self.opts.max_states => {
+                        None if self.reg.len() > self.opts.max_states => {
                             return RawOutcome::Timeout(format!(
                                 "stored {} states, the limit",
                                 self.opts.max_states
@@ -221,7 +221,7 @@ impl Lazy<'_> {
             s = self.task.apply(&self.task.actions[a as usize], &s);
         }
         let (id, new) = self.reg.insert(&s);
-        if !new || self.reg.keys.len() > self.opts.max_states {
+        if !new || self.reg.len() > self.opts.max_states {
             return None;
         }
         self.parent.push((p, a));
@@ -232,7 +232,7 @@ impl Lazy<'_> {
         RawOutcome::Unsolvable(format!(
             "explored all {} reachable states (pruning only relaxed dead ends and symmetric \
              duplicates); none satisfies the goal",
-            self.reg.keys.len()
+            self.reg.len()
         ))
     }
 

@@ -151,61 +151,101 @@ impl Successors {
     }
 }
 
-/// States stored once each, numbered in order of discovery.
-/// A multiply-rotate hasher: state keys are long word arrays, SipHash is needlessly slow on them.
-#[derive(Default, Clone, Copy)]
-struct WordHasher(u64);
+/// A multiply-rotate hash of a state's words: keys are long word arrays, SipHash is
+/// needlessly slow on them.
+fn hash_words(words: impl Iterator<Item = u64>) -> u64 {
+    let mut h = 0u64;
+    for w in words {
+        h = (h.rotate_left(5) ^ w).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    h
+}
 
-impl std::hash::Hasher for WordHasher {
+/// States stored once each, numbered in order of discovery. Every state's words (fact bits,
+/// then value bits) sit in one arena; the index maps a hash to the first state with it, and
+/// states sharing a hash are chained. Boxed keys held twice (a list and the map's keys) took
+/// 245 MiB on slots-1024 STRIPS.
+pub(crate) struct Registry {
+    words: Vec<u64>,
+    /// Per state: the next state with the same hash, or `u32::MAX`.
+    next: Vec<u32>,
+    index: HashMap<u64, u32, std::hash::BuildHasherDefault<IdentityHasher>>,
+    n_words: usize,
+    width: usize,
+}
+
+/// The index's keys are hashes already.
+#[derive(Default, Clone, Copy)]
+struct IdentityHasher(u64);
+
+impl std::hash::Hasher for IdentityHasher {
     fn finish(&self) -> u64 {
         self.0
     }
     fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut w = [0u8; 8];
-            w[..chunk.len()].copy_from_slice(chunk);
-            self.write_u64(u64::from_le_bytes(w));
+        for &b in bytes {
+            self.0 = (self.0 << 8) ^ u64::from(b);
         }
     }
     fn write_u64(&mut self, w: u64) {
-        self.0 = (self.0.rotate_left(5) ^ w).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+        self.0 = w;
     }
-    fn write_usize(&mut self, w: usize) {
-        self.write_u64(w as u64);
-    }
-}
-
-type WordMap<V> = HashMap<Box<[u64]>, V, std::hash::BuildHasherDefault<WordHasher>>;
-
-pub(crate) struct Registry {
-    pub(crate) keys: Vec<Box<[u64]>>,
-    index: WordMap<u32>,
-    n_words: usize,
 }
 
 impl Registry {
-    pub(crate) fn new(n_words: usize) -> Self {
+    /// A registry for states of `n_words` fact words and `n_vals` numeric values.
+    pub(crate) fn new(n_words: usize, n_vals: usize) -> Self {
         Registry {
-            keys: Vec::new(),
-            index: WordMap::default(),
+            words: Vec::new(),
+            next: Vec::new(),
+            index: HashMap::default(),
             n_words,
+            width: n_words + n_vals,
         }
+    }
+
+    /// How many states are stored.
+    pub(crate) fn len(&self) -> usize {
+        self.next.len()
+    }
+
+    fn key(&self, id: u32) -> &[u64] {
+        let at = id as usize * self.width;
+        &self.words[at..at + self.width]
     }
 
     /// The state's id and whether it is new.
     pub(crate) fn insert(&mut self, s: &State) -> (u32, bool) {
-        let key = s.key();
-        if let Some(&id) = self.index.get(&key) {
-            return (id, false);
-        }
-        let id = self.keys.len() as u32;
-        self.keys.push(key.clone());
-        self.index.insert(key, id);
+        debug_assert_eq!(s.bits.len() + s.vals.len(), self.width);
+        let key = || {
+            s.bits
+                .iter()
+                .copied()
+                .chain(s.vals.iter().map(|v| v.to_bits()))
+        };
+        let h = hash_words(key());
+        let id = self.next.len() as u32;
+        let head = match self.index.get(&h) {
+            Some(&first) => {
+                let mut at = first;
+                while at != u32::MAX {
+                    if self.key(at).iter().copied().eq(key()) {
+                        return (at, false);
+                    }
+                    at = self.next[at as usize];
+                }
+                first
+            }
+            None => u32::MAX,
+        };
+        self.words.extend(key());
+        self.next.push(head);
+        self.index.insert(h, id);
         (id, true)
     }
 
     pub(crate) fn get(&self, id: u32) -> State {
-        let k = &self.keys[id as usize];
+        let k = self.key(id);
         State {
             bits: k[..self.n_words].to_vec(),
             vals: k[self.n_words..]
@@ -408,7 +448,7 @@ fn astar(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
     let mut clock = Clock::new(opts);
     let mut h = Heuristic::new(task, Kind::Max, false);
     let mut succ = Successors::new(task, opts.symmetry);
-    let mut reg = Registry::new(task.init.bits.len());
+    let mut reg = Registry::new(task.init.bits.len(), task.init.vals.len());
     let (root, _) = reg.insert(&task.init);
     let Some(h0) = h.eval(&task.init) else {
         return (relaxed_dead_end(task, Kind::Max), stats);
@@ -433,7 +473,7 @@ fn astar(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
         closed[i] = true;
         let s = reg.get(id);
         if task.is_goal(&s) {
-            stats.stored = reg.keys.len() as u64;
+            stats.stored = reg.len() as u64;
             return (RawOutcome::Plan(extract(&parent, id)), stats);
         }
         stats.expanded += 1;
@@ -451,7 +491,7 @@ fn astar(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
                 hv.push(est.as_ref().map_or(f64::INFINITY, |e| e.h));
                 parent.push((id, a));
                 closed.push(est.is_none());
-                if reg.keys.len() > opts.max_states {
+                if reg.len() > opts.max_states {
                     return (
                         RawOutcome::Timeout(format!(
                             "stored {} states, the limit",
@@ -475,11 +515,11 @@ fn astar(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
             }
         }
     }
-    stats.stored = reg.keys.len() as u64;
+    stats.stored = reg.len() as u64;
     (
         RawOutcome::Unsolvable(format!(
             "explored all {} reachable states (pruning only relaxed dead ends); none satisfies the goal",
-            reg.keys.len()
+            reg.len()
         )),
         stats,
     )
