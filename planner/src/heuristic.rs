@@ -109,6 +109,11 @@ pub struct Heuristic<'t> {
 impl<'t> Heuristic<'t> {
     /// Prepare the relaxed operators of a task. `unit` makes every real action cost 1.
     pub fn new(task: &'t Task, kind: Kind, unit: bool) -> Self {
+        Self::factoring(task, kind, unit, factor::MIN_FAMILY)
+    }
+
+    /// As [`Self::new`], factoring schemas of at least `min_family` ground operators.
+    fn factoring(task: &'t Task, kind: Kind, unit: bool, min_family: usize) -> Self {
         let n_facts = task.facts.len();
         let neg = NegNodes::new(task);
         let n_nodes = neg.base + neg.facts.len();
@@ -198,7 +203,7 @@ impl<'t> Heuristic<'t> {
                 task.facts[neg.facts[n - neg.base] as usize].clone()
             }
         };
-        let factored = factor::factor(task, ops, n_nodes as u32, &node_text);
+        let factored = factor::factor(task, ops, n_nodes as u32, &node_text, min_family);
         let aux_start = n_nodes;
         let n_nodes = n_nodes + factored.n_aux;
         let ops = factored.ops;
@@ -331,9 +336,16 @@ impl<'t> Heuristic<'t> {
             self.sum.fill(0.0);
         }
         for f in s.true_facts() {
-            if (f as usize) < self.n_facts {
-                self.push(f, 0.0);
-                self.supp[f as usize] = (NONE, 0);
+            let n = f as usize;
+            if n < self.n_facts {
+                // A fact no operator needs and no goal names only needs its cost: popping it
+                // would do nothing. Such facts (filled slots' `part-in-slot`) are most of a
+                // kitting state's true facts.
+                self.cost[n] = 0.0;
+                self.supp[n] = (NONE, 0);
+                if self.node_ops_start[n] < self.node_ops_start[n + 1] || self.is_goal_node[n] {
+                    self.queue.push(0.0, f);
+                }
             }
         }
         for k in 0..self.neg.facts.len() {
@@ -833,7 +845,8 @@ impl Queue {
     }
 
     fn push(&mut self, c: f64, node: u32) {
-        if c.fract() == 0.0 && c < Self::MAX_BUCKET {
+        // Compared through an integer: `f64::fract` is a libm call, 2 % of a search's time.
+        if c < Self::MAX_BUCKET && c >= 0.0 && c == f64::from(c as u32) {
             let i = c as usize;
             if i >= self.buckets.len() {
                 self.buckets.resize_with(i + 1, Vec::new);
@@ -859,5 +872,81 @@ impl Queue {
         self.heap
             .pop()
             .map(|Reverse((b, n))| (f64::from_bits(b), n))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Slots kitting in miniature: `put` exists for every part and slot of a SKU.
+    const DOMAIN: &str =
+        "(define (domain mini) (:requirements :strips :typing :negative-preconditions)
+  (:types part slot sku kit)
+  (:predicates (in-tray ?p - part) (held ?p - part) (hand-empty) (part-sku ?p - part ?s - sku)
+    (slot-sku ?l - slot ?s - sku) (slot-of ?l - slot ?k - kit) (on-table ?k - kit)
+    (filled ?l - slot) (in-slot ?p - part ?l - slot) (shipped ?k - kit) (table-free))
+  (:action take :parameters (?p - part)
+    :precondition (and (in-tray ?p) (hand-empty))
+    :effect (and (held ?p) (not (in-tray ?p)) (not (hand-empty))))
+  (:action put :parameters (?p - part ?s - sku ?l - slot ?k - kit)
+    :precondition (and (held ?p) (part-sku ?p ?s) (slot-sku ?l ?s) (slot-of ?l ?k) (on-table ?k)
+      (not (filled ?l)))
+    :effect (and (filled ?l) (in-slot ?p ?l) (hand-empty) (not (held ?p))))
+  (:action load :parameters (?k - kit) :precondition (table-free)
+    :effect (and (on-table ?k) (not (table-free))))
+  (:action ship :parameters (?k - kit) :precondition (on-table ?k)
+    :effect (and (shipped ?k) (table-free) (not (on-table ?k)))))";
+
+    fn problem() -> String {
+        let mut p = String::from("(define (problem m) (:domain mini) (:objects");
+        for i in 0..16 {
+            p += &format!(" p{i} - part l{i} - slot");
+        }
+        p += " s0 s1 - sku k0 k1 - kit) (:init (hand-empty) (table-free)";
+        for i in 0..16 {
+            p += &format!(
+                " (in-tray p{i}) (part-sku p{i} s{}) (slot-sku l{i} s{}) (slot-of l{i} k{})",
+                i % 2,
+                i % 2,
+                i / 8
+            );
+        }
+        p += ") (:goal (and (shipped k0) (shipped k1)";
+        for i in 0..16 {
+            p += &format!(" (filled l{i})");
+        }
+        p + ")))"
+    }
+
+    #[test]
+    fn factored_families_reach_the_same_costs() {
+        let d = crate::parse_domain("d", DOMAIN).expect("domain parses");
+        let p = crate::parse_problem("p", &problem(), &d).expect("problem parses");
+        let task = crate::ground::ground(&d, &p).expect("grounds");
+        let mut plain = Heuristic::factoring(&task, Kind::Max, true, usize::MAX);
+        let mut factored = Heuristic::factoring(&task, Kind::Max, true, 1);
+        assert!(!factored.families.is_empty(), "put is a product family");
+        assert!(factored.op_action.len() < plain.op_action.len());
+        let mut ff = Heuristic::factoring(&task, Kind::Ff, true, 1);
+        // A walk through the state space, taking the last applicable action each time.
+        let mut s = task.init.clone();
+        for step in 0..40 {
+            let a = plain.eval(&s).map(|e| e.h);
+            let b = factored.eval(&s).map(|e| e.h);
+            assert_eq!(a, b, "h_max at step {step}");
+            let est = ff.eval(&s);
+            assert_eq!(est.is_some(), a.is_some(), "dead ends agree");
+            for &a in est.iter().flat_map(|e| &e.preferred) {
+                assert!(
+                    task.applicable(&task.actions[a as usize], &s),
+                    "preferred applies"
+                );
+            }
+            let Some(next) = task.actions.iter().rev().find(|a| task.applicable(a, &s)) else {
+                break;
+            };
+            s = task.apply(next, &s);
+        }
     }
 }

@@ -15,13 +15,13 @@ use std::collections::HashMap;
 use super::ROp;
 use crate::task::Task;
 
-/// Schemas with fewer ground operators are left as they are. Factoring changes which of
+/// Schemas with fewer ground operators are left as they are (by default). Factoring changes which of
 /// equally cheap supporters a relaxed plan takes (it chooses one member per family instead of
 /// one per operator), and that is noise that can cost: Childsnack-15 (4,500 `make_sandwich`
 /// operators) took 185,263 evaluations factored against 48,981. Where the exploration is
 /// large enough to dominate, as in kitting at 1,024 parts (14,000-33,000 `put-part`
 /// operators), it pays.
-const MIN_FAMILY: usize = 8192;
+pub(super) const MIN_FAMILY: usize = 8192;
 /// Operators sampled to find which arguments occur together.
 const SAMPLE: usize = 64;
 /// Schemas with more parameter components than this are not tried (2^k splits each).
@@ -82,6 +82,7 @@ pub(super) fn factor(
     ops: Vec<ROp>,
     first_aux: u32,
     node_text: &dyn Fn(u32) -> String,
+    min_family: usize,
 ) -> Factored {
     let mut out = Factored {
         ops: Vec::with_capacity(ops.len()),
@@ -108,7 +109,7 @@ pub(super) fn factor(
     let mut taken = vec![false; ops.len()];
     let mut first_of: HashMap<usize, Product> = HashMap::new();
     for members in groups.values() {
-        if members.len() < MIN_FAMILY {
+        if members.len() < min_family {
             continue;
         }
         let Some(split) = best_split(task, &ops, members, node_text) else {
