@@ -846,7 +846,7 @@ impl Queue {
 
     fn push(&mut self, c: f64, node: u32) {
         // Compared through an integer: `f64::fract` is a libm call, 2 % of a search's time.
-        if c < Self::MAX_BUCKET && c >= 0.0 && c == f64::from(c as u32) {
+        if (0.0..Self::MAX_BUCKET).contains(&c) && c == f64::from(c as u32) {
             let i = c as usize;
             if i >= self.buckets.len() {
                 self.buckets.resize_with(i + 1, Vec::new);

@@ -32,13 +32,19 @@ const MAX_COMPONENTS: usize = 6;
 pub(super) enum Origin {
     /// A ground action's precondition and effect (the operator's `action`).
     Action,
-    /// Reaches family `family`'s auxiliary node of one side, for member `member` of that side.
-    Aux { member: u32 },
+    /// Reaches a family's auxiliary node of one side, for one member of that side.
+    Aux {
+        /// Index of the member among its side's.
+        member: u32,
+    },
     /// The operator of member `member` of one side of family `family`; the ground action pairs
     /// it with the member the other side's auxiliary node `aux` chose.
     Side {
+        /// Index into [`Factored::families`].
         family: u32,
+        /// Index of the member among its side's.
         member: u32,
+        /// The other side's auxiliary node.
         aux: u32,
         /// Whether `member` indexes the first side (rows of `actions`).
         first: bool,
@@ -68,8 +74,11 @@ impl Family {
 
 /// What factoring produced.
 pub(super) struct Factored {
+    /// The operators, factored families in place of their ground operators.
     pub(super) ops: Vec<ROp>,
+    /// Per operator: where it comes from.
     pub(super) origin: Vec<Origin>,
+    /// The factored families, indexed by [`Origin::Side`]'s `family`.
     pub(super) families: Vec<Family>,
     /// Auxiliary nodes added (numbered from the `first_aux` given).
     pub(super) n_aux: usize,
