@@ -6,8 +6,12 @@
 //! `h_ff` extracts a relaxed plan (and its applicable actions as preferred operators); `h_max`
 //! is admissible and drives the optimal search.
 
+mod factor;
+
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+
+use factor::{Family, Origin};
 
 use crate::ast::{AssignOp, CmpOp};
 use crate::state::State;
@@ -59,8 +63,7 @@ pub struct Heuristic<'t> {
     op_pre: Csr<u32>,
     op_add: Csr<u32>,
     op_moves: Csr<(u32, Option<f64>)>,
-    /// Operators having each node as precondition.
-    /// Per fact: the operators adding it.
+    /// Per node: the operators adding it.
     achievers: Csr<u32>,
     node_ops_start: Vec<u32>,
     node_ops_list: Vec<u32>,
@@ -94,11 +97,23 @@ pub struct Heuristic<'t> {
     is_goal_node: Vec<bool>,
     settled_goal: Vec<bool>,
     mult: Vec<u32>,
+    /// Per operator: a ground action's, or part of a factored family ([`factor`]).
+    origin: Vec<Origin>,
+    families: Vec<Family>,
+    /// The first auxiliary node of factored families.
+    aux_start: usize,
+    /// Per auxiliary node: the member its relaxed-plan supporter stands for (this epoch).
+    choice: Vec<u32>,
 }
 
 impl<'t> Heuristic<'t> {
     /// Prepare the relaxed operators of a task. `unit` makes every real action cost 1.
     pub fn new(task: &'t Task, kind: Kind, unit: bool) -> Self {
+        Self::factoring(task, kind, unit, factor::MIN_FAMILY)
+    }
+
+    /// As [`Self::new`], factoring schemas of at least `min_family` ground operators.
+    fn factoring(task: &'t Task, kind: Kind, unit: bool, min_family: usize) -> Self {
         let n_facts = task.facts.len();
         let neg = NegNodes::new(task);
         let n_nodes = neg.base + neg.facts.len();
@@ -153,6 +168,45 @@ impl<'t> Heuristic<'t> {
                 }
             }
         }
+        let goal_nodes: Vec<u32> = task
+            .goal
+            .pos
+            .iter()
+            .copied()
+            .chain(task.goal.num.iter().map(|&c| n_facts as u32 + c))
+            .chain(task.goal.neg.iter().map(|&f| neg.node[f as usize]))
+            .collect();
+        prune_irrelevant(&mut ops, &goal_nodes, n_nodes, n_facts);
+        let mut best_step = vec![(0.0f64, 0.0f64, INF); task.num_conds.len()];
+        for op in &ops {
+            for &(c, d) in &op.moves {
+                let b = &mut best_step[c as usize];
+                match d {
+                    Some(d) if d > 0.0 => b.0 = b.0.max(d),
+                    Some(d) if d < 0.0 => b.1 = b.1.max(-d),
+                    _ => {}
+                }
+                b.2 = b.2.min(op.cost);
+            }
+        }
+        let node_text = |n: u32| -> String {
+            let n = n as usize;
+            if n & factor::MOVE_BIT as usize != 0 {
+                task.num_conds[n & !(factor::MOVE_BIT as usize)]
+                    .text
+                    .clone()
+            } else if n < n_facts {
+                task.facts[n].clone()
+            } else if n < neg.base {
+                task.num_conds[n - n_facts].text.clone()
+            } else {
+                task.facts[neg.facts[n - neg.base] as usize].clone()
+            }
+        };
+        let factored = factor::factor(task, ops, n_nodes as u32, &node_text, min_family);
+        let aux_start = n_nodes;
+        let n_nodes = n_nodes + factored.n_aux;
+        let ops = factored.ops;
         let mut node_ops = vec![Vec::new(); n_nodes];
         let mut free_ops = Vec::new();
         let pre_count: Vec<u32> = ops.iter().map(|o| o.pre_nodes.len() as u32).collect();
@@ -172,33 +226,13 @@ impl<'t> Heuristic<'t> {
         }
         node_ops_start.push(node_ops_list.len() as u32);
         drop(node_ops);
-        let mut adders = vec![Vec::new(); n_facts];
+        let mut adders = vec![Vec::new(); n_nodes];
         for (i, op) in ops.iter().enumerate() {
-            for &f in op.add.iter().filter(|&&f| (f as usize) < n_facts) {
+            for &f in &op.add {
                 adders[f as usize].push(i as u32);
             }
         }
         let achievers = Csr::new(adders.iter().map(|l| &l[..]));
-        let mut best_step = vec![(0.0f64, 0.0f64, INF); task.num_conds.len()];
-        for op in &ops {
-            for &(c, d) in &op.moves {
-                let b = &mut best_step[c as usize];
-                match d {
-                    Some(d) if d > 0.0 => b.0 = b.0.max(d),
-                    Some(d) if d < 0.0 => b.1 = b.1.max(-d),
-                    _ => {}
-                }
-                b.2 = b.2.min(op.cost);
-            }
-        }
-        let goal_nodes = task
-            .goal
-            .pos
-            .iter()
-            .copied()
-            .chain(task.goal.num.iter().map(|&c| n_facts as u32 + c))
-            .chain(task.goal.neg.iter().map(|&f| neg.node[f as usize]))
-            .collect();
         let n_ops = ops.len();
         let mut is_goal_node = vec![false; n_nodes];
         for &g in &goal_nodes {
@@ -234,6 +268,10 @@ impl<'t> Heuristic<'t> {
             mark: vec![0; n_nodes],
             epoch: 0,
             mult: vec![0; task.actions.len()],
+            origin: factored.origin,
+            families: factored.families,
+            aux_start,
+            choice: vec![0; n_nodes],
         }
     }
 
@@ -298,9 +336,16 @@ impl<'t> Heuristic<'t> {
             self.sum.fill(0.0);
         }
         for f in s.true_facts() {
-            if (f as usize) < self.n_facts {
-                self.push(f, 0.0);
-                self.supp[f as usize] = (NONE, 0);
+            let n = f as usize;
+            if n < self.n_facts {
+                // A fact no operator needs and no goal names only needs its cost: popping it
+                // would do nothing. Such facts (filled slots' `part-in-slot`) are most of a
+                // kitting state's true facts.
+                self.cost[n] = 0.0;
+                self.supp[n] = (NONE, 0);
+                if self.node_ops_start[n] < self.node_ops_start[n + 1] || self.is_goal_node[n] {
+                    self.queue.push(0.0, f);
+                }
             }
         }
         for k in 0..self.neg.facts.len() {
@@ -458,7 +503,24 @@ impl<'t> Heuristic<'t> {
                 continue;
             }
             let op = self.reusing_supporter(n, op);
-            let a = self.op_action[op as usize] as usize;
+            let a = match self.origin[op as usize] {
+                Origin::Action => self.op_action[op as usize] as usize,
+                Origin::Side {
+                    family,
+                    member,
+                    aux,
+                    first,
+                } => {
+                    let chosen = self.resolve_aux(aux, &mut stack);
+                    self.families[family as usize].action(member, chosen, first) as usize
+                }
+                Origin::Aux { .. } => {
+                    // Auxiliary nodes are resolved with their side operator, never popped
+                    // unmarked.
+                    stack.extend_from_slice(self.op_pre.get(op as usize));
+                    continue;
+                }
+            };
             if self.mult[a] == 0 {
                 chosen.push(a as u32);
                 levels.push((self.level[op as usize].to_bits(), a as u32));
@@ -497,9 +559,11 @@ impl Heuristic<'_> {
     /// the order the exploration met them, which in families of interchangeable objects makes
     /// the relaxed plan use a different part for each slot and count several needless steps.
     fn reusing_supporter(&self, n: u32, op: u32) -> u32 {
-        if n as usize >= self.n_facts || self.satisfied(op) {
+        let fact_or_aux = (n as usize) < self.n_facts || n as usize >= self.aux_start;
+        if !fact_or_aux || self.satisfied(op) {
             return op;
         }
+
         let target = self.cost[n as usize];
         let candidates = self.achievers.get(n as usize);
         // A long achiever list is scanned only in part: the search is per relaxed-plan fact.
@@ -514,12 +578,84 @@ impl Heuristic<'_> {
             .unwrap_or(op)
     }
 
+    /// The member auxiliary node `aux` stands for in this relaxed plan: chosen (and its
+    /// preconditions queued) on first use, so every side operator of a family shares it.
+    fn resolve_aux(&mut self, aux: u32, stack: &mut Vec<u32>) -> u32 {
+        if self.mark[aux as usize] == self.epoch {
+            return self.choice[aux as usize];
+        }
+        self.mark[aux as usize] = self.epoch;
+        // The first cheapest supporter in operator order rather than the first one reached:
+        // an unfactored family's operators are triggered in that order when the other side's
+        // preconditions are reached last, and on Childsnack the first reached one took 6x the
+        // evaluations.
+        let target = self.cost[aux as usize];
+        let first = self
+            .achievers
+            .get(aux as usize)
+            .iter()
+            .copied()
+            .find(|&o| self.level[o as usize] <= target)
+            .unwrap_or(self.supp[aux as usize].0);
+        let op = self.reusing_supporter(aux, first);
+        let Origin::Aux { member } = self.origin[op as usize] else {
+            unreachable!("only auxiliary operators add auxiliary nodes")
+        };
+        self.choice[aux as usize] = member;
+        stack.extend_from_slice(self.op_pre.get(op as usize));
+        member
+    }
+
     /// Whether every precondition of `op` holds in the state or is in the relaxed plan so far.
     fn satisfied(&self, op: u32) -> bool {
         self.op_pre
             .get(op as usize)
             .iter()
             .all(|&p| self.cost[p as usize] == 0.0 || self.mark[p as usize] == self.epoch)
+    }
+}
+
+/// Drop effects no goal needs, even through other operators (backward relevance to a
+/// fixpoint), and operators left with none. Their nodes would never enter a relaxed plan, yet
+/// the exploration pushed each one: `part-in-slot` in the slots family, one per ground
+/// `put-part`, about 33,000 at 1,024 parts.
+fn prune_irrelevant(ops: &mut Vec<ROp>, goal_nodes: &[u32], n_nodes: usize, n_facts: usize) {
+    let mut relevant = vec![false; n_nodes];
+    for &g in goal_nodes {
+        relevant[g as usize] = true;
+    }
+    let mut useful = vec![false; ops.len()];
+    loop {
+        let mut changed = false;
+        for (i, op) in ops.iter().enumerate() {
+            if useful[i] {
+                continue;
+            }
+            let reaches = op.add.iter().any(|&n| relevant[n as usize])
+                || op
+                    .moves
+                    .iter()
+                    .any(|&(c, _)| relevant[n_facts + c as usize]);
+            if reaches {
+                useful[i] = true;
+                changed = true;
+                for &p in &op.pre_nodes {
+                    relevant[p as usize] = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let mut i = 0;
+    ops.retain(|_| {
+        i += 1;
+        useful[i - 1]
+    });
+    for op in ops.iter_mut() {
+        op.add.retain(|&n| relevant[n as usize]);
+        op.moves.retain(|&(c, _)| relevant[n_facts + c as usize]);
     }
 }
 
@@ -709,7 +845,8 @@ impl Queue {
     }
 
     fn push(&mut self, c: f64, node: u32) {
-        if c.fract() == 0.0 && c < Self::MAX_BUCKET {
+        // Compared through an integer: `f64::fract` is a libm call, 2 % of a search's time.
+        if (0.0..Self::MAX_BUCKET).contains(&c) && c == f64::from(c as u32) {
             let i = c as usize;
             if i >= self.buckets.len() {
                 self.buckets.resize_with(i + 1, Vec::new);
@@ -735,5 +872,81 @@ impl Queue {
         self.heap
             .pop()
             .map(|Reverse((b, n))| (f64::from_bits(b), n))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Slots kitting in miniature: `put` exists for every part and slot of a SKU.
+    const DOMAIN: &str =
+        "(define (domain mini) (:requirements :strips :typing :negative-preconditions)
+  (:types part slot sku kit)
+  (:predicates (in-tray ?p - part) (held ?p - part) (hand-empty) (part-sku ?p - part ?s - sku)
+    (slot-sku ?l - slot ?s - sku) (slot-of ?l - slot ?k - kit) (on-table ?k - kit)
+    (filled ?l - slot) (in-slot ?p - part ?l - slot) (shipped ?k - kit) (table-free))
+  (:action take :parameters (?p - part)
+    :precondition (and (in-tray ?p) (hand-empty))
+    :effect (and (held ?p) (not (in-tray ?p)) (not (hand-empty))))
+  (:action put :parameters (?p - part ?s - sku ?l - slot ?k - kit)
+    :precondition (and (held ?p) (part-sku ?p ?s) (slot-sku ?l ?s) (slot-of ?l ?k) (on-table ?k)
+      (not (filled ?l)))
+    :effect (and (filled ?l) (in-slot ?p ?l) (hand-empty) (not (held ?p))))
+  (:action load :parameters (?k - kit) :precondition (table-free)
+    :effect (and (on-table ?k) (not (table-free))))
+  (:action ship :parameters (?k - kit) :precondition (on-table ?k)
+    :effect (and (shipped ?k) (table-free) (not (on-table ?k)))))";
+
+    fn problem() -> String {
+        let mut p = String::from("(define (problem m) (:domain mini) (:objects");
+        for i in 0..16 {
+            p += &format!(" p{i} - part l{i} - slot");
+        }
+        p += " s0 s1 - sku k0 k1 - kit) (:init (hand-empty) (table-free)";
+        for i in 0..16 {
+            p += &format!(
+                " (in-tray p{i}) (part-sku p{i} s{}) (slot-sku l{i} s{}) (slot-of l{i} k{})",
+                i % 2,
+                i % 2,
+                i / 8
+            );
+        }
+        p += ") (:goal (and (shipped k0) (shipped k1)";
+        for i in 0..16 {
+            p += &format!(" (filled l{i})");
+        }
+        p + ")))"
+    }
+
+    #[test]
+    fn factored_families_reach_the_same_costs() {
+        let d = crate::parse_domain("d", DOMAIN).expect("domain parses");
+        let p = crate::parse_problem("p", &problem(), &d).expect("problem parses");
+        let task = crate::ground::ground(&d, &p).expect("grounds");
+        let mut plain = Heuristic::factoring(&task, Kind::Max, true, usize::MAX);
+        let mut factored = Heuristic::factoring(&task, Kind::Max, true, 1);
+        assert!(!factored.families.is_empty(), "put is a product family");
+        assert!(factored.op_action.len() < plain.op_action.len());
+        let mut ff = Heuristic::factoring(&task, Kind::Ff, true, 1);
+        // A walk through the state space, taking the last applicable action each time.
+        let mut s = task.init.clone();
+        for step in 0..40 {
+            let a = plain.eval(&s).map(|e| e.h);
+            let b = factored.eval(&s).map(|e| e.h);
+            assert_eq!(a, b, "h_max at step {step}");
+            let est = ff.eval(&s);
+            assert_eq!(est.is_some(), a.is_some(), "dead ends agree");
+            for &a in est.iter().flat_map(|e| &e.preferred) {
+                assert!(
+                    task.applicable(&task.actions[a as usize], &s),
+                    "preferred applies"
+                );
+            }
+            let Some(next) = task.actions.iter().rev().find(|a| task.applicable(a, &s)) else {
+                break;
+            };
+            s = task.apply(next, &s);
+        }
     }
 }
