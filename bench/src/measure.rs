@@ -87,16 +87,6 @@ pub fn load_average() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// The loopback port `session` listens on (`tcp/` or, secured, `tls/`), once it has one.
-pub async fn loopback_port(session: &zenoh::Session) -> Option<u16> {
-    session
-        .info()
-        .locators()
-        .await
-        .iter()
-        .find_map(|l| l.to_string().split_once("/127.0.0.1:")?.1.parse().ok())
-}
-
 /// The multi-threaded tokio runtime the Zenoh benches run on.
 pub fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_multi_thread()

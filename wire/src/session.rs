@@ -14,6 +14,26 @@ pub async fn open(config: zenoh::Config) -> Result<Session, WireError> {
         .map_err(|e| WireError::zenoh("opening session", e))
 }
 
+/// The endpoints `session` listens on, with the ports it got: a listener on port 0 is told
+/// its port by the system, and whoever started it reads it back here.
+pub async fn listening(session: &Session) -> Vec<String> {
+    session
+        .info()
+        .locators()
+        .await
+        .iter()
+        .map(ToString::to_string)
+        .collect()
+}
+
+/// The port `session` listens on at 127.0.0.1 (`tcp/`, or `tls/` when secured), if any.
+pub async fn loopback_port(session: &Session) -> Option<u16> {
+    listening(session)
+        .await
+        .iter()
+        .find_map(|l| l.split_once("/127.0.0.1:")?.1.parse().ok())
+}
+
 /// Wait until `publisher` has at least one matching subscriber, so the first put is not lost.
 pub async fn wait_for_subscribers(
     publisher: &Publisher<'_>,

@@ -40,7 +40,7 @@ use tokio::sync::mpsc;
 use wire::{FleetKeys, msg};
 use zenoh::{Session, Wait};
 
-use crate::measure::{Series, load_average, loopback_port, median, proc_status_kib};
+use crate::measure::{Series, load_average, median, proc_status_kib};
 
 /// p99 wanted for 100 cells, in milliseconds.
 const TARGET_P99_MS: f64 = 50.0;
@@ -722,7 +722,7 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         None => wire::config::loopback(Some(0), &[])?,
     };
     let hub = wire::session::open(hub_config).await?;
-    let endpoint = loopback_port(&hub)
+    let endpoint = wire::session::loopback_port(&hub)
         .await
         .map(wire::config::loopback_endpoint)
         .context("kb-store's session listens on no loopback port")?;

@@ -160,19 +160,8 @@ async fn announce_listening(session: &zenoh::Session, args: &wire::ZenohArgs, ro
     }
     eprintln!(
         "kitfleet: Zenoh listening on {}",
-        bound_endpoints(session).await.join(", ")
+        wire::session::listening(session).await.join(", ")
     );
-}
-
-/// The endpoints `session` listens on, with the ports it got (port 0 resolved).
-pub async fn bound_endpoints(session: &zenoh::Session) -> Vec<String> {
-    session
-        .info()
-        .locators()
-        .await
-        .iter()
-        .map(ToString::to_string)
-        .collect()
 }
 
 /// A multi-threaded Tokio runtime for a command's `run`.

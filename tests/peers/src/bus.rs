@@ -16,12 +16,9 @@ pub async fn listener() -> (Session, String) {
 
 /// The loopback TCP endpoint `session` listens on.
 pub async fn endpoint_of(session: &Session) -> String {
-    session
-        .info()
-        .locators()
+    wire::session::listening(session)
         .await
-        .iter()
-        .map(ToString::to_string)
+        .into_iter()
         .find(|l| l.starts_with("tcp/127.0.0.1:"))
         .expect("the session listens on a loopback TCP port")
 }

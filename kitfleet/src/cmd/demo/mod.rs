@@ -28,7 +28,7 @@ use wire::{FleetKeys, Mode, ZenohArgs};
 use self::cells::{CellPlan, DemoCell, Shared};
 use self::view::View;
 use super::failure_args::FailureArgs;
-use super::fleet_args::{FleetArgs, bound_endpoints, runtime};
+use super::fleet_args::{FleetArgs, runtime};
 use super::security::{self, Credentials, Security};
 
 /// The skill the demo pushes partway through: the paper's own example (section 3.4).
@@ -122,7 +122,7 @@ async fn open_hub(
         let hub = wire::session::open(config).await?;
         // A port 0 is the system's pick: the cells must be told the one it got.
         let listen = if fleet.listen.iter().any(|e| e.ends_with(":0")) {
-            bound_endpoints(&hub).await
+            wire::session::listening(&hub).await
         } else {
             fleet.listen.clone()
         };
@@ -138,7 +138,7 @@ async fn open_hub(
             );
             let config = hub_config(vec![wire::config::loopback_endpoint(0)])?;
             let hub = wire::session::open(config).await?;
-            let free = bound_endpoints(&hub).await;
+            let free = wire::session::listening(&hub).await;
             Ok((hub, free))
         }
     }
