@@ -305,6 +305,8 @@ pub fn search(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
             SearchStats::default(),
         );
     }
+    let reduced = task.without_unread_facts();
+    let task = reduced.as_ref().unwrap_or(task);
     if opts.optimal {
         astar(task, opts)
     } else {

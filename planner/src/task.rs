@@ -283,3 +283,115 @@ impl Task {
         self.goal.holds(self, s)
     }
 }
+
+impl Task {
+    /// A copy without the facts no precondition, effect condition or goal reads (`None` when
+    /// every fact is read). Actions keep their indices. Such facts cannot change what is
+    /// applicable or whether the goal holds, yet each one is a bit of every state and tells
+    /// apart states that are the same for planning: `part-in-slot` in the slots family, 32,768
+    /// of its 35,948 facts at 1,024 parts.
+    pub fn without_unread_facts(&self) -> Option<Task> {
+        let mut read = vec![false; self.facts.len()];
+        let mut mark = |c: &Conj| {
+            for &f in c.pos.iter().chain(&c.neg) {
+                read[f as usize] = true;
+            }
+        };
+        mark(&self.goal);
+        for a in &self.actions {
+            mark(&a.pre);
+            for ce in &a.cond_effs {
+                ce.when.iter().for_each(&mut mark);
+            }
+        }
+        if read.iter().all(|&r| r) {
+            return None;
+        }
+        let mut new_id = vec![u32::MAX; self.facts.len()];
+        let mut facts = Vec::new();
+        for (f, name) in self.facts.iter().enumerate() {
+            if read[f] {
+                new_id[f] = facts.len() as u32;
+                facts.push(name.clone());
+            }
+        }
+        let map = |v: &[u32]| -> Vec<u32> {
+            v.iter()
+                .map(|&f| new_id[f as usize])
+                .filter(|&f| f != u32::MAX)
+                .collect()
+        };
+        let conj = |c: &Conj| Conj {
+            pos: map(&c.pos),
+            neg: map(&c.neg),
+            num: c.num.clone(),
+        };
+        let effect = |e: &CondEffect| CondEffect {
+            when: e.when.iter().map(conj).collect(),
+            add: map(&e.add),
+            del: map(&e.del),
+            num: e.num.clone(),
+        };
+        let actions = self
+            .actions
+            .iter()
+            .map(|a| GAction {
+                schema: a.schema.clone(),
+                args: a.args.clone(),
+                pre: conj(&a.pre),
+                eff: effect(&a.eff),
+                cond_effs: a.cond_effs.iter().map(effect).collect(),
+                cost: a.cost,
+                synthetic: a.synthetic,
+            })
+            .collect();
+        let mut init = State::new(facts.len(), self.init.vals.clone());
+        for f in self.init.true_facts() {
+            if let Some(&g) = new_id.get(f as usize).filter(|&&g| g != u32::MAX) {
+                init.set(g, true);
+            }
+        }
+        Some(Task {
+            facts,
+            vars: self.vars.clone(),
+            num_conds: self.num_conds.clone(),
+            actions,
+            init,
+            goal: conj(&self.goal),
+            unit_cost: self.unit_cost,
+            impossible: self.impossible.clone(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{ground::ground, parse_domain, parse_problem};
+
+    #[test]
+    fn unread_facts_are_dropped_and_actions_keep_their_indices() {
+        let d = parse_domain(
+            "d",
+            "(define (domain d) (:requirements :strips)
+              (:predicates (a) (b) (log))
+              (:action go :parameters () :precondition (a) :effect (and (b) (log) (not (a)))))",
+        )
+        .expect("domain");
+        let p = parse_problem(
+            "p",
+            "(define (problem p) (:domain d) (:init (a) (log)) (:goal (b)))",
+            &d,
+        )
+        .expect("problem");
+        let task = ground(&d, &p).expect("ground");
+        let small = task
+            .without_unread_facts()
+            .expect("(log) is read by nothing");
+        assert_eq!(small.facts.len(), task.facts.len() - 1);
+        assert!(!small.facts.iter().any(|f| f.contains("log")));
+        assert_eq!(small.actions.len(), task.actions.len());
+        let s = small.apply(&small.actions[0], &small.init);
+        assert!(small.applicable(&small.actions[0], &small.init) && small.is_goal(&s));
+        assert!(small.without_unread_facts().is_none());
+    }
+}
