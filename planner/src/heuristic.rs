@@ -104,6 +104,13 @@ pub struct Heuristic<'t> {
     aux_start: usize,
     /// Per auxiliary node: the member its relaxed-plan supporter stands for (this epoch).
     choice: Vec<u32>,
+    /// Operators that must come after some goals ([`last_chances`]): the operator, its guard
+    /// fact (`NONE`: always) and the goals.
+    ordered: Vec<(u32, u32, Vec<u32>)>,
+    /// Per node: the ordered operators (indices into `ordered`) waiting for it.
+    waiting: Csr<u32>,
+    /// Per entry of `ordered`: whether its goals bind in the evaluated state.
+    binding: Vec<bool>,
 }
 
 impl<'t> Heuristic<'t> {
@@ -234,6 +241,25 @@ impl<'t> Heuristic<'t> {
         }
         let achievers = Csr::new(adders.iter().map(|l| &l[..]));
         let n_ops = ops.len();
+        let mut ordered = Vec::new();
+        if kind == Kind::Ff {
+            let last = last_chances(task);
+            for (i, op) in ops.iter().enumerate() {
+                if factored.origin[i] != Origin::Action {
+                    continue;
+                }
+                if let Some((guard, goals)) = last.get(&op.action) {
+                    ordered.push((i as u32, *guard, goals.clone()));
+                }
+            }
+        }
+        let mut waits = vec![Vec::new(); n_nodes];
+        for (k, (_, _, goals)) in ordered.iter().enumerate() {
+            for &g in goals {
+                waits[g as usize].push(k as u32);
+            }
+        }
+        let waiting = Csr::new(waits.iter().map(|l| &l[..]));
         let mut is_goal_node = vec![false; n_nodes];
         for &g in &goal_nodes {
             is_goal_node[g as usize] = true;
@@ -272,6 +298,9 @@ impl<'t> Heuristic<'t> {
             families: factored.families,
             aux_start,
             choice: vec![0; n_nodes],
+            binding: vec![false; ordered.len()],
+            ordered,
+            waiting,
         }
     }
 
@@ -332,6 +361,13 @@ impl<'t> Heuristic<'t> {
         self.level.fill(INF);
         self.queue.clear();
         self.counter.copy_from_slice(&self.pre_count);
+        for (k, (op, guard, goals)) in self.ordered.iter().enumerate() {
+            let binds = *guard == NONE || !s.has(*guard);
+            self.binding[k] = binds;
+            if binds {
+                self.counter[*op as usize] += goals.len() as u32;
+            }
+        }
         if self.add_supporters {
             self.sum.fill(0.0);
         }
@@ -364,7 +400,9 @@ impl<'t> Heuristic<'t> {
         }
         for i in 0..self.free_ops.len() {
             let op = self.free_ops[i];
-            self.trigger(op, 0.0, s);
+            if self.counter[op as usize] == 0 {
+                self.trigger(op, 0.0, s);
+            }
         }
         let mut goals_left = self.goal_nodes.len();
         self.settled_goal.fill(false);
@@ -392,6 +430,22 @@ impl<'t> Heuristic<'t> {
                 }
                 // Nodes come out in order of cost, so the last precondition reached is the
                 // deepest: an operator is as deep as that (levels of FF's planning graph).
+                if self.counter[op] == 0 {
+                    let base = if self.add_supporters { self.sum[op] } else { c };
+                    self.trigger(op as u32, base, s);
+                }
+            }
+            let (from, to) = self.waiting.range(node as usize);
+            for k in from..to {
+                let e = self.waiting.items[k] as usize;
+                if !self.binding[e] {
+                    continue;
+                }
+                let op = self.ordered[e].0 as usize;
+                self.counter[op] -= 1;
+                if self.add_supporters {
+                    self.sum[op] += c;
+                }
                 if self.counter[op] == 0 {
                     let base = if self.add_supporters { self.sum[op] } else { c };
                     self.trigger(op as u32, base, s);
@@ -613,6 +667,75 @@ impl Heuristic<'_> {
             .iter()
             .all(|&p| self.cost[p as usize] == 0.0 || self.mark[p as usize] == self.epoch)
     }
+}
+
+/// Per action: goals it must come after, and the fact whose falsity makes that so (`NONE`:
+/// always). An action deleting a fact `f` is such when every adder of `f` needs a fact `q` no
+/// action adds (or `f` has no adder): once `q` is false, `f` never returns, so a goal all of
+/// whose adders need `f` must be reached before `f` goes. Without this, shipping a kit with
+/// empty slots is free in the relaxation, and in STRIPS slots kitting a take whose part fits
+/// no open slot on the table (a dead end: the effector can neither put nor drop it) looked as
+/// good as a useful take. Sound: every real plan meets these orderings, so no state is
+/// wrongly taken for a dead end.
+fn last_chances(task: &Task) -> std::collections::HashMap<u32, (u32, Vec<u32>)> {
+    let n = task.facts.len();
+    let mut adders: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for (i, a) in task.actions.iter().enumerate() {
+        for ce in std::iter::once(&a.eff).chain(&a.cond_effs) {
+            for &f in &ce.add {
+                adders[f as usize].push(i as u32);
+            }
+        }
+    }
+    // `f`'s guard: `Some(NONE)` when no action adds `f`, `Some(q)` for a never-added fact all
+    // its adders need, `None` when `f` may come back.
+    let guard = |f: usize| -> Option<u32> {
+        let Some((&first, rest)) = adders[f].split_first() else {
+            return Some(NONE);
+        };
+        task.actions[first as usize]
+            .pre
+            .pos
+            .iter()
+            .copied()
+            .find(|&q| {
+                adders[q as usize].is_empty()
+                    && rest
+                        .iter()
+                        .all(|&a| task.actions[a as usize].pre.pos.contains(&q))
+            })
+    };
+    let needs_only = |g: u32, f: u32| {
+        !adders[g as usize].is_empty()
+            && adders[g as usize]
+                .iter()
+                .all(|&a| task.actions[a as usize].pre.pos.contains(&f))
+    };
+    let mut out = std::collections::HashMap::new();
+    for (i, a) in task.actions.iter().enumerate() {
+        for &f in &a.eff.del {
+            let Some(q) = guard(f as usize) else { continue };
+            let goals: Vec<u32> = task
+                .goal
+                .pos
+                .iter()
+                .copied()
+                .filter(|&g| !a.eff.add.contains(&g) && needs_only(g, f))
+                .collect();
+            if !goals.is_empty() {
+                let entry = out.entry(i as u32).or_insert((q, Vec::new()));
+                // One guard per action: a second deleted fact's goals join only under the same.
+                if entry.0 == q {
+                    entry.1.extend(goals);
+                }
+            }
+        }
+    }
+    for (_, goals) in out.values_mut() {
+        goals.sort_unstable();
+        goals.dedup();
+    }
+    out
 }
 
 /// Drop effects no goal needs, even through other operators (backward relevance to a

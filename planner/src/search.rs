@@ -441,7 +441,7 @@ pub(crate) fn relaxed_dead_end(task: &Task, kind: Kind) -> RawOutcome {
         .unreachable_goal(&task.init)
         .unwrap_or_else(|| "a goal".into());
     RawOutcome::Unsolvable(format!(
-        "{goal} is unreachable even ignoring delete effects"
+        "{goal} is unreachable even ignoring delete effects (but for facts nothing restores)"
     ))
 }
 

@@ -182,11 +182,21 @@ fn adl_features_solve_and_validate() {
 }
 
 #[test]
-fn exhausted_search_is_reported_unsolvable_not_timeout() {
-    // `a` can be moved onto `b` only while `b` is clear, and nothing makes `b` clear again.
+fn a_goal_needing_a_fact_nothing_restores_is_reported_unsolvable_at_once() {
+    // `a` can be moved onto `b` only while `b` is clear, and nothing makes `b` clear again: each
+    // move onto `b` must come after the other's goal, which the relaxation sees without search
+    // (the exhausted search is tested in tests/symmetry.rs).
     let d = planner::parse_domain("d", DOMAIN).unwrap();
     let p = planner::parse_problem("p", "(define (problem p) (:domain d) (:objects a b c - block) (:init (clear a) (clear b) (clear c)) (:goal (and (on a b) (on c b))))", &d).unwrap();
     match planner::solve(&d, &p, &planner::SearchOptions::default()).unwrap() {
+        planner::Outcome::Unsolvable(why) => assert!(why.contains("unreachable"), "{why}"),
+        other => panic!("{other:?}"),
+    }
+    let optimal = planner::SearchOptions {
+        optimal: true,
+        ..Default::default()
+    };
+    match planner::solve(&d, &p, &optimal).unwrap() {
         planner::Outcome::Unsolvable(why) => assert!(why.contains("explored all"), "{why}"),
         other => panic!("{other:?}"),
     }
