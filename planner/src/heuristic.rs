@@ -705,22 +705,36 @@ fn last_chances(task: &Task) -> std::collections::HashMap<u32, (u32, Vec<u32>)> 
                         .all(|&a| task.actions[a as usize].pre.pos.contains(&q))
             })
     };
-    let needs_only = |g: u32, f: u32| {
-        !adders[g as usize].is_empty()
-            && adders[g as usize]
+    // Per fact: the goals every adder of which needs it (found from each goal's first adder,
+    // not by testing every goal against every deleted fact: 33,000 actions at 1,024 parts).
+    let mut needed_by: std::collections::HashMap<u32, Vec<u32>> = Default::default();
+    for &g in &task.goal.pos {
+        let Some((&first, rest)) = adders[g as usize].split_first() else {
+            continue;
+        };
+        for &f in &task.actions[first as usize].pre.pos {
+            if rest
                 .iter()
                 .all(|&a| task.actions[a as usize].pre.pos.contains(&f))
-    };
+            {
+                needed_by.entry(f).or_default().push(g);
+            }
+        }
+    }
+    let mut guards: std::collections::HashMap<u32, Option<u32>> = Default::default();
     let mut out = std::collections::HashMap::new();
     for (i, a) in task.actions.iter().enumerate() {
         for &f in &a.eff.del {
-            let Some(q) = guard(f as usize) else { continue };
-            let goals: Vec<u32> = task
-                .goal
-                .pos
+            let Some(needing) = needed_by.get(&f) else {
+                continue;
+            };
+            let Some(q) = *guards.entry(f).or_insert_with(|| guard(f as usize)) else {
+                continue;
+            };
+            let goals: Vec<u32> = needing
                 .iter()
                 .copied()
-                .filter(|&g| !a.eff.add.contains(&g) && needs_only(g, f))
+                .filter(|g| !a.eff.add.contains(g))
                 .collect();
             if !goals.is_empty() {
                 let entry = out.entry(i as u32).or_insert((q, Vec::new()));
