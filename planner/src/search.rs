@@ -305,6 +305,8 @@ pub fn search(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
             SearchStats::default(),
         );
     }
+    let reduced = task.without_unread_facts();
+    let task = reduced.as_ref().unwrap_or(task);
     if opts.optimal {
         astar(task, opts)
     } else {
@@ -439,7 +441,7 @@ pub(crate) fn relaxed_dead_end(task: &Task, kind: Kind) -> RawOutcome {
         .unreachable_goal(&task.init)
         .unwrap_or_else(|| "a goal".into());
     RawOutcome::Unsolvable(format!(
-        "{goal} is unreachable even ignoring delete effects"
+        "{goal} is unreachable even ignoring delete effects (but for facts nothing restores)"
     ))
 }
 
