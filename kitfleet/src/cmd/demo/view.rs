@@ -278,7 +278,9 @@ fn on_kit(
 }
 
 fn on_event(seen: &Mutex<Seen>, bars: &BTreeMap<String, ProgressBar>, e: &BuildKitEvent) {
-    if let Some(r) = e.recovery.as_ref().filter(|r| r.cause != 0) {
+    // A rebind is late binding at work, not a recovery (the proto says none is counted).
+    let rebind = EventPhase::try_from(e.phase) == Ok(EventPhase::Rebind);
+    if let Some(r) = e.recovery.as_ref().filter(|r| r.cause != 0 && !rebind) {
         let cause = r.cause().label();
         *lock(seen).causes.entry(cause.to_string()).or_insert(0) += 1;
     }
