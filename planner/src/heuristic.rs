@@ -423,34 +423,31 @@ impl<'t> Heuristic<'t> {
                 self.node_ops_start[node as usize + 1] as usize,
             );
             for k in from..to {
-                let op = self.node_ops_list[k] as usize;
-                self.counter[op] -= 1;
-                if self.add_supporters {
-                    self.sum[op] += c;
-                }
-                // Nodes come out in order of cost, so the last precondition reached is the
-                // deepest: an operator is as deep as that (levels of FF's planning graph).
-                if self.counter[op] == 0 {
-                    let base = if self.add_supporters { self.sum[op] } else { c };
-                    self.trigger(op as u32, base, s);
-                }
+                self.reached_one(self.node_ops_list[k], c, s);
             }
+            // A goal an ordered operator waits for counts as one more precondition of it.
             let (from, to) = self.waiting.range(node as usize);
             for k in from..to {
                 let e = self.waiting.items[k] as usize;
-                if !self.binding[e] {
-                    continue;
-                }
-                let op = self.ordered[e].0 as usize;
-                self.counter[op] -= 1;
-                if self.add_supporters {
-                    self.sum[op] += c;
-                }
-                if self.counter[op] == 0 {
-                    let base = if self.add_supporters { self.sum[op] } else { c };
-                    self.trigger(op as u32, base, s);
+                if self.binding[e] {
+                    self.reached_one(self.ordered[e].0, c, s);
                 }
             }
+        }
+    }
+
+    /// One more precondition of `op` reached at cost `c`; the last one triggers it.
+    fn reached_one(&mut self, op: u32, c: f64, s: &State) {
+        let o = op as usize;
+        self.counter[o] -= 1;
+        if self.add_supporters {
+            self.sum[o] += c;
+        }
+        // Nodes come out in order of cost, so the last precondition reached is the deepest: an
+        // operator is as deep as that (levels of FF's planning graph).
+        if self.counter[o] == 0 {
+            let base = if self.add_supporters { self.sum[o] } else { c };
+            self.trigger(op, base, s);
         }
     }
 

@@ -340,6 +340,24 @@ fn sides_of<T: Copy + PartialOrd>(
     (row, col)
 }
 
+/// What every row shares.
+fn core_of<T: Copy + PartialOrd>(rows: &[Vec<T>]) -> Vec<T> {
+    rows.iter()
+        .skip(1)
+        .fold(rows[0].clone(), |a, r| meet(&a, r))
+}
+
+/// Rows' and columns' sets split into the rows' shared core and what each side adds to it.
+type Split = (Vec<u32>, Vec<Vec<u32>>, Vec<Vec<u32>>);
+
+/// [`core_of`] the rows, and every row and column without it.
+fn split_core((rows, cols): (Vec<Vec<u32>>, Vec<Vec<u32>>)) -> Split {
+    let core = core_of(&rows);
+    let rows = rows.iter().map(|r| minus(r, &core)).collect();
+    let cols = cols.iter().map(|c| minus(c, &core)).collect();
+    (core, rows, cols)
+}
+
 /// Check that every operator's preconditions are the core's, its row's and its column's
 /// (disjoint, so sums are kept), and its effects its row's and column's; build the product.
 fn verify(ops: &[ROp], grid: Vec<usize>, rows: usize, cols: usize) -> Option<Product> {
@@ -350,20 +368,8 @@ fn verify(ops: &[ROp], grid: Vec<usize>, rows: usize, cols: usize) -> Option<Pro
     };
     let pre = |i: usize| sorted(ops[i].pre_nodes.clone());
     let add = |i: usize| sorted(ops[i].add.clone());
-    let (row_pre, col_pre) = sides_of(&grid, rows, cols, &pre);
-    let core_pre = row_pre
-        .iter()
-        .skip(1)
-        .fold(row_pre[0].clone(), |a, r| meet(&a, r));
-    let row_pre: Vec<Vec<u32>> = row_pre.iter().map(|r| minus(r, &core_pre)).collect();
-    let col_pre: Vec<Vec<u32>> = col_pre.iter().map(|c| minus(c, &core_pre)).collect();
-    let (row_add, col_add) = sides_of(&grid, rows, cols, &add);
-    let core_add = row_add
-        .iter()
-        .skip(1)
-        .fold(row_add[0].clone(), |a, r| meet(&a, r));
-    let row_add: Vec<Vec<u32>> = row_add.iter().map(|r| minus(r, &core_add)).collect();
-    let col_add: Vec<Vec<u32>> = col_add.iter().map(|c| minus(c, &core_add)).collect();
+    let (core_pre, row_pre, col_pre) = split_core(sides_of(&grid, rows, cols, &pre));
+    let (core_add, row_add, col_add) = split_core(sides_of(&grid, rows, cols, &add));
     let moves = |i: usize| -> Vec<(u32, u64)> {
         let mut m: Vec<(u32, u64)> = ops[i]
             .moves
@@ -401,10 +407,7 @@ fn verify(ops: &[ROp], grid: Vec<usize>, rows: usize, cols: usize) -> Option<Pro
             .collect()
     };
     // A move every row makes stays with the columns only.
-    let core_moves = row_moves
-        .iter()
-        .skip(1)
-        .fold(row_moves[0].clone(), |a, r| meet(&a, r));
+    let core_moves = core_of(&row_moves);
     let row_moves: Vec<_> = row_moves
         .iter()
         .map(|r| unmove(&minus(r, &core_moves)))
