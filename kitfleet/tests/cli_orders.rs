@@ -78,8 +78,7 @@ fn listening_endpoint(stderr: std::process::ChildStderr) -> String {
     std::thread::spawn(move || {
         for line in BufReader::new(stderr).lines().map_while(Result::ok) {
             if let Some((_, said)) = line.split_once(common::LISTENING) {
-                let loopback = said.split(", ").find(|l| l.starts_with("tcp/127.0.0.1:"));
-                let _ = tx.send(loopback.map(str::to_string));
+                let _ = tx.send(common::loopback_in(said));
             }
             eprintln!("{line}");
         }

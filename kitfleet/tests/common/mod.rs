@@ -18,6 +18,14 @@ pub const LISTENING: &str = "Zenoh listening on ";
 /// What `kitfleet sim serve` says at start-up, before its CRCL address.
 pub const SERVING_CRCL: &str = "serving CRCL on ";
 
+/// The `tcp/127.0.0.1:PORT` endpoint among the ones a [`LISTENING`] line names (`tls/...` on a
+/// secured fleet: the flags keep naming it `tcp/...`, which `--keys` turns into TLS).
+pub fn loopback_in(said: &str) -> Option<String> {
+    said.split(", ")
+        .find_map(|l| l.split_once("/127.0.0.1:"))
+        .map(|(_, port)| format!("tcp/127.0.0.1:{port}"))
+}
+
 /// `sim serve` of `workstation` for `cell` on CRCL port `port`, without fleet flags.
 pub fn sim_args(cell: &str, workstation: &str, port: &str, time_scale: &str) -> Vec<String> {
     [
@@ -242,17 +250,8 @@ impl Fleet {
         } else {
             let said = self.logged(router, LISTENING).await;
             self.router_locators = said.split(", ").map(str::to_string).collect();
-            // `tls/...` on a secured fleet; the flags keep naming it `tcp/...`, which `--keys`
-            // turns into TLS.
-            let port = self
-                .router_locators
-                .iter()
-                .find_map(|l| {
-                    l.split_once("/127.0.0.1:")
-                        .map(|(_, port)| port.to_string())
-                })
+            self.endpoint = loopback_in(&said)
                 .unwrap_or_else(|| panic!("{router} listens on no loopback endpoint: {said}"));
-            self.endpoint = format!("tcp/127.0.0.1:{port}");
         }
         let me = self.secured.as_ref().map(|_| "operator/admin");
         self.session = zenoh::open(self.client_config(me)).await.unwrap();
