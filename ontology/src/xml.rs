@@ -179,7 +179,7 @@ pub fn parse(file: &str, text: &str) -> Result<Document, XmlError> {
                 let mut el = stack
                     .pop()
                     .ok_or_else(|| err(tag_at, "closing tag without an opening tag".into()))?;
-                el.text = el.text.trim().to_string();
+                trim_in_place(&mut el.text);
                 close(el, &mut stack, &mut root).map_err(|m| err(tag_at, m))?;
             }
             Event::Text(t) => {
@@ -282,12 +282,23 @@ fn push_text(
     outside: impl FnOnce() -> XmlError,
 ) -> Result<(), XmlError> {
     match stack.last_mut() {
+        // Leading whitespace is trimmed at the end tag anyway; skipping it here spares the
+        // copy of every indentation run between child elements.
+        Some(el) if el.text.is_empty() && s.trim_start().is_empty() => Ok(()),
         Some(el) => {
             el.text.push_str(s);
             Ok(())
         }
         None if s.trim().is_empty() => Ok(()),
         None => Err(outside()),
+    }
+}
+
+/// Trim `text` without a new allocation when it is already trimmed (nearly always).
+fn trim_in_place(text: &mut String) {
+    let trimmed = text.trim();
+    if trimmed.len() != text.len() {
+        *text = trimmed.to_string();
     }
 }
 
@@ -323,6 +334,16 @@ mod tests {
         assert_eq!(b.pos, Pos { line: 3, col: 3 });
         assert_eq!(b.text, "hi & bye");
         assert_eq!(doc.root.attr("x"), Some("1"));
+    }
+
+    #[test]
+    fn text_is_trimmed_around_children_and_kept_between_runs() {
+        let doc = parse("t.xml", "<a>\n  <b/>\n  hi <!-- c --> <c/> there\n</a>").unwrap();
+        assert_eq!(doc.root.text, "hi   there");
+        let doc = parse("t.xml", "<a>x<!-- c --> <b/>y</a>").unwrap();
+        assert_eq!(doc.root.text, "x y");
+        let doc = parse("t.xml", "<a>\n   </a>").unwrap();
+        assert_eq!(doc.root.text, "");
     }
 
     #[test]
