@@ -111,6 +111,19 @@ pub struct Heuristic<'t> {
     waiting: Csr<u32>,
     /// Per entry of `ordered`: whether its goals bind in the evaluated state.
     binding: Vec<bool>,
+    /// Drop redundant operators from relaxed plans ([`Self::drop_redundant_ops`]): on tasks
+    /// without numeric conditions.
+    drop_redundant: bool,
+    /// Per node: whether two operators of the relaxed plan add it (scratch of
+    /// [`Self::drop_redundant_ops`]).
+    in_plan: Vec<u64>,
+    /// Per operator: whether every fact it adds has another adder (else it is never redundant).
+    op_shares: Vec<bool>,
+    /// Per operator: the facts it adds that an operator of [`Self::op_shares`] adds too.
+    op_shared_adds: Csr<u32>,
+    /// Per node: the pass that reached it in [`Self::relaxed_reaches_goals`].
+    reach: Vec<u32>,
+    reach_epoch: u32,
 }
 
 impl<'t> Heuristic<'t> {
@@ -260,6 +273,26 @@ impl<'t> Heuristic<'t> {
             }
         }
         let waiting = Csr::new(waits.iter().map(|l| &l[..]));
+        let op_shares: Vec<bool> = ops
+            .iter()
+            .map(|o| o.add.iter().all(|&f| achievers.get(f as usize).len() > 1))
+            .collect();
+        let mut shareable = vec![false; n_nodes];
+        for (op, _) in ops.iter().zip(&op_shares).filter(|(_, s)| **s) {
+            for &f in &op.add {
+                shareable[f as usize] = true;
+            }
+        }
+        let shared_adds: Vec<Vec<u32>> = ops
+            .iter()
+            .map(|o| {
+                o.add
+                    .iter()
+                    .copied()
+                    .filter(|&f| shareable[f as usize])
+                    .collect()
+            })
+            .collect();
         let mut is_goal_node = vec![false; n_nodes];
         for &g in &goal_nodes {
             is_goal_node[g as usize] = true;
@@ -274,7 +307,6 @@ impl<'t> Heuristic<'t> {
             op_pre: Csr::new(ops.iter().map(|o| &o.pre_nodes[..])),
             op_add: Csr::new(ops.iter().map(|o| &o.add[..])),
             op_moves: Csr::new(ops.iter().map(|o| &o.moves[..])),
-            achievers,
             node_ops_start,
             node_ops_list,
             pre_count,
@@ -298,6 +330,13 @@ impl<'t> Heuristic<'t> {
             families: factored.families,
             aux_start,
             choice: vec![0; n_nodes],
+            drop_redundant: kind == Kind::Ff && task.num_conds.is_empty(),
+            in_plan: vec![0; n_nodes],
+            op_shared_adds: Csr::new(shared_adds.iter().map(|l| &l[..])),
+            op_shares,
+            reach: vec![0; n_nodes],
+            reach_epoch: 0,
+            achievers,
             binding: vec![false; ordered.len()],
             ordered,
             waiting,
@@ -544,6 +583,11 @@ impl<'t> Heuristic<'t> {
         let mut chosen: Vec<u32> = Vec::new();
         let mut levels: Vec<(u64, u32)> = Vec::new();
         let mut preferred = Vec::new();
+        // The operators taken (one per action), for dropping redundant ones, and those of them
+        // adding a fact another operator could share (ground actions' operators only).
+        let mut taken: Vec<u32> = Vec::new();
+        let mut sharing: Vec<u32> = Vec::new();
+        let mut plain = self.drop_redundant;
         while let Some(n) = stack.pop() {
             if self.mark[n as usize] == epoch || self.cost[n as usize] == 0.0 {
                 continue;
@@ -554,6 +598,7 @@ impl<'t> Heuristic<'t> {
                 continue;
             }
             let op = self.reusing_supporter(n, op);
+            plain &= reps == 1;
             let a = match self.origin[op as usize] {
                 Origin::Action => self.op_action[op as usize] as usize,
                 Origin::Side {
@@ -562,6 +607,7 @@ impl<'t> Heuristic<'t> {
                     aux,
                     first,
                 } => {
+                    plain = false;
                     let chosen = self.resolve_aux(aux, &mut stack);
                     self.families[family as usize].action(member, chosen, first) as usize
                 }
@@ -575,12 +621,37 @@ impl<'t> Heuristic<'t> {
             if self.mult[a] == 0 {
                 chosen.push(a as u32);
                 levels.push((self.level[op as usize].to_bits(), a as u32));
+                if plain {
+                    taken.push(op);
+                    if !self.op_shared_adds.get(op as usize).is_empty() {
+                        sharing.push(op);
+                    }
+                }
             }
             self.mult[a] = self.mult[a].max(reps);
             if self.level[op as usize] == 0.0 {
                 preferred.push(a as u32);
             }
             stack.extend_from_slice(self.op_pre.get(op as usize));
+        }
+        if plain && self.drop_redundant_ops(&mut taken, &sharing) {
+            for &a in &chosen {
+                self.mult[a as usize] = 0;
+            }
+            // Preferred operators stay those of the whole relaxed plan: taking the dropped
+            // ones out of the preferred lists too made Blocksworld-40 find no plan in 30 s
+            // (1,485 evaluations before), as holding a block no longer preferred putting it
+            // down.
+            chosen.clear();
+            levels.clear();
+            for &op in &taken {
+                let a = self.op_action[op as usize];
+                if self.mult[a as usize] == 0 {
+                    chosen.push(a);
+                    levels.push((self.level[op as usize].to_bits(), a));
+                }
+                self.mult[a as usize] = 1;
+            }
         }
         let mut h = 0.0;
         for &a in &chosen {
@@ -605,6 +676,153 @@ impl<'t> Heuristic<'t> {
 }
 
 impl Heuristic<'_> {
+    /// Drop from a relaxed plan (`ops`, its operators, one per action) those whose needed
+    /// effects other operators of it add too, when the rest still reaches the goals in the
+    /// relaxation; then those no longer needed. Returns whether any went. `sharing` are the
+    /// operators of `ops` with a fact in [`Self::op_shared_adds`].
+    ///
+    /// Why: supporters are chosen goal by goal, so a fact needed early may get a cheap
+    /// supporter of its own although an operator taken for another goal adds it as well. In
+    /// Gripper, with both hands full, dropping a ball back in its room frees a hand for the
+    /// relaxed plan's picks, while the drop in the goal room, which the plan needs anyway,
+    /// frees the same hand; h^FF counted one step too many, holding two balls looked no
+    /// better than carrying one, and plans carried one ball per trip (397 steps at 100 balls,
+    /// now 299 as Fast Downward's).
+    ///
+    /// Only operators each of whose effects has another adder in the task are candidates
+    /// ([`Self::op_shares`]), needed effects or not. Testing every operator whose needed
+    /// effects others add took Blocksworld-40 from 1,485 to 1,724 evaluations (128 to 132
+    /// steps): a put-down, the one adder of its block's on-table, then left the relaxed plan.
+    fn drop_redundant_ops(&mut self, ops: &mut Vec<u32>, sharing: &[u32]) -> bool {
+        let epoch = self.epoch;
+        // Needed facts (marked) two operators of the plan add: `in_plan` holds the epoch that
+        // met a fact, in the high half, and whether twice, in the low bit.
+        let stamp = u64::from(epoch) << 32;
+        let mut shared = false;
+        for &o in sharing {
+            for &f in self.op_shared_adds.get(o as usize) {
+                if self.mark[f as usize] == epoch {
+                    let seen = &mut self.in_plan[f as usize];
+                    if *seen & !1 == stamp {
+                        *seen |= 1;
+                        shared = true;
+                    } else {
+                        *seen = stamp;
+                    }
+                }
+            }
+        }
+        if !shared {
+            return false;
+        }
+        let candidates: Vec<usize> = (0..ops.len())
+            .filter(|&i| {
+                let o = ops[i] as usize;
+                self.op_shares[o]
+                    && self.op_add.get(o).iter().all(|&f| {
+                        let seen = self.in_plan[f as usize];
+                        seen & !1 != stamp || seen & 1 == 1
+                    })
+            })
+            .collect();
+        if candidates.is_empty() {
+            return false;
+        }
+        // In level order, one pass of the reachability test mostly does.
+        let mut order: Vec<usize> = (0..ops.len()).collect();
+        order.sort_unstable_by(|&a, &b| {
+            let (a, b) = (ops[a] as usize, ops[b] as usize);
+            self.level[a].total_cmp(&self.level[b]).then(a.cmp(&b))
+        });
+        let mut rank = vec![0; ops.len()];
+        for (r, &i) in order.iter().enumerate() {
+            rank[i] = r;
+        }
+        let candidates: Vec<usize> = candidates.iter().map(|&i| rank[i]).collect();
+        *ops = order.iter().map(|&i| ops[i]).collect();
+        let mut removed = vec![false; ops.len()];
+        let mut any = false;
+        for &i in candidates.iter().take(REDUNDANT_TRIES) {
+            removed[i] = true;
+            if self.relaxed_reaches_goals(ops, &removed) {
+                any = true;
+            } else {
+                removed[i] = false;
+            }
+        }
+        if !any {
+            return false;
+        }
+        let mut k = 0;
+        ops.retain(|_| {
+            k += 1;
+            !removed[k - 1]
+        });
+        self.drop_unneeded(ops);
+        true
+    }
+
+    /// Whether the operators of `ops` not `removed`, applied in the relaxation from the
+    /// evaluated state, reach every goal. `ops` is in level order, so one pass mostly does.
+    fn relaxed_reaches_goals(&mut self, ops: &[u32], removed: &[bool]) -> bool {
+        self.reach_epoch = self.reach_epoch.wrapping_add(1).max(1);
+        let stamp = self.reach_epoch;
+        let mut fired = removed.to_vec();
+        loop {
+            let mut progress = false;
+            for (i, &o) in ops.iter().enumerate() {
+                if fired[i] || !self.reached_pre(o, stamp) {
+                    continue;
+                }
+                fired[i] = true;
+                progress = true;
+                for &f in self.op_add.get(o as usize) {
+                    self.reach[f as usize] = stamp;
+                }
+            }
+            if !progress {
+                break;
+            }
+        }
+        self.goal_nodes
+            .iter()
+            .all(|&g| self.cost[g as usize] == 0.0 || self.reach[g as usize] == stamp)
+    }
+
+    /// Whether every precondition of `op` holds in the state or is reached (`stamp`).
+    fn reached_pre(&self, op: u32, stamp: u32) -> bool {
+        self.op_pre
+            .get(op as usize)
+            .iter()
+            .all(|&p| self.cost[p as usize] == 0.0 || self.reach[p as usize] == stamp)
+    }
+
+    /// Drop operators none of whose effects a goal or a remaining operator needs, until none.
+    fn drop_unneeded(&mut self, ops: &mut Vec<u32>) {
+        loop {
+            self.reach_epoch = self.reach_epoch.wrapping_add(1).max(1);
+            let stamp = self.reach_epoch;
+            for &g in &self.goal_nodes {
+                self.reach[g as usize] = stamp;
+            }
+            for &o in ops.iter() {
+                for &p in self.op_pre.get(o as usize) {
+                    self.reach[p as usize] = stamp;
+                }
+            }
+            let before = ops.len();
+            ops.retain(|&o| {
+                self.op_add
+                    .get(o as usize)
+                    .iter()
+                    .any(|&f| self.cost[f as usize] != 0.0 && self.reach[f as usize] == stamp)
+            });
+            if ops.len() == before {
+                return;
+            }
+        }
+    }
+
     /// Among the cheapest achievers of fact `n`, one whose preconditions are already in the
     /// relaxed plan (marked) or true, else `op`. Ties between achievers are otherwise broken by
     /// the order the exploration met them, which in families of interchangeable objects makes
@@ -795,6 +1013,10 @@ fn prune_irrelevant(ops: &mut Vec<ROp>, goal_nodes: &[u32], n_nodes: usize, n_fa
 
 /// How many achievers of a fact [`Heuristic::reusing_supporter`] looks at.
 const REUSE_SCAN: usize = 256;
+
+/// At most this many redundancy candidates are tested per relaxed plan (each test is a pass
+/// over the plan).
+const REDUNDANT_TRIES: usize = 8;
 
 fn steps_needed(d: f64, step: f64, strict: bool) -> u32 {
     if step <= 0.0 {
@@ -1051,6 +1273,47 @@ mod tests {
             p += &format!(" (filled l{i})");
         }
         p + ")))"
+    }
+
+    const GRIPPER: &str = "(define (domain gripper) (:predicates (room ?r) (ball ?b)
+    (gripper ?g) (at-robby ?r) (at ?b ?r) (free ?g) (carry ?o ?g))
+  (:action move :parameters (?from ?to) :precondition (and (room ?from) (room ?to)
+    (at-robby ?from)) :effect (and (at-robby ?to) (not (at-robby ?from))))
+  (:action pick :parameters (?obj ?room ?gripper) :precondition (and (ball ?obj) (room ?room)
+    (gripper ?gripper) (at ?obj ?room) (at-robby ?room) (free ?gripper))
+    :effect (and (carry ?obj ?gripper) (not (at ?obj ?room)) (not (free ?gripper))))
+  (:action drop :parameters (?obj ?room ?gripper) :precondition (and (ball ?obj) (room ?room)
+    (gripper ?gripper) (carry ?obj ?gripper) (at-robby ?room))
+    :effect (and (at ?obj ?room) (free ?gripper) (not (carry ?obj ?gripper)))))";
+
+    #[test]
+    fn a_supporter_another_relaxed_plan_step_makes_redundant_is_not_counted() {
+        let d = crate::parse_domain("d", GRIPPER).expect("domain parses");
+        // Both hands full in room a, a third ball waiting there.
+        let p = "(define (problem g) (:domain gripper) (:objects a b l r b1 b2 b3)
+          (:init (room a) (room b) (gripper l) (gripper r) (ball b1) (ball b2) (ball b3)
+            (at-robby a) (carry b1 l) (carry b2 r) (at b3 a))
+          (:goal (and (at b1 b) (at b2 b) (at b3 b))))";
+        let p = crate::parse_problem("p", p, &d).expect("problem parses");
+        let task = crate::ground::ground(&d, &p).expect("grounds");
+        let mut ff = Heuristic::new(&task, Kind::Ff, true);
+        ff.want_order = true;
+        ff.drop_redundant = false;
+        // The cheapest supporter of a free hand for picking b3 is dropping b1 back in room a.
+        assert_eq!(ff.eval(&task.init).map(|e| e.h), Some(6.0));
+        ff.drop_redundant = true;
+        let est = ff.eval(&task.init).expect("solvable");
+        // Move, drop b1 and b2 in b (which frees a hand too), pick b3, drop it.
+        assert_eq!(est.h, 5.0);
+        let names: Vec<String> = est
+            .relaxed_plan
+            .iter()
+            .map(|&a| task.actions[a as usize].display())
+            .collect();
+        assert!(
+            !names.iter().any(|n| n.starts_with("(drop b1 a")),
+            "{names:?}"
+        );
     }
 
     #[test]
