@@ -13,7 +13,7 @@ use crate::heuristic::{Estimate, Heuristic, Kind};
 use crate::landmarks::Landmarks;
 use crate::search::{
     Clock, RawOutcome, Registry, SearchOptions, SearchStats, Successors, eliminate, extract_macro,
-    lookahead, relaxed_dead_end, remove_cycles,
+    lookahead, relaxed_dead_end, remove_cycles, shortcut,
 };
 use crate::state::State;
 use crate::task::Task;
@@ -198,7 +198,11 @@ impl Lazy<'_> {
             if self.task.is_goal(&s) {
                 let plan = extract_macro(&self.parent, &self.macros, self.n_actions(), id);
                 let plan = remove_cycles(self.task, plan);
-                return RawOutcome::Plan(eliminate(self.task, plan));
+                let mut plan = eliminate(self.task, plan);
+                if shortcut(self.task, &mut plan) {
+                    plan = eliminate(self.task, plan);
+                }
+                return RawOutcome::Plan(plan);
             }
             if let Some(dead) = self.expand(id, from, &s) {
                 return dead;

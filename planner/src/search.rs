@@ -341,16 +341,6 @@ pub(crate) fn extract_macro(
 
 /// Cut every stretch of a plan that returns to a state visited before (lookahead can make them).
 pub(crate) fn remove_cycles(task: &Task, plan: Vec<u32>) -> Vec<u32> {
-    use std::hash::{Hash, Hasher};
-    let fingerprint = |s: &State| {
-        let key = s.key();
-        let mut a = std::collections::hash_map::DefaultHasher::new();
-        key.hash(&mut a);
-        let mut b = std::collections::hash_map::DefaultHasher::new();
-        (key.len(), &key).hash(&mut b);
-        0xabcd_u64.hash(&mut b);
-        (a.finish(), b.finish())
-    };
     let mut out: Vec<u32> = Vec::with_capacity(plan.len());
     let mut seen: HashMap<(u64, u64), usize> = HashMap::new();
     let mut states: Vec<(u64, u64)> = Vec::new();
@@ -406,6 +396,163 @@ pub(crate) fn eliminate(task: &Task, mut plan: Vec<u32>) -> Vec<u32> {
         i += 1;
     }
     plan
+}
+
+/// Replace stretches of a plan by one action leading to the same state further on: from each
+/// state of the plan, the applicable action whose successor is the latest later state of the
+/// plan. Why: the search may take a detour greedy action elimination cannot drop, as it
+/// only removes steps: in Miconic the lift went down to the ground floor and up again
+/// (`down f3 f0`, `up f0 f4`) where `up f3 f4` does. Returns whether the plan got shorter.
+///
+/// Linear in the plan's length times the actions applicable along it, but as with action
+/// elimination plans past [`ELIMINATION_LIMIT`] steps are left as they are: at 1,024 parts the
+/// kitting families' plans (2,177 to 6,912 steps) took 30-80 ms more, up to 12 % of the search.
+pub(crate) fn shortcut(task: &Task, plan: &mut Vec<u32>) -> bool {
+    if plan.len() > ELIMINATION_LIMIT {
+        return false;
+    }
+    // States by a Zobrist hash, updated by each action's changes: keeping them whole took
+    // 2.5 KiB a state on the tied family's numeric plans at 1,024 parts (6,912 states), and
+    // hashing every successor whole took a third of the search's time on slots numeric.
+    type Index = HashMap<u64, usize, std::hash::BuildHasherDefault<IdentityHasher>>;
+    let mut at = Index::default();
+    let mut s = task.init.clone();
+    let mut h = zobrist(&s);
+    at.insert(h, 0);
+    for (i, &a) in plan.iter().enumerate() {
+        let act = &task.actions[a as usize];
+        h = successor_hash(task, act, &s, h);
+        s = task.apply(act, &s);
+        debug_assert_eq!(h, zobrist(&s), "incremental hash after {}", act.display());
+        // Later occurrences win, so a jump goes as far as it can.
+        at.insert(h, i + 1);
+    }
+    let succ = Successors::new(task, false);
+    let mut apps = Vec::new();
+    let mut out = Vec::with_capacity(plan.len());
+    let (mut s, mut h) = (task.init.clone(), zobrist(&task.init));
+    let mut i = 0;
+    while i < plan.len() {
+        succ.all_applicable(task, &s, &mut apps);
+        let mut best = (i + 1, plan[i], NO_HASH);
+        for &a in &apps {
+            let t = successor_hash(task, &task.actions[a as usize], &s, h);
+            match at.get(&t) {
+                Some(&j) if j > best.0 => best = (j, a, t),
+                _ => {}
+            }
+        }
+        let (j, a, t) = best;
+        let act = &task.actions[a as usize];
+        h = if t == NO_HASH {
+            successor_hash(task, act, &s, h)
+        } else {
+            t
+        };
+        s = task.apply(act, &s);
+        out.push(a);
+        i = j;
+    }
+    // A hash collision would be a wrong jump: keep the old plan then.
+    if out.len() < plan.len() && reaches_goal(task, &out) {
+        *plan = out;
+        return true;
+    }
+    false
+}
+
+/// Stands for "not computed" in [`shortcut`].
+const NO_HASH: u64 = 0;
+
+/// A well-mixed 64-bit image of `x` (SplitMix64's finaliser).
+fn mix(x: u64) -> u64 {
+    let x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    let x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
+}
+
+/// A fact's share of a state's Zobrist hash.
+fn fact_key(f: u32) -> u64 {
+    mix(u64::from(f).wrapping_add(0x9e37_79b9_7f4a_7c15))
+}
+
+/// A numeric variable's share, for its value's bits.
+fn value_key(v: u32, x: f64) -> u64 {
+    mix(mix(u64::from(v) ^ 0x5555_0000_0000_0000) ^ x.to_bits())
+}
+
+/// The Zobrist hash of a state: its true facts' and its values' shares, xored.
+fn zobrist(s: &State) -> u64 {
+    let facts = s.true_facts().fold(0, |h, f| h ^ fact_key(f));
+    s.vals
+        .iter()
+        .enumerate()
+        .fold(facts, |h, (v, &x)| h ^ value_key(v as u32, x))
+}
+
+/// The Zobrist hash of `a`'s successor of `s`, whose hash is `h`, as [`Task::apply`] changes
+/// it (conditions and operands read in `s`, adds win over deletes).
+fn successor_hash(task: &Task, a: &crate::task::GAction, s: &State, mut h: u64) -> u64 {
+    let firing = std::iter::once(&a.eff).chain(
+        a.cond_effs
+            .iter()
+            .filter(|ce| ce.when.iter().any(|c| c.holds(task, s))),
+    );
+    let mut added: Vec<u32> = Vec::new();
+    let mut deleted: Vec<u32> = Vec::new();
+    let mut values: Vec<(u32, f64)> = Vec::new();
+    for ce in firing {
+        added.extend_from_slice(&ce.add);
+        deleted.extend_from_slice(&ce.del);
+        for ne in &ce.num {
+            let old = s.vals[ne.var as usize];
+            values.push((ne.var, ne.op.apply(old, ne.expr.eval(&s.vals))));
+        }
+    }
+    // A fact both deleted and added stays true; one added twice flips once.
+    let mut flips: Vec<u32> = deleted
+        .iter()
+        .copied()
+        .filter(|&f| s.has(f) && !added.contains(&f))
+        .chain(added.iter().copied().filter(|&f| !s.has(f)))
+        .collect();
+    flips.sort_unstable();
+    flips.dedup();
+    for f in flips {
+        h ^= fact_key(f);
+    }
+    // The last change of a variable wins, as in `Task::apply`.
+    for (k, &(v, x)) in values.iter().enumerate() {
+        if values[k + 1..].iter().all(|&(w, _)| w != v) {
+            h ^= value_key(v, s.vals[v as usize]) ^ value_key(v, x);
+        }
+    }
+    h
+}
+
+/// Whether `plan` applies from the initial state and reaches the goal.
+fn reaches_goal(task: &Task, plan: &[u32]) -> bool {
+    let mut s = task.init.clone();
+    for &a in plan {
+        let act = &task.actions[a as usize];
+        if !task.applicable(act, &s) {
+            return false;
+        }
+        s = task.apply(act, &s);
+    }
+    task.is_goal(&s)
+}
+
+/// Two independent 64-bit hashes of a state's key, to tell states apart without keeping them.
+fn fingerprint(s: &State) -> (u64, u64) {
+    use std::hash::{Hash, Hasher};
+    let key = s.key();
+    let mut a = std::collections::hash_map::DefaultHasher::new();
+    key.hash(&mut a);
+    let mut b = std::collections::hash_map::DefaultHasher::new();
+    (key.len(), &key).hash(&mut b);
+    0xabcd_u64.hash(&mut b);
+    (a.finish(), b.finish())
 }
 
 /// Apply relaxed-plan actions in level order while one applies (YAHSP-style lookahead).
@@ -525,4 +672,33 @@ fn astar(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
         )),
         stats,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_detour_becomes_one_step_to_the_state_it_reaches() {
+        let d = "(define (domain lift) (:predicates (at ?f) (floor ?f))
+          (:action move :parameters (?from ?to) :precondition (and (at ?from) (floor ?to))
+            :effect (and (at ?to) (not (at ?from)))))";
+        let p = "(define (problem l) (:domain lift) (:objects f0 f1 f2 f3)
+          (:init (at f1) (floor f0) (floor f1) (floor f2) (floor f3)) (:goal (at f3)))";
+        let d = crate::parse_domain("d", d).expect("domain parses");
+        let p = crate::parse_problem("p", p, &d).expect("problem parses");
+        let task = crate::ground::ground(&d, &p).expect("grounds");
+        let named = |n: &str| {
+            let i = task.actions.iter().position(|a| a.display() == n);
+            i.expect("ground action") as u32
+        };
+        let mut plan = vec![
+            named("(move f1 f0)"),
+            named("(move f0 f2)"),
+            named("(move f2 f3)"),
+        ];
+        assert!(shortcut(&task, &mut plan));
+        assert_eq!(plan, vec![named("(move f1 f3)")]);
+        assert!(!shortcut(&task, &mut plan), "nothing left to shorten");
+    }
 }
