@@ -764,6 +764,9 @@ impl Heuristic<'_> {
 
     /// Whether the operators of `ops` not `removed`, applied in the relaxation from the
     /// evaluated state, reach every goal. `ops` is in level order, so one pass mostly does.
+    /// The orderings of [`last_chances`] are not checked again: they only apply to tasks with
+    /// facts nothing restores, and a plan that drops an operator still has the supporters the
+    /// exploration found for the goals they wait for.
     fn relaxed_reaches_goals(&mut self, ops: &[u32], removed: &[bool]) -> bool {
         self.reach_epoch = self.reach_epoch.wrapping_add(1).max(1);
         let stamp = self.reach_epoch;
