@@ -52,10 +52,16 @@ pub fn run_command(cmd: &mut Command, timeout: Option<Duration>) -> Result<RunSt
             message: format!("cannot start: {e}"),
         })?;
     let pid = child.id() as libc::pid_t;
+    // Read once the child has exec'd (spawn returns then): no later than its exec, so at
+    // least the part of its `wait4` peak that is this process's, see `peak_kib`.
+    let spawner_kib = hwm_kib("self").unwrap_or(0);
+    let mut polled_kib = 0;
     let mut status: libc::c_int = 0;
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
     let mut timed_out = false;
     loop {
+        // Before reaping: a zombie's status has no memory lines.
+        polled_kib = polled_kib.max(hwm_kib(&pid.to_string()).unwrap_or(0));
         // SAFETY: `pid` is our child; `status` and `usage` are valid for writes.
         let r = unsafe { libc::wait4(pid, &mut status, libc::WNOHANG, &mut usage) };
         if r == pid {
@@ -100,11 +106,34 @@ pub fn run_command(cmd: &mut Command, timeout: Option<Duration>) -> Result<RunSt
     };
     Ok(RunStats {
         wall,
-        max_rss_kib: usage.ru_maxrss,
+        max_rss_kib: peak_kib(usage.ru_maxrss, spawner_kib, polled_kib),
         exit_code,
         timed_out,
         output_tail: tail,
     })
+}
+
+/// The peak resident memory of a child, in KiB. Linux carries the spawner's peak into the
+/// child's `ru_maxrss` at exec, so a child smaller than this process read as this process's
+/// size (a 100-cell bench's 126 MiB for a 28 MiB agent). A `ru_maxrss` above the spawner's
+/// own peak is the child's (its descendants included); otherwise the child's own `VmHWM`, as
+/// last polled before it exited, is; a child gone before its first poll keeps `ru_maxrss`,
+/// an upper bound.
+fn peak_kib(ru_maxrss: i64, spawner_kib: i64, polled_kib: i64) -> i64 {
+    if ru_maxrss > spawner_kib || polled_kib == 0 {
+        ru_maxrss
+    } else {
+        polled_kib
+    }
+}
+
+/// `VmHWM` of `/proc/<pid>/status` (`self` for this process), in KiB.
+fn hwm_kib(pid: &str) -> Option<i64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
 }
 
 /// An external planner given as a shell command template with `{domain}`, `{problem}` and
@@ -206,4 +235,33 @@ fn last_line(s: &str) -> &str {
         .find(|l| !l.trim().is_empty())
         .unwrap_or("")
         .trim()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_small_child_of_a_large_process_is_measured_at_its_own_size() {
+        // This process's peak grows by 256 MiB of touched pages, which Linux would carry
+        // into a child's `ru_maxrss` at exec.
+        let big = vec![1u8; 256 << 20];
+        std::hint::black_box(&big);
+        let mut sleep = Command::new("sleep");
+        sleep.arg("0.3");
+        let stats = run_command(&mut sleep, None).unwrap();
+        assert_eq!(stats.exit_code, Some(0));
+        assert!(
+            (1..64 << 10).contains(&stats.max_rss_kib),
+            "`sleep` measured at {} KiB",
+            stats.max_rss_kib
+        );
+    }
+
+    #[test]
+    fn a_child_larger_than_its_spawner_keeps_its_wait4_peak() {
+        assert_eq!(peak_kib(90_000, 20_000, 30_000), 90_000);
+        assert_eq!(peak_kib(20_000, 20_000, 3_000), 3_000);
+        assert_eq!(peak_kib(20_000, 20_000, 0), 20_000);
+    }
 }

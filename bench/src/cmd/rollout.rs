@@ -19,6 +19,7 @@
 //! Resident memory of one agent is measured on a real child process (`--agent-child`, see
 //! [`child`]) after it has applied the set and one push.
 
+mod cell_run;
 mod child;
 mod secured;
 
@@ -44,6 +45,8 @@ use crate::measure::{Series, load_average, median, proc_status_kib};
 
 /// p99 wanted for 100 cells, in milliseconds.
 const TARGET_P99_MS: f64 = 50.0;
+/// p99 wanted for 1,000 cells, in milliseconds.
+const TARGET_P99_1000_MS: f64 = 100.0;
 /// Rollout p99 wanted within this factor of the raw fan-out's p99.
 const TARGET_RATIO: f64 = 3.0;
 /// Resident memory of one agent wanted below this, in MiB.
@@ -80,6 +83,9 @@ pub struct RolloutBenchArgs {
     /// operator's pushes and kb-store's documents signed and checked (no memory figure).
     #[arg(long)]
     secured: bool,
+    /// NIST's el-robotics-core folder, for the workstations of the measured `cell run`.
+    #[arg(long, default_value = "data/nist/el-robotics-core")]
+    nist_dir: PathBuf,
     /// Internal: run as the one-agent child, joined through this endpoint.
     #[arg(long, hide = true, value_name = "ENDPOINT")]
     agent_child: Option<String>,
@@ -650,6 +656,8 @@ async fn push_round(
 struct Memory {
     rss_kib: u64,
     hwm_kib: u64,
+    /// Peak resident memory of a `cell run --kit` that built a kit (see [`cell_run`]).
+    cell_run_kib: i64,
 }
 
 async fn agent_memory(
@@ -683,6 +691,7 @@ async fn agent_memory(
     let memory = Memory {
         rss_kib: proc_status_kib(pid, "VmRSS:")?,
         hwm_kib: proc_status_kib(pid, "VmHWM:")?,
+        cell_run_kib: 0,
     };
     // Closing stdin asks the child to leave the fleet and exit.
     drop(child.stdin.take());
@@ -806,7 +815,13 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         None
     } else {
         eprintln!("one agent process: resident memory");
-        Some(agent_memory(&kb_side, &mut acks, &mut pusher).await?)
+        let link = agent_memory(&kb_side, &mut acks, &mut pusher).await?;
+        eprintln!("one `cell run` building a kit: peak resident memory");
+        let cell_run_kib = cell_run::peak_kib(&endpoint, keys.fleet(), &args.nist_dir).await?;
+        Some(Memory {
+            cell_run_kib,
+            ..link
+        })
     };
     let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
     // Others' load on the machine moves the p99s most; say what it was.
@@ -929,19 +944,34 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
                 verdict(ratio_met)
             );
         }
+        if r.cells == 1000 {
+            let p99_met = r.rollout.p99() < TARGET_P99_1000_MS;
+            met &= p99_met;
+            println!(
+                "  target, 1,000 cells: applied p99 < {TARGET_P99_1000_MS} ms: {:.2} ms {}; the floor, the raw fan-out + echo alone (no kb-store, no cell work): p99 {:.2} ms",
+                r.rollout.p99(),
+                verdict(p99_met),
+                r.echo.p99()
+            );
+        }
     }
     if let Some(m) = memory {
         let mib = |kib: u64| kib as f64 / 1024.0;
-        let rss_met = mib(m.rss_kib) < TARGET_RSS_MIB;
+        let cell_run = m.cell_run_kib as f64 / 1024.0;
+        let rss_met = cell_run < TARGET_RSS_MIB;
         met &= rss_met;
         println!(
-            "one agent process (`kitfleet bench rollout --agent-child`: FleetLink + SkillHandle, no BuildKit/CRCL), after applying the set and one push:"
+            "one real agent (`kitfleet cell run --kit {}` on this fleet, against `kitfleet sim serve` over CRCL, exiting once the kit is built and verified):",
+            cell_run::DESIGN
         );
         println!(
-            "  VmRSS {:.1} MiB (peak VmHWM {:.1} MiB); target < {TARGET_RSS_MIB} MiB: {}",
-            mib(m.rss_kib),
-            mib(m.hwm_kib),
+            "  peak resident memory {cell_run:.1} MiB (wait4's maxrss, its whole life); target < {TARGET_RSS_MIB} MiB: {}",
             verdict(rss_met)
+        );
+        println!(
+            "  of which the fleet link alone (`--agent-child`: FleetLink + SkillHandle, after the set and one push): VmRSS {:.1} MiB, peak VmHWM {:.1} MiB",
+            mib(m.rss_kib),
+            mib(m.hwm_kib)
         );
     }
     Ok(if met {
