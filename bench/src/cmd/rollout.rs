@@ -965,7 +965,7 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
             cell_run::DESIGN
         );
         println!(
-            "  peak resident memory {cell_run:.1} MiB (wait4's maxrss, its whole life); target < {TARGET_RSS_MIB} MiB: {}",
+            "  peak resident memory {cell_run:.1} MiB (over its whole life); target < {TARGET_RSS_MIB} MiB: {}",
             verdict(rss_met)
         );
         println!(

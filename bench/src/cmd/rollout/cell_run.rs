@@ -1,8 +1,8 @@
 //! The memory of a real agent: a `kitfleet cell run --kit` process that joins the bench's
 //! fleet, takes kb-store's skill set, builds NIST's kit a2b1c1 against a `kitfleet sim serve`
-//! process over CRCL and exits. Its peak resident memory comes from `wait4`, so it covers the
-//! whole life of the process: joining, planning, every action and its checks, and the
-//! verification report.
+//! process over CRCL and exits. Its peak resident memory is `planner::external::run_command`'s
+//! (the process's own, not the bench's), so it covers the whole life of the process: joining,
+//! planning, every action and its checks, and the verification report.
 
 use std::path::Path;
 use std::process::Stdio;
@@ -15,8 +15,9 @@ use tokio::io::{AsyncBufReadExt, BufReader};
 const CELL: &str = "rss-cell";
 /// NIST's kit design in `kittingInstancesGoal1.xml`.
 pub const DESIGN: &str = "kit_design_a2b1c1";
-/// NIST's init and goal workstations, under an el-robotics-core folder.
+/// NIST's init workstation, under an el-robotics-core folder.
 const INIT: &str = "xml/kittingWorkstation/xmlInstanceFiles/kittingInstancesInit1.xml";
+/// NIST's goal workstation (the kit built), under an el-robotics-core folder.
 const GOAL: &str = "xml/kittingWorkstation/xmlInstanceFiles/kittingInstancesGoal1.xml";
 /// A kit takes about a second with an instant sim; this only catches a hang.
 const KIT_TIMEOUT: Duration = Duration::from_secs(180);
