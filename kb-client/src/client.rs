@@ -70,6 +70,43 @@ where
         })
 }
 
+/// First pause before a push whose query ended at once with no reply is sent again.
+const PUSH_RETRY_PAUSE: Duration = Duration::from_millis(100);
+/// Longest pause between such retries.
+const PUSH_RETRY_PAUSE_MAX: Duration = Duration::from_secs(1);
+
+/// [`query_one`] for pushes, asked again while it ends with no reply before `timeout`.
+///
+/// A query that ends with no reply well inside its timeout was routed to no queryable: even
+/// after kb-store's liveliness token is seen, a fresh session's first push did so about one
+/// run in twenty (the console's tests, a CLI push after a session of kb-store's identity came
+/// and went). Nothing was stored then, and a push is idempotent anyway (a document identical
+/// to the current version stores nothing), so it is sent again. A slow kb-store is not: its
+/// query runs to the timeout, and that ends it.
+async fn push_query<M>(
+    session: &Session,
+    selector: &str,
+    payload: Vec<u8>,
+    timeout: Duration,
+) -> Result<M, ClientError>
+where
+    M: prost::Message + prost::Name + Default,
+{
+    let deadline = std::time::Instant::now() + timeout;
+    let mut pause = PUSH_RETRY_PAUSE;
+    loop {
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        match query_one(session, selector, Some(payload.clone()), left).await {
+            Err(ClientError::NoReply { .. }) if std::time::Instant::now() + pause < deadline => {
+                tracing::debug!("{selector}: no queryable answered; asking again in {pause:?}");
+                tokio::time::sleep(pause).await;
+                pause = (pause * 2).min(PUSH_RETRY_PAUSE_MAX);
+            }
+            done => return done,
+        }
+    }
+}
+
 /// Pushes, lists and shows skills through kb-store's queryables.
 #[derive(Clone)]
 pub struct KbClient {
@@ -118,7 +155,7 @@ impl KbClient {
     pub async fn push(&self, push: &msg::SkillPush) -> Result<msg::SkillPushReply, ClientError> {
         let key = self.keys.push();
         let timeout = self.kb_alive(&key).await?;
-        query_one(&self.session, &key, Some(msg::encode(push)), timeout).await
+        push_query(&self.session, &key, msg::encode(push), timeout).await
     }
 
     /// The current version of every skill, by name.
@@ -171,7 +208,7 @@ impl KbClient {
     ) -> Result<msg::OntologyPushReply, ClientError> {
         let key = self.keys.ontology_push();
         let timeout = self.kb_alive(&key).await?;
-        query_one(&self.session, &key, Some(msg::encode(push)), timeout).await
+        push_query(&self.session, &key, msg::encode(push), timeout).await
     }
 
     /// The current version of every workstation document, by name.

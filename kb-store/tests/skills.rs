@@ -269,3 +269,36 @@ async fn a_delete_or_garbage_on_a_skill_key_is_ignored_and_the_feed_goes_on() {
     cell.close().await.unwrap();
     kb_session.close().await.unwrap();
 }
+
+/// A push whose query finds no queryable (here: a token of `alive/kb` is up, kb-store is not
+/// yet) is sent again until one answers, within the client's timeout, not refused at once.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_push_that_finds_no_queryable_yet_is_sent_again_until_kb_store_answers() {
+    let dir = tempfile::tempdir().unwrap();
+    let keys = keys("push-retry");
+    let (kb_session, endpoint) = listener().await;
+    let early = kb_session
+        .liveliness()
+        .declare_token(keys.alive_kb())
+        .await
+        .unwrap();
+    let client_session = connector(&endpoint).await;
+    let client = KbClient::new(client_session.clone(), keys.clone());
+    let pushing = tokio::spawn(async move {
+        client
+            .push(&push_of(&[("constants.xml", constants_v2())]))
+            .await
+    });
+    tokio::time::sleep(std::time::Duration::from_millis(700)).await;
+    assert!(
+        !pushing.is_finished(),
+        "the push ended before kb-store started"
+    );
+    let kb = start_kb(&kb_session, &keys, &sqlite_url(dir.path())).await;
+    let reply = within("the push answered", pushing).await.unwrap().unwrap();
+    assert_eq!(accepted(&reply)[0].version, 2);
+    drop(early);
+    kb.stop().await;
+    client_session.close().await.unwrap();
+    kb_session.close().await.unwrap();
+}
