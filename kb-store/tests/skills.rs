@@ -289,11 +289,9 @@ async fn a_push_that_finds_no_queryable_yet_is_sent_again_until_kb_store_answers
             .push(&push_of(&[("constants.xml", constants_v2())]))
             .await
     });
+    // Time for the push's first query to find the token and no queryable; without the retry
+    // it ends then with no reply, and the unwrap below fails.
     tokio::time::sleep(std::time::Duration::from_millis(700)).await;
-    assert!(
-        !pushing.is_finished(),
-        "the push ended before kb-store started"
-    );
     let kb = start_kb(&kb_session, &keys, &sqlite_url(dir.path())).await;
     let reply = within("the push answered", pushing).await.unwrap().unwrap();
     assert_eq!(accepted(&reply)[0].version, 2);

@@ -768,8 +768,7 @@ impl Heuristic<'_> {
     /// facts nothing restores, and a plan that drops an operator still has the supporters the
     /// exploration found for the goals they wait for.
     fn relaxed_reaches_goals(&mut self, ops: &[u32], removed: &[bool]) -> bool {
-        self.reach_epoch = self.reach_epoch.wrapping_add(1).max(1);
-        let stamp = self.reach_epoch;
+        let stamp = self.next_reach_stamp();
         let mut fired = removed.to_vec();
         loop {
             let mut progress = false;
@@ -792,6 +791,12 @@ impl Heuristic<'_> {
             .all(|&g| self.cost[g as usize] == 0.0 || self.reach[g as usize] == stamp)
     }
 
+    /// A stamp for [`Self::reach`] no node holds yet (0 is never one: the vector starts so).
+    fn next_reach_stamp(&mut self) -> u32 {
+        self.reach_epoch = self.reach_epoch.wrapping_add(1).max(1);
+        self.reach_epoch
+    }
+
     /// Whether every precondition of `op` holds in the state or is reached (`stamp`).
     fn reached_pre(&self, op: u32, stamp: u32) -> bool {
         self.op_pre
@@ -803,8 +808,7 @@ impl Heuristic<'_> {
     /// Drop operators none of whose effects a goal or a remaining operator needs, until none.
     fn drop_unneeded(&mut self, ops: &mut Vec<u32>) {
         loop {
-            self.reach_epoch = self.reach_epoch.wrapping_add(1).max(1);
-            let stamp = self.reach_epoch;
+            let stamp = self.next_reach_stamp();
             for &g in &self.goal_nodes {
                 self.reach[g as usize] = stamp;
             }

@@ -26,6 +26,19 @@ pub async fn listening(session: &Session) -> Vec<String> {
         .collect()
 }
 
+/// What a listening service's start-up line says before the endpoints [`listening`] names
+/// (`, `-separated), so that whoever started it on port 0 can read them back.
+pub const LISTENING_LINE: &str = "Zenoh listening on ";
+
+/// The `tcp/127.0.0.1:PORT` endpoint among a [`LISTENING_LINE`]'s `endpoints` (`tls/...` on a
+/// secured fleet: connecting flags keep naming it `tcp/...`, which `--keys` turns into TLS).
+pub fn loopback_endpoint_in(endpoints: &str) -> Option<String> {
+    endpoints
+        .split(", ")
+        .find_map(|l| l.split_once("/127.0.0.1:"))
+        .map(|(_, port)| format!("tcp/127.0.0.1:{}", port.trim()))
+}
+
 /// The port `session` listens on at 127.0.0.1 (`tcp/`, or `tls/` when secured), if any.
 pub async fn loopback_port(session: &Session) -> Option<u16> {
     listening(session)

@@ -16,8 +16,9 @@
 //! a real fleet does it on N machines; the bench prints that per-cell cost so the figures can
 //! be read with it.
 //!
-//! Resident memory of one agent is measured on a real child process (`--agent-child`, see
-//! [`child`]) after it has applied the set and one push.
+//! The memory of one agent is measured on real child processes: a `kitfleet cell run --kit`
+//! that builds a kit on the bench's fleet (its peak, see [`cell_run`]), and the fleet link
+//! alone (`--agent-child`, see [`child`]) after it has applied the set and one push.
 
 mod cell_run;
 mod child;
@@ -654,17 +655,23 @@ async fn push_round(
 
 /// Resident memory of one agent child process, after it applied the set and one push.
 struct Memory {
-    rss_kib: u64,
-    hwm_kib: u64,
     /// Peak resident memory of a `cell run --kit` that built a kit (see [`cell_run`]).
     cell_run_kib: i64,
+    /// The fleet link alone.
+    link: LinkMemory,
+}
+
+/// Resident memory of the `--agent-child` process, now and at its peak.
+struct LinkMemory {
+    rss_kib: u64,
+    hwm_kib: u64,
 }
 
 async fn agent_memory(
     hub: &Hub<'_>,
     acks: &mut mpsc::UnboundedReceiver<SeenAck>,
     pusher: &mut Pusher<'_>,
-) -> anyhow::Result<Memory> {
+) -> anyhow::Result<LinkMemory> {
     let exe = std::env::current_exe().context("finding the kitfleet binary")?;
     let mut child = tokio::process::Command::new(exe)
         .args(["bench", "rollout", "--agent-child", hub.endpoint, "--fleet"])
@@ -688,10 +695,9 @@ async fn agent_memory(
     acks_of(acks, &only, version).await?;
     // Let the swap's garbage (the old set, decode buffers) be freed before reading.
     tokio::time::sleep(Duration::from_millis(200)).await;
-    let memory = Memory {
+    let memory = LinkMemory {
         rss_kib: proc_status_kib(pid, "VmRSS:")?,
         hwm_kib: proc_status_kib(pid, "VmHWM:")?,
-        cell_run_kib: 0,
     };
     // Closing stdin asks the child to leave the fleet and exit.
     drop(child.stdin.take());
@@ -818,10 +824,7 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         let link = agent_memory(&kb_side, &mut acks, &mut pusher).await?;
         eprintln!("one `cell run` building a kit: peak resident memory");
         let cell_run_kib = cell_run::peak_kib(&endpoint, keys.fleet(), &args.nist_dir).await?;
-        Some(Memory {
-            cell_run_kib,
-            ..link
-        })
+        Some(Memory { cell_run_kib, link })
     };
     let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
     // Others' load on the machine moves the p99s most; say what it was.
@@ -970,8 +973,8 @@ async fn bench(args: RolloutBenchArgs) -> anyhow::Result<ExitCode> {
         );
         println!(
             "  of which the fleet link alone (`--agent-child`: FleetLink + SkillHandle, after the set and one push): VmRSS {:.1} MiB, peak VmHWM {:.1} MiB",
-            mib(m.rss_kib),
-            mib(m.hwm_kib)
+            mib(m.link.rss_kib),
+            mib(m.link.hwm_kib)
         );
     }
     Ok(if met {

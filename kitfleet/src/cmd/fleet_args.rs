@@ -159,7 +159,8 @@ async fn announce_listening(session: &zenoh::Session, args: &wire::ZenohArgs, ro
         return;
     }
     eprintln!(
-        "kitfleet: Zenoh listening on {}",
+        "kitfleet: {}{}",
+        wire::session::LISTENING_LINE,
         wire::session::listening(session).await.join(", ")
     );
 }

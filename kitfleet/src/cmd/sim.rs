@@ -113,8 +113,9 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     let supply_key = keys.cell_supply(&args.cell).context("--cell")?;
     let _supply = sim_cell::net::supply::serve_supply(&session, &supply_key, cell.clone()).await?;
     eprintln!(
-        "kitfleet sim: {} serving CRCL on {addr}, vision on {key}, supply on {supply_key}",
-        args.workstation.display()
+        "kitfleet sim: {} {}{addr}, vision on {key}, supply on {supply_key}",
+        args.workstation.display(),
+        sim_cell::net::crcl::SERVING_LINE
     );
     tokio::select! {
         never = sim_cell::net::crcl::serve_with(listener, cell, args.limits()) => match never {},

@@ -14,17 +14,11 @@ pub use test_peers::wait::{WAIT, within};
 use wire::msg::{self, KitPhase};
 
 /// What a listening `kitfleet` service says at start-up, before its endpoints.
-pub const LISTENING: &str = "Zenoh listening on ";
+pub const LISTENING: &str = wire::session::LISTENING_LINE;
 /// What `kitfleet sim serve` says at start-up, before its CRCL address.
-pub const SERVING_CRCL: &str = "serving CRCL on ";
+pub const SERVING_CRCL: &str = sim_cell::net::crcl::SERVING_LINE;
 
-/// The `tcp/127.0.0.1:PORT` endpoint among the ones a [`LISTENING`] line names (`tls/...` on a
-/// secured fleet: the flags keep naming it `tcp/...`, which `--keys` turns into TLS).
-pub fn loopback_in(said: &str) -> Option<String> {
-    said.split(", ")
-        .find_map(|l| l.split_once("/127.0.0.1:"))
-        .map(|(_, port)| format!("tcp/127.0.0.1:{port}"))
-}
+pub use wire::session::loopback_endpoint_in as loopback_in;
 
 /// `sim serve` of `workstation` for `cell` on CRCL port `port`, without fleet flags.
 pub fn sim_args(cell: &str, workstation: &str, port: &str, time_scale: &str) -> Vec<String> {

@@ -21,10 +21,6 @@ const INIT: &str = "xml/kittingWorkstation/xmlInstanceFiles/kittingInstancesInit
 const GOAL: &str = "xml/kittingWorkstation/xmlInstanceFiles/kittingInstancesGoal1.xml";
 /// A kit takes about a second with an instant sim; this only catches a hang.
 const KIT_TIMEOUT: Duration = Duration::from_secs(180);
-/// What the sim's start-up line says before its CRCL address.
-const SERVING_CRCL: &str = "serving CRCL on ";
-/// What a listening service's start-up line says before its endpoints.
-const LISTENING: &str = "Zenoh listening on ";
 
 /// Peak resident memory, in KiB, of one `cell run --kit` on the fleet behind `endpoint`.
 pub async fn peak_kib(endpoint: &str, fleet: &str, nist: &Path) -> anyhow::Result<i64> {
@@ -125,14 +121,11 @@ async fn sim_started(stderr: tokio::process::ChildStderr) -> anyhow::Result<SimS
     let mut lines = BufReader::new(stderr).lines();
     let (mut crcl, mut zenoh) = (None, None);
     while let Some(line) = lines.next_line().await? {
-        if let Some((_, rest)) = line.split_once(SERVING_CRCL) {
+        if let Some((_, rest)) = line.split_once(sim_cell::net::crcl::SERVING_LINE) {
             crcl = rest.split(',').next().map(|a| a.trim().to_string());
         }
-        if let Some((_, rest)) = line.split_once(LISTENING) {
-            zenoh = rest
-                .split(", ")
-                .find_map(|e| e.split_once("/127.0.0.1:"))
-                .map(|(_, port)| format!("tcp/127.0.0.1:{}", port.trim()));
+        if let Some((_, rest)) = line.split_once(wire::session::LISTENING_LINE) {
+            zenoh = wire::session::loopback_endpoint_in(rest);
         }
         if let (Some(crcl), Some(zenoh)) = (&crcl, &zenoh) {
             let started = SimStarted {

@@ -18,6 +18,10 @@
 // NEEDS(crcl): `CrclHandler::status` returning `Option<CrclStatus>` (None = stay silent) and a
 // per-joint unit kind would let the sim use `crcl::serve` directly.
 
+/// What `kitfleet sim serve`'s start-up line says before the CRCL `HOST:PORT` it serves (then
+/// a comma), so that whoever started it on port 0 can read the port back.
+pub const SERVING_LINE: &str = "serving CRCL on ";
+
 pub mod accept;
 pub mod actions;
 pub mod commander;
