@@ -23,8 +23,8 @@ fn the_demo_builds_every_kit_with_a_skill_pushed_and_a_cell_killed() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    // The status says how it ended (a signal shows as `signal: N`): once, in a loaded
-    // fresh-clone run, the demo ended 2 s after its cell kill with no word on either stream.
+    // The status says how it ended (a signal shows as `signal: N`). A SIGSEGV here was
+    // zenoh-link-tls's data race (eclipse-zenoh/zenoh#2557), patched in `vendor/`.
     assert!(out.status.success(), "{:?}\n{stdout}\n{stderr}", out.status);
     assert!(stdout.contains("pushed inspect-part v1"), "{stdout}");
     assert!(stdout.contains("killed cell-"), "{stdout}");
