@@ -86,6 +86,8 @@ struct Accepted {
     lm: Landmarks,
     sets: Vec<u64>,
     scratch: Vec<u64>,
+    /// The last recorded state's counted landmarks.
+    future: Vec<u64>,
 }
 
 impl Accepted {
@@ -100,7 +102,7 @@ impl Accepted {
         self.lm.accept(from, s, &mut self.scratch);
         debug_assert_eq!(self.sets.len(), id as usize * w);
         self.sets.extend_from_slice(&self.scratch);
-        u64::from(self.lm.count(&self.scratch, s))
+        u64::from(self.lm.count(&self.scratch, s, &mut self.future))
     }
 }
 
@@ -111,6 +113,8 @@ struct Lazy<'t> {
     reg: Registry,
     parent: Vec<(u32, u32)>,
     open: OpenLists,
+    /// The state to evaluate before taking another from the open lists.
+    next: Option<(u32, Option<u32>)>,
     succ: Successors,
     ff: Heuristic<'t>,
     accepted: Option<Accepted>,
@@ -118,6 +122,10 @@ struct Lazy<'t> {
     macros: Vec<Vec<u32>>,
     stats: SearchStats,
     apps: Vec<u32>,
+    /// When to give up as stalled, if ever.
+    patience: Option<Patience>,
+    /// Evaluations when a heuristic last improved.
+    last_progress: u64,
     /// `KF_TRACE` set: print every evaluated state (2: with its relaxed plan), for debugging.
     trace: u8,
 }
@@ -130,65 +138,195 @@ fn lifo_ties(task: &Task) -> bool {
     !task.num_conds.is_empty()
 }
 
-/// Lazy greedy search for any plan.
+/// Lazy greedy search for any plan: h^FF alone, and, when it stalls, LAMA's h^FF and landmark
+/// count from the start beside it, the two taking turns (or LAMA's alone from the outset with
+/// [`SearchOptions::landmarks`]).
 pub(crate) fn lazy_gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
-    let mut ff = Heuristic::new(task, Kind::Ff, true);
-    ff.want_order = opts.lookahead || std::env::var_os("KF_TRACE").is_some();
-    let lm = opts
-        .landmarks
-        .then(|| Landmarks::new(task))
-        .filter(|l| !l.is_empty());
-    let heuristics = 1 + usize::from(lm.is_some());
-    let mut search = Lazy {
-        task,
-        opts,
-        reg: Registry::new(task.init.bits.len(), task.init.vals.len()),
-        parent: vec![(u32::MAX, u32::MAX)],
-        open: OpenLists::new(heuristics, opts.preferred_operators, lifo_ties(task)),
-        succ: Successors::new(task, opts.symmetry),
-        ff,
-        accepted: lm.map(|lm| Accepted {
-            lm,
-            sets: Vec::new(),
-            scratch: Vec::new(),
-        }),
-        best: vec![u64::MAX; heuristics],
-        macros: Vec::new(),
-        stats: SearchStats::default(),
-        apps: Vec::new(),
-        trace: match std::env::var("KF_TRACE").as_deref() {
-            Ok("2") => 2,
-            Ok(_) => 1,
-            Err(_) => 0,
-        },
+    let mut clock = Clock::new(opts);
+    if opts.landmarks || !opts.restart_with_landmarks {
+        let mut only = Lazy::new(task, opts, None);
+        let outcome = match only.run(&mut clock, u64::MAX) {
+            Step::Done(outcome) | Step::Full(outcome) => outcome,
+            Step::Stalled | Step::Paused => {
+                unreachable!("an unbounded search without patience ends")
+            }
+        };
+        return (outcome, only.into_stats());
+    }
+    let mut ff = Lazy::new(task, opts, Some(Patience::default()));
+    match ff.run(&mut clock, u64::MAX) {
+        Step::Done(outcome) | Step::Full(outcome) => return (outcome, ff.into_stats()),
+        Step::Stalled => ff.patience = None,
+        Step::Paused => unreachable!("an unbounded search does not pause"),
+    }
+    tracing::debug!(
+        evaluated = ff.stats.evaluated,
+        "h^FF stalled: a landmark search joins it"
+    );
+    let with_landmarks = SearchOptions {
+        landmarks: true,
+        ..opts.clone()
     };
-    let outcome = search.run();
-    search.stats.stored = search.reg.len() as u64;
-    (outcome, search.stats)
+    let lm = Lazy::new(task, &with_landmarks, None);
+    let mut both = [(lm, 2 * TURN), (ff, TURN)];
+    let outcome = take_turns(&mut both, &mut clock);
+    let mut stats = SearchStats {
+        restarts: 1,
+        ..SearchStats::default()
+    };
+    for (search, _) in both {
+        let more = search.into_stats();
+        stats.expanded += more.expanded;
+        stats.evaluated += more.evaluated;
+        stats.stored += more.stored;
+    }
+    (outcome, stats)
+}
+
+/// Evaluations the stalled search takes in its turn; the landmark search, the newcomer,
+/// takes two turns' worth, since one stall is evidence against h^FF alone.
+const TURN: u64 = 1_000;
+
+/// Run `searches` in rotation, each for its number of evaluations, until one finds a plan,
+/// proves there is none or runs out of time; one that fills its store drops out. Alternating
+/// bounds the cost at a multiple of the best one's, where either can stall for good alone.
+fn take_turns(searches: &mut [(Lazy<'_>, u64)], clock: &mut Clock) -> RawOutcome {
+    let mut active = vec![true; searches.len()];
+    let mut last_full = None;
+    loop {
+        for ((search, turn), on) in searches.iter_mut().zip(&mut active) {
+            if !*on {
+                continue;
+            }
+            match search.run(clock, *turn) {
+                Step::Paused => {}
+                Step::Done(outcome) => return outcome,
+                Step::Full(outcome) => {
+                    *on = false;
+                    last_full = Some(outcome);
+                }
+                Step::Stalled => unreachable!("searches taking turns have no patience"),
+            }
+        }
+        if !active.contains(&true) {
+            return last_full.expect("a search drops out only when its store is full");
+        }
+    }
+}
+
+/// When a search counts as stalled: no heuristic improved for `floor` evaluations, nor for
+/// `ratio` times the evaluations it took to reach the last improvement. Measured (see the
+/// README): h^FF alone solved Logistics, Blocksworld, Childsnack-10 and every kitting family
+/// with gaps under both, and stalled for good on Depots from 15 crates up.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Patience {
+    floor: u64,
+    ratio: u64,
+}
+
+impl Default for Patience {
+    fn default() -> Self {
+        Patience {
+            floor: 5_000,
+            ratio: 2,
+        }
+    }
+}
+
+impl Patience {
+    fn exhausted(&self, evaluated: u64, last_progress: u64) -> bool {
+        evaluated - last_progress > self.floor.max(self.ratio * last_progress)
+    }
+}
+
+/// Where a search's [`Lazy::run`] left off.
+enum Step {
+    /// A plan, a proof there is none, or the clock ran out.
+    Done(RawOutcome),
+    /// The store reached [`SearchOptions::max_states`].
+    Full(RawOutcome),
+    /// Out of [`Patience`].
+    Stalled,
+    /// The turn's evaluations are spent; `run` again to go on.
+    Paused,
+}
+
+impl<'t> Lazy<'t> {
+    /// A lazy greedy search, given up as stalled when out of `patience`.
+    fn new(task: &'t Task, opts: &'t SearchOptions, patience: Option<Patience>) -> Lazy<'t> {
+        let mut ff = Heuristic::new(task, Kind::Ff, true);
+        ff.want_order = opts.lookahead || std::env::var_os("KF_TRACE").is_some();
+        let lm = opts
+            .landmarks
+            .then(|| Landmarks::new(task))
+            .filter(|l| !l.is_empty());
+        let heuristics = 1 + usize::from(lm.is_some());
+        let mut reg = Registry::new(task.init.bits.len(), task.init.vals.len());
+        let (root, _) = reg.insert(&task.init);
+        Lazy {
+            task,
+            opts,
+            reg,
+            parent: vec![(u32::MAX, u32::MAX)],
+            open: OpenLists::new(heuristics, opts.preferred_operators, lifo_ties(task)),
+            next: Some((root, None)),
+            succ: Successors::new(task, opts.symmetry),
+            ff,
+            accepted: lm.map(|lm| Accepted {
+                lm,
+                sets: Vec::new(),
+                scratch: Vec::new(),
+                future: Vec::new(),
+            }),
+            best: vec![u64::MAX; heuristics],
+            macros: Vec::new(),
+            stats: SearchStats::default(),
+            apps: Vec::new(),
+            patience,
+            last_progress: 0,
+            trace: match std::env::var("KF_TRACE").as_deref() {
+                Ok("2") => 2,
+                Ok(_) => 1,
+                Err(_) => 0,
+            },
+        }
+    }
+
+    fn into_stats(self) -> SearchStats {
+        SearchStats {
+            stored: self.reg.len() as u64,
+            ..self.stats
+        }
+    }
 }
 
 impl Lazy<'_> {
-    fn run(&mut self) -> RawOutcome {
-        let mut clock = Clock::new(self.opts);
-        let (root, _) = self.reg.insert(&self.task.init);
-        let mut next = Some((root, None));
+    /// Search on for up to `evaluations` more state evaluations.
+    fn run(&mut self, clock: &mut Clock, evaluations: u64) -> Step {
+        let until = self.stats.evaluated.saturating_add(evaluations);
         loop {
-            let (id, from) = match next.take() {
+            let (id, from) = match self.next.take() {
                 Some(x) => x,
                 None => {
                     if clock.expired() {
-                        return RawOutcome::Timeout(clock.reason("plan"));
+                        return Step::Done(RawOutcome::Timeout(clock.reason("plan")));
+                    }
+                    if self.stalled() {
+                        return Step::Stalled;
+                    }
+                    if self.stats.evaluated >= until {
+                        return Step::Paused;
                     }
                     let Some((p, a)) = self.open.pop() else {
-                        return self.exhausted();
+                        return Step::Done(self.exhausted());
                     };
                     match self.generate(p, a) {
                         Some(id) => (id, Some(p)),
                         None if self.reg.len() > self.opts.max_states => {
-                            return RawOutcome::Timeout(format!(
+                            return Step::Full(RawOutcome::Timeout(format!(
                                 "stored {} states, the limit",
                                 self.opts.max_states
-                            ));
+                            )));
                         }
                         None => continue,
                     }
@@ -202,12 +340,17 @@ impl Lazy<'_> {
                 if shortcut(self.task, &mut plan) {
                     plan = eliminate(self.task, plan);
                 }
-                return RawOutcome::Plan(plan);
+                return Step::Done(RawOutcome::Plan(plan));
             }
             if let Some(dead) = self.expand(id, from, &s) {
-                return dead;
+                return Step::Done(dead);
             }
         }
+    }
+
+    fn stalled(&self) -> bool {
+        self.patience
+            .is_some_and(|p| p.exhausted(self.stats.evaluated, self.last_progress))
     }
 
     fn n_actions(&self) -> u32 {
@@ -274,7 +417,11 @@ impl Lazy<'_> {
         self.succ.applicable(self.task, s, &mut self.apps);
         self.succ.kept_preferred(&mut est.preferred);
         for &a in &self.apps {
-            let preferred = est.preferred.binary_search(&a).is_ok();
+            let preferred = est.preferred.binary_search(&a).is_ok()
+                || self.accepted.as_ref().is_some_and(|acc| {
+                    acc.lm
+                        .achieves_future(&self.task.actions[a as usize], &acc.future, s)
+                });
             self.open.push(&values, preferred, id, a);
         }
         if self.opts.lookahead {
@@ -293,6 +440,7 @@ impl Lazy<'_> {
         }
         if improved {
             tracing::trace!(?values, expanded = self.stats.expanded, "progress");
+            self.last_progress = self.stats.evaluated;
             self.open.boost();
         }
     }
@@ -311,6 +459,16 @@ impl Lazy<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn patience_runs_out_past_the_floor_and_past_twice_the_search_to_the_last_progress() {
+        let p = Patience::default();
+        assert!(!p.exhausted(5_000, 0));
+        assert!(p.exhausted(5_001, 0));
+        // Progress at 10,000: a gap of 20,000 is allowed, not more.
+        assert!(!p.exhausted(30_000, 10_000));
+        assert!(p.exhausted(30_001, 10_000));
+    }
 
     #[test]
     fn the_least_used_list_goes_next_and_boosts_favour_preferred_lists() {

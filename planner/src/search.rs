@@ -30,8 +30,12 @@ pub struct SearchOptions {
     /// Prune successors that differ only by interchangeable objects (complete: see
     /// [`crate::symmetry`]).
     pub symmetry: bool,
-    /// In greedy search, alternate h^FF with the landmark count (as LAMA does).
+    /// In greedy search, alternate h^FF with the landmark count (as LAMA does) from the start.
     pub landmarks: bool,
+    /// In greedy search without `landmarks`, start a search with them beside h^FF's when that
+    /// stalls, the two taking turns (see `lazy::Patience`): single greedy runs are
+    /// heavy-tailed, and the two configurations fail on different problems.
+    pub restart_with_landmarks: bool,
     /// In greedy search, keep preferred operators (helpful actions) in boosted queues of their own.
     pub preferred_operators: bool,
 }
@@ -46,6 +50,7 @@ impl Default for SearchOptions {
             cancel: None,
             symmetry: true,
             landmarks: false,
+            restart_with_landmarks: true,
             preferred_operators: true,
         }
     }
@@ -71,6 +76,8 @@ pub struct SearchStats {
     pub evaluated: u64,
     /// Distinct states stored.
     pub stored: u64,
+    /// Searches started beside the first, with another configuration, after it stalled.
+    pub restarts: u64,
 }
 
 /// Which actions can be applicable where: each action is listed under one of its precondition
