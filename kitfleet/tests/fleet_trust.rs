@@ -181,16 +181,14 @@ async fn a_secured_fleet_builds_every_kit_while_outsiders_and_overreach_get_nowh
     forge_with_a_stolen_certificate(&fleet, &other, &own).await;
 }
 
-/// Open the test's open question: the fleet of a run that passed
+/// The fleet of a run that passed
 /// `a_secured_fleet_builds_every_kit_while_outsiders_and_overreach_get_nowhere` up to its
-/// forged documents, then a real push and three more kits. About one run in six to ten,
-/// loaded, the fleet stalls some seconds after the stolen session closed: the cells' vision
-/// and supply queries go unanswered and the orchestrator loses both cells' tokens (kb-store is
-/// this fleet's router; its log says nothing), or earlier the push got no reply. Ignored in
-/// the default run until the cause (two sessions of kb-store's identity at one router?) is
-/// found: `cargo test -p kitfleet --test fleet_trust -- --ignored`.
+/// forged documents, then a real push and three more kits. Before zenoh-link-tls was patched
+/// (`vendor/`, eclipse-zenoh/zenoh#2557: a TLS link's reader and writer raced on one rustls
+/// connection) about one run in six to ten, loaded, stalled some seconds after the stolen
+/// session closed: vision and supply queries went unanswered and the orchestrator lost both
+/// cells' tokens. With the patch it passed 26 runs of 26, two at a time beside other builds.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "open question: a fleet sometimes stalls after a session of kb-store's identity came and went"]
 async fn a_fleet_keeps_building_after_a_session_of_kb_stores_identity_came_and_went() {
     let fleet = Fleet::start_secured(2, "100").await;
     let keys_dir = fleet.secured.clone().unwrap();
