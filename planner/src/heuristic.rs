@@ -86,7 +86,10 @@ pub struct Heuristic<'t> {
     /// Per operator: the sum of its preconditions' costs so far (h_add, for [`Kind::Ff`]).
     sum: Vec<f64>,
     /// Choose relaxed-plan supporters by h_add (Fast Downward's h^FF) rather than by planning
-    /// graph level (FF's): on numeric tasks only. Measured: on numeric interchangeable-part
+    /// graph level (FF's): on numeric tasks, and beside the landmark count
+    /// ([`Self::choose_add_supporters`]; there it took Depots-20 from 13.6 s to 11.5 s and
+    /// Depots-30 from 24.0 s to 21.2 s, with plans 78 and 108 steps long against 86 and 114).
+    /// Measured: on numeric interchangeable-part
     /// kitting h_add's relaxed plans lead to optimal plans (577 steps at 256 parts, against
     /// 605 by levels); on STRIPS Logistics-40 they cost 9x the evaluations (138k against 15k).
     add_supporters: bool,
@@ -130,6 +133,11 @@ impl<'t> Heuristic<'t> {
     /// Prepare the relaxed operators of a task. `unit` makes every real action cost 1.
     pub fn new(task: &'t Task, kind: Kind, unit: bool) -> Self {
         Self::factoring(task, kind, unit, factor::MIN_FAMILY)
+    }
+
+    /// Choose h^FF's supporters by h_add on STRIPS tasks too, as Fast Downward's h^FF does.
+    pub(crate) fn choose_add_supporters(&mut self) {
+        self.add_supporters = self.kind == Kind::Ff;
     }
 
     /// As [`Self::new`], factoring schemas of at least `min_family` ground operators.

@@ -126,6 +126,8 @@ struct Lazy<'t> {
     patience: Option<Patience>,
     /// Evaluations when a heuristic last improved.
     last_progress: u64,
+    /// Whether an action that makes a counted landmark true is preferred.
+    landmark_preferred: bool,
     /// `KF_TRACE` set: print every evaluated state (2: with its relaxed plan), for debugging.
     trace: u8,
 }
@@ -138,13 +140,14 @@ fn lifo_ties(task: &Task) -> bool {
     !task.num_conds.is_empty()
 }
 
-/// Lazy greedy search for any plan: h^FF alone, and, when it stalls, LAMA's h^FF and landmark
-/// count from the start beside it, the two taking turns (or LAMA's alone from the outset with
-/// [`SearchOptions::landmarks`]).
+/// Lazy greedy search for any plan: h^FF alone, and, when it stalls, two searches with h^FF
+/// and the landmark count as LAMA's (one with the landmark count's preferred operators, one
+/// without) from the start beside it, the three taking turns; or the first of those alone
+/// from the outset with [`SearchOptions::landmarks`].
 pub(crate) fn lazy_gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
     let mut clock = Clock::new(opts);
     if opts.landmarks || !opts.restart_with_landmarks {
-        let mut only = Lazy::new(task, opts, None);
+        let mut only = Lazy::new(task, opts, None, true);
         let outcome = match only.run(&mut clock, u64::MAX) {
             Step::Done(outcome) | Step::Full(outcome) => outcome,
             Step::Stalled | Step::Paused => {
@@ -153,7 +156,7 @@ pub(crate) fn lazy_gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, Searc
         };
         return (outcome, only.into_stats());
     }
-    let mut ff = Lazy::new(task, opts, Some(Patience::default()));
+    let mut ff = Lazy::new(task, opts, Some(Patience::default()), true);
     match ff.run(&mut clock, u64::MAX) {
         Step::Done(outcome) | Step::Full(outcome) => return (outcome, ff.into_stats()),
         Step::Stalled => ff.patience = None,
@@ -161,20 +164,23 @@ pub(crate) fn lazy_gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, Searc
     }
     tracing::debug!(
         evaluated = ff.stats.evaluated,
-        "h^FF stalled: a landmark search joins it"
+        "h^FF stalled: two landmark searches join it"
     );
     let with_landmarks = SearchOptions {
         landmarks: true,
         ..opts.clone()
     };
-    let lm = Lazy::new(task, &with_landmarks, None);
-    let mut both = [(lm, 2 * TURN), (ff, TURN)];
-    let outcome = take_turns(&mut both, &mut clock);
+    let mut all = [
+        (Lazy::new(task, &with_landmarks, None, true), 3 * TURN),
+        (Lazy::new(task, &with_landmarks, None, false), TURN),
+        (ff, TURN),
+    ];
+    let outcome = take_turns(&mut all, &mut clock);
     let mut stats = SearchStats {
-        restarts: 1,
+        restarts: 2,
         ..SearchStats::default()
     };
-    for (search, _) in both {
+    for (search, _) in all {
         let more = search.into_stats();
         stats.expanded += more.expanded;
         stats.evaluated += more.evaluated;
@@ -183,8 +189,10 @@ pub(crate) fn lazy_gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, Searc
     (outcome, stats)
 }
 
-/// Evaluations the stalled search takes in its turn; the landmark search, the newcomer,
-/// takes two turns' worth, since one stall is evidence against h^FF alone.
+/// Evaluations a search takes in its turn; the landmark search with landmark preferred
+/// operators takes three turns' worth. Measured (planner README): that one solved Depots from
+/// 15 crates up, which h^FF alone never does; the one without them solved Childsnack-15 in
+/// under 2,000 evaluations where the other found no plan in 60 s.
 const TURN: u64 = 1_000;
 
 /// Run `searches` in rotation, each for its number of evaluations, until one finds a plan,
@@ -252,14 +260,24 @@ enum Step {
 }
 
 impl<'t> Lazy<'t> {
-    /// A lazy greedy search, given up as stalled when out of `patience`.
-    fn new(task: &'t Task, opts: &'t SearchOptions, patience: Option<Patience>) -> Lazy<'t> {
+    /// A lazy greedy search, given up as stalled when out of `patience`; with
+    /// [`SearchOptions::landmarks`], the landmark count's preferred operators are used when
+    /// `landmark_preferred`.
+    fn new(
+        task: &'t Task,
+        opts: &'t SearchOptions,
+        patience: Option<Patience>,
+        landmark_preferred: bool,
+    ) -> Lazy<'t> {
         let mut ff = Heuristic::new(task, Kind::Ff, true);
         ff.want_order = opts.lookahead || std::env::var_os("KF_TRACE").is_some();
         let lm = opts
             .landmarks
             .then(|| Landmarks::new(task))
             .filter(|l| !l.is_empty());
+        if lm.is_some() {
+            ff.choose_add_supporters();
+        }
         let heuristics = 1 + usize::from(lm.is_some());
         let mut reg = Registry::new(task.init.bits.len(), task.init.vals.len());
         let (root, _) = reg.insert(&task.init);
@@ -284,6 +302,7 @@ impl<'t> Lazy<'t> {
             apps: Vec::new(),
             patience,
             last_progress: 0,
+            landmark_preferred,
             trace: match std::env::var("KF_TRACE").as_deref() {
                 Ok("2") => 2,
                 Ok(_) => 1,
@@ -418,10 +437,11 @@ impl Lazy<'_> {
         self.succ.kept_preferred(&mut est.preferred);
         for &a in &self.apps {
             let preferred = est.preferred.binary_search(&a).is_ok()
-                || self.accepted.as_ref().is_some_and(|acc| {
-                    acc.lm
-                        .achieves_future(&self.task.actions[a as usize], &acc.future, s)
-                });
+                || self.landmark_preferred
+                    && self.accepted.as_ref().is_some_and(|acc| {
+                        acc.lm
+                            .achieves_future(&self.task.actions[a as usize], &acc.future, s)
+                    });
             self.open.push(&values, preferred, id, a);
         }
         if self.opts.lookahead {

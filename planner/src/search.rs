@@ -30,11 +30,12 @@ pub struct SearchOptions {
     /// Prune successors that differ only by interchangeable objects (complete: see
     /// [`crate::symmetry`]).
     pub symmetry: bool,
-    /// In greedy search, alternate h^FF with the landmark count (as LAMA does) from the start.
+    /// In greedy search, alternate h^FF (with h_add supporters) with the landmark count, as
+    /// LAMA does, from the start.
     pub landmarks: bool,
-    /// In greedy search without `landmarks`, start a search with them beside h^FF's when that
-    /// stalls, the two taking turns (see `lazy::Patience`): single greedy runs are
-    /// heavy-tailed, and the two configurations fail on different problems.
+    /// In greedy search without `landmarks`, start two searches with them beside h^FF's when
+    /// that stalls, all three taking turns (see `lazy::Patience`): single greedy runs are
+    /// heavy-tailed, and the configurations fail on different problems.
     pub restart_with_landmarks: bool,
     /// In greedy search, keep preferred operators (helpful actions) in boosted queues of their own.
     pub preferred_operators: bool,
