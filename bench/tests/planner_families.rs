@@ -48,8 +48,8 @@ fn the_interchangeable_family_optimum_is_what_optimal_search_finds() {
 }
 
 /// Depots with 15 crates (seed 1): h^FF alone stalls for good here (no improvement after its
-/// 6,457th evaluation in 60 s); the default search gives up on it and finds a plan with
-/// LAMA's landmark count beside h^FF, started again.
+/// 6,457th evaluation in 60 s); the default search starts two searches with LAMA's landmark
+/// count beside it, and one of them finds the plan.
 #[test]
 fn a_stalled_greedy_search_is_joined_by_landmark_searches_and_solves_depots_15() {
     let inst = Family::Depots.generate(Variant::Strips, 15, 1);
@@ -59,6 +59,6 @@ fn a_stalled_greedy_search_is_joined_by_landmark_searches_and_solves_depots_15()
     let planner::Outcome::Plan(plan) = out else {
         panic!("expected a plan, got {out:?}");
     };
-    assert_eq!(stats.search.restarts, 2, "{stats:?}");
+    assert_eq!(stats.search.joined_searches, 2, "{stats:?}");
     val_verdict(&f.domain, &f.problem, &plan).unwrap_or_else(|e| panic!("VAL rejects: {e}"));
 }

@@ -1,5 +1,5 @@
 //! Solve a domain and problem and print the IPC plan:
-//! `cargo run --example solve D P [--optimal] [--lookahead] [--landmarks] [--no-restart] [--no-preferred] [--no-symmetry]`
+//! `cargo run --example solve D P [--optimal] [--lookahead] [--landmarks] [--no-join] [--no-preferred] [--no-symmetry]`
 //! (each flag turns one search feature from its default, to measure what it buys).
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -12,7 +12,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         optimal: flag("--optimal"),
         lookahead: flag("--lookahead"),
         landmarks: flag("--landmarks"),
-        restart_with_landmarks: !flag("--no-restart"),
+        join_landmark_searches: !flag("--no-join"),
         preferred_operators: !flag("--no-preferred"),
         symmetry: !flag("--no-symmetry"),
         ..Default::default()

@@ -89,9 +89,9 @@ pub struct Heuristic<'t> {
     /// graph level (FF's): on numeric tasks, and beside the landmark count
     /// ([`Self::choose_add_supporters`]; there it took Depots-20 from 13.6 s to 11.5 s and
     /// Depots-30 from 24.0 s to 21.2 s, with plans 78 and 108 steps long against 86 and 114).
-    /// Measured: on numeric interchangeable-part
-    /// kitting h_add's relaxed plans lead to optimal plans (577 steps at 256 parts, against
-    /// 605 by levels); on STRIPS Logistics-40 they cost 9x the evaluations (138k against 15k).
+    /// Measured: on numeric interchangeable-part kitting h_add's relaxed plans lead to optimal
+    /// plans (577 steps at 256 parts, against 605 by levels); on STRIPS Logistics-40 they cost
+    /// 9x the evaluations (138k against 15k).
     add_supporters: bool,
     level: Vec<f64>,
     queue: Queue,
@@ -908,15 +908,7 @@ impl Heuristic<'_> {
 /// good as a useful take. Sound: every real plan meets these orderings, so no state is
 /// wrongly taken for a dead end.
 fn last_chances(task: &Task) -> std::collections::HashMap<u32, (u32, Vec<u32>)> {
-    let n = task.facts.len();
-    let mut adders: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for (i, a) in task.actions.iter().enumerate() {
-        for ce in std::iter::once(&a.eff).chain(&a.cond_effs) {
-            for &f in &ce.add {
-                adders[f as usize].push(i as u32);
-            }
-        }
-    }
+    let adders = task.adders();
     // `f`'s guard: `Some(NONE)` when no action adds `f`, `Some(q)` for a never-added fact all
     // its adders need, `None` when `f` may come back.
     let guard = |f: usize| -> Option<u32> {

@@ -35,12 +35,7 @@ impl Landmarks {
     /// Backchain from the goal's facts.
     pub fn new(task: &Task) -> Landmarks {
         let n = task.facts.len();
-        let mut achievers: Vec<Vec<u32>> = vec![Vec::new(); n];
-        for (i, a) in task.actions.iter().enumerate() {
-            for &f in adds(a) {
-                achievers[f as usize].push(i as u32);
-            }
-        }
+        let achievers = task.adders();
         let mut lm = Landmarks {
             facts: Vec::new(),
             goal: Vec::new(),
@@ -179,20 +174,12 @@ impl Landmarks {
     /// operators of the landmark count.
     pub fn achieves_future(&self, a: &GAction, future: &[u64], s: &State) -> bool {
         let is_future = |i: u32| i != u32::MAX && future[i as usize / 64] >> (i % 64) & 1 == 1;
-        adds(a).any(|&f| {
+        a.adds().any(|&f| {
             let (simple, disjunction) = (self.of_fact[f as usize], self.of_disjunction[f as usize]);
             (is_future(simple) && !s.has(f))
                 || (is_future(disjunction) && !self.holds(disjunction as usize, s))
         })
     }
-}
-
-/// The facts an action adds, conditionally or not.
-fn adds(a: &GAction) -> impl Iterator<Item = &u32> + Clone {
-    a.eff
-        .add
-        .iter()
-        .chain(a.cond_effs.iter().flat_map(|c| &c.add))
 }
 
 /// Positive preconditions every achiever has, except the landmark's own facts.
@@ -222,7 +209,7 @@ fn disjunctions(task: &Task, achievers: &[u32], members: &[u32], shared: &[u32])
         let name = task.facts[f as usize].trim_start_matches('(');
         name.split([' ', ')']).next().unwrap_or(name)
     };
-    let Some((&first, rest)) = achievers.split_first() else {
+    let Some(&first) = achievers.first() else {
         return Vec::new();
     };
     let fresh = |f: &u32| !shared.contains(f) && !members.contains(f);
@@ -238,17 +225,16 @@ fn disjunctions(task: &Task, achievers: &[u32], members: &[u32], shared: &[u32])
     names.dedup();
     for name in names {
         let mut set: Vec<u32> = Vec::new();
-        let every = std::iter::once(first).chain(rest.iter().copied()).all(|a| {
+        let every = achievers.iter().all(|&a| {
+            let mut needs = false;
             for &p in &task.actions[a as usize].pre.pos {
-                if fresh(&p) && predicate(p) == name && !set.contains(&p) {
-                    set.push(p);
+                if fresh(&p) && predicate(p) == name {
+                    needs = true;
+                    if !set.contains(&p) {
+                        set.push(p);
+                    }
                 }
             }
-            let needs = task.actions[a as usize]
-                .pre
-                .pos
-                .iter()
-                .any(|&p| fresh(&p) && predicate(p) == name);
             needs && set.len() <= MAX_DISJUNCTION
         });
         if every && set.len() >= 2 {
@@ -296,10 +282,10 @@ impl Relaxed {
             reached[g as usize] = true;
         }
         let fire = |a: usize, queue: &mut Vec<u32>, reached: &mut Vec<bool>| {
-            if adds(&task.actions[a]).any(|x| facts.contains(x)) {
+            if task.actions[a].adds().any(|x| facts.contains(x)) {
                 return;
             }
-            for &x in adds(&task.actions[a]) {
+            for &x in task.actions[a].adds() {
                 if !reached[x as usize] {
                     reached[x as usize] = true;
                     queue.push(x);

@@ -146,7 +146,7 @@ fn lifo_ties(task: &Task) -> bool {
 /// from the outset with [`SearchOptions::landmarks`].
 pub(crate) fn lazy_gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
     let mut clock = Clock::new(opts);
-    if opts.landmarks || !opts.restart_with_landmarks {
+    if opts.landmarks || !opts.join_landmark_searches {
         let mut only = Lazy::new(task, opts, None, true);
         let outcome = match only.run(&mut clock, u64::MAX) {
             Step::Done(outcome) | Step::Full(outcome) => outcome,
@@ -177,7 +177,7 @@ pub(crate) fn lazy_gbfs(task: &Task, opts: &SearchOptions) -> (RawOutcome, Searc
     ];
     let outcome = take_turns(&mut all, &mut clock);
     let mut stats = SearchStats {
-        restarts: 2,
+        joined_searches: all.len() as u64 - 1,
         ..SearchStats::default()
     };
     for (search, _) in all {

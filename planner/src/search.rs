@@ -36,7 +36,7 @@ pub struct SearchOptions {
     /// In greedy search without `landmarks`, start two searches with them beside h^FF's when
     /// that stalls, all three taking turns (see `lazy::Patience`): single greedy runs are
     /// heavy-tailed, and the configurations fail on different problems.
-    pub restart_with_landmarks: bool,
+    pub join_landmark_searches: bool,
     /// In greedy search, keep preferred operators (helpful actions) in boosted queues of their own.
     pub preferred_operators: bool,
 }
@@ -51,7 +51,7 @@ impl Default for SearchOptions {
             cancel: None,
             symmetry: true,
             landmarks: false,
-            restart_with_landmarks: true,
+            join_landmark_searches: true,
             preferred_operators: true,
         }
     }
@@ -78,7 +78,7 @@ pub struct SearchStats {
     /// Distinct states stored.
     pub stored: u64,
     /// Searches started beside the first, with another configuration, after it stalled.
-    pub restarts: u64,
+    pub joined_searches: u64,
 }
 
 /// Which actions can be applicable where: each action is listed under one of its precondition

@@ -214,6 +214,14 @@ pub struct GAction {
 }
 
 impl GAction {
+    /// The facts it adds, conditionally or not.
+    pub fn adds(&self) -> impl Iterator<Item = &u32> + Clone {
+        self.eff
+            .add
+            .iter()
+            .chain(self.cond_effs.iter().flat_map(|c| &c.add))
+    }
+
     /// `(name arg ...)`.
     pub fn display(&self) -> String {
         if self.args.is_empty() {
@@ -246,6 +254,17 @@ pub struct Task {
 }
 
 impl Task {
+    /// Per fact: the actions that add it, conditionally or not, in action order.
+    pub fn adders(&self) -> Vec<Vec<u32>> {
+        let mut adders = vec![Vec::new(); self.facts.len()];
+        for (i, a) in self.actions.iter().enumerate() {
+            for &f in a.adds() {
+                adders[f as usize].push(i as u32);
+            }
+        }
+        adders
+    }
+
     /// Whether an action is applicable in a state.
     pub fn applicable(&self, a: &GAction, s: &State) -> bool {
         a.pre.holds(self, s)
