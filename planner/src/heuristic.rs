@@ -7,11 +7,13 @@
 //! is admissible and drives the optimal search.
 
 mod factor;
+mod true_nodes;
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use factor::{Family, Origin};
+use true_nodes::TrueNodes;
 
 use crate::ast::{AssignOp, CmpOp};
 use crate::state::State;
@@ -83,6 +85,9 @@ pub struct Heuristic<'t> {
     cost: Vec<f64>,
     supp: Vec<(u32, u32)>,
     counter: Vec<u32>,
+    /// Operators the state's true nodes trigger, by [`Self::trigger_order`] (scratch of
+    /// [`Self::explore`]).
+    ready: Vec<true_nodes::TriggerOrder>,
     /// Per operator: the sum of its preconditions' costs so far (h_add, for [`Kind::Ff`]).
     sum: Vec<f64>,
     /// Choose relaxed-plan supporters by h_add (Fast Downward's h^FF) rather than by planning
@@ -112,6 +117,11 @@ pub struct Heuristic<'t> {
     ordered: Vec<(u32, u32, Vec<u32>)>,
     /// Per node: the ordered operators (indices into `ordered`) waiting for it.
     waiting: Csr<u32>,
+    /// Per operator: its entry in `ordered` (`NONE`: none).
+    op_ordered: Vec<u32>,
+    /// The nodes the last evaluated state made true and the counts they left; `None` on
+    /// tasks with zero-cost operators ([`true_nodes`]).
+    true_nodes: Option<TrueNodes>,
     /// Per entry of `ordered`: whether its goals bind in the evaluated state.
     binding: Vec<bool>,
     /// Drop redundant operators from relaxed plans ([`Self::drop_redundant_ops`]): on tasks
@@ -281,6 +291,10 @@ impl<'t> Heuristic<'t> {
             }
         }
         let waiting = Csr::new(waits.iter().map(|l| &l[..]));
+        let mut op_ordered = vec![NONE; n_ops];
+        for (k, (op, _, _)) in ordered.iter().enumerate() {
+            op_ordered[*op as usize] = k as u32;
+        }
         let op_shares: Vec<bool> = ops
             .iter()
             .map(|o| o.add.iter().all(|&f| achievers.get(f as usize).len() > 1))
@@ -305,7 +319,7 @@ impl<'t> Heuristic<'t> {
         for &g in &goal_nodes {
             is_goal_node[g as usize] = true;
         }
-        Heuristic {
+        let mut h = Heuristic {
             is_goal_node,
             settled_goal: vec![false; n_nodes],
             task,
@@ -327,6 +341,7 @@ impl<'t> Heuristic<'t> {
             cost: vec![INF; n_nodes],
             supp: vec![(NONE, 0); n_nodes],
             counter: vec![0; n_ops],
+            ready: Vec::new(),
             sum: vec![0.0; n_ops],
             add_supporters: kind == Kind::Ff && !task.num_conds.is_empty(),
             level: vec![INF; n_ops],
@@ -348,7 +363,13 @@ impl<'t> Heuristic<'t> {
             binding: vec![false; ordered.len()],
             ordered,
             waiting,
+            op_ordered,
+            true_nodes: None,
+        };
+        if h.op_cost.iter().all(|&c| c > 0.0) {
+            h.true_nodes = Some(TrueNodes::new(&h));
         }
+        h
     }
 
     /// Evaluate a state; `None` when the goal is unreachable even in the relaxation (a dead end).
@@ -407,14 +428,25 @@ impl<'t> Heuristic<'t> {
         self.cost.fill(INF);
         self.level.fill(INF);
         self.queue.clear();
-        self.counter.copy_from_slice(&self.pre_count);
-        for (k, (op, guard, goals)) in self.ordered.iter().enumerate() {
-            let binds = *guard == NONE || !s.has(*guard);
-            self.binding[k] = binds;
-            if binds {
-                self.counter[*op as usize] += goals.len() as u32;
+        for (k, (_, guard, _)) in self.ordered.iter().enumerate() {
+            self.binding[k] = *guard == NONE || !s.has(*guard);
+        }
+        let mut kept = self.true_nodes.take();
+        match &mut kept {
+            Some(t) => {
+                self.recount(t, s);
+                self.counter.copy_from_slice(t.left());
+            }
+            None => {
+                self.counter.copy_from_slice(&self.pre_count);
+                for (k, (op, _, goals)) in self.ordered.iter().enumerate() {
+                    if self.binding[k] {
+                        self.counter[*op as usize] += goals.len() as u32;
+                    }
+                }
             }
         }
+        let pop_true = kept.is_none();
         if self.add_supporters {
             self.sum.fill(0.0);
         }
@@ -426,33 +458,79 @@ impl<'t> Heuristic<'t> {
                 // kitting state's true facts.
                 self.cost[n] = 0.0;
                 self.supp[n] = (NONE, 0);
-                if self.node_ops_start[n] < self.node_ops_start[n + 1] || self.is_goal_node[n] {
+                if pop_true
+                    && (self.node_ops_start[n] < self.node_ops_start[n + 1] || self.is_goal_node[n])
+                {
                     self.queue.push(0.0, f);
                 }
             }
         }
         for k in 0..self.neg.facts.len() {
             if !s.has(self.neg.facts[k]) {
-                let n = (self.neg.base + k) as u32;
-                self.push(n, 0.0);
-                self.supp[n as usize] = (NONE, 0);
+                let n = self.neg.base + k;
+                self.cost[n] = 0.0;
+                self.supp[n] = (NONE, 0);
+                if pop_true {
+                    self.queue.push(0.0, n as u32);
+                }
             }
         }
         for (c, nc) in self.task.num_conds.iter().enumerate() {
             if nc.holds_fast(&s.vals) {
-                let n = (self.n_facts + c) as u32;
-                self.push(n, 0.0);
-                self.supp[n as usize] = (NONE, 0);
+                let n = self.n_facts + c;
+                self.cost[n] = 0.0;
+                self.supp[n] = (NONE, 0);
+                if pop_true {
+                    self.queue.push(0.0, n as u32);
+                }
             }
         }
         for i in 0..self.free_ops.len() {
             let op = self.free_ops[i];
-            if self.counter[op as usize] == 0 {
+            if self.binding_goals(op).is_empty() {
                 self.trigger(op, 0.0, s);
             }
         }
         let mut goals_left = self.goal_nodes.len();
         self.settled_goal.fill(false);
+        if let Some(t) = &kept {
+            for i in 0..self.goal_nodes.len() {
+                let g = self.goal_nodes[i] as usize;
+                if self.cost[g] == 0.0 && !self.settled_goal[g] {
+                    self.settled_goal[g] = true;
+                    goals_left -= 1;
+                }
+            }
+            if goals_left == 0 {
+                self.true_nodes = kept;
+                return;
+            }
+            // Free operators not waiting for a goal went above.
+            let mut awaiting = std::mem::take(&mut self.ready);
+            awaiting.clear();
+            awaiting.extend(
+                t.awaiting()
+                    .iter()
+                    .filter(|&&op| {
+                        self.pre_count[op as usize] > 0 || !self.binding_goals(op).is_empty()
+                    })
+                    .map(|&op| self.trigger_order(op)),
+            );
+            awaiting.sort_unstable();
+            let mut plain = t.plain().peekable();
+            let mut awaited = awaiting.iter().copied().peekable();
+            loop {
+                let next = match (plain.peek(), awaited.peek()) {
+                    (Some(p), Some(a)) if a < p => awaited.next(),
+                    (Some(_), _) => plain.next(),
+                    (None, _) => awaited.next(),
+                };
+                let Some((_, _, op)) = next else { break };
+                self.trigger(op, 0.0, s);
+            }
+            self.ready = awaiting;
+        }
+        self.true_nodes = kept;
         while let Some((c, node)) = self.queue.pop() {
             if c > self.cost[node as usize] {
                 continue;
@@ -480,6 +558,14 @@ impl<'t> Heuristic<'t> {
                     self.reached_one(self.ordered[e].0, c, s);
                 }
             }
+        }
+    }
+
+    /// The goals ordered operator `op` waits for in the state explored (none if it is not one).
+    fn binding_goals(&self, op: u32) -> &[u32] {
+        match self.op_ordered[op as usize] {
+            k if k != NONE && self.binding[k as usize] => &self.ordered[k as usize].2,
+            _ => &[],
         }
     }
 
@@ -1321,6 +1407,97 @@ mod tests {
             !names.iter().any(|n| n.starts_with("(drop b1 a")),
             "{names:?}"
         );
+    }
+
+    /// A counter raised to 3 while a switch is on, then a finish: numeric conditions and a
+    /// negative precondition that come and go.
+    const COUNTER: &str = "(define (domain count) (:requirements :numeric-fluents
+      :negative-preconditions) (:predicates (on) (done)) (:functions (n))
+      (:action up :parameters () :precondition (and (on) (< (n) 3)) :effect (increase (n) 1))
+      (:action off :parameters () :precondition (on) :effect (not (on)))
+      (:action start :parameters () :precondition (not (on)) :effect (on))
+      (:action finish :parameters () :precondition (and (on) (>= (n) 3)) :effect (done)))";
+
+    /// Kits loaded once and shipped: shipping must wait for the kit's goals ([`last_chances`]),
+    /// from the moment the kit leaves the supply.
+    const SHIP: &str = "(define (domain ship) (:predicates (in-supply ?k) (on-table ?k)
+      (held ?p) (in-tray ?p) (filled ?p ?k) (shipped ?k) (part-for ?p ?k))
+      (:action load :parameters (?k) :precondition (in-supply ?k)
+        :effect (and (on-table ?k) (not (in-supply ?k))))
+      (:action take :parameters (?p) :precondition (in-tray ?p)
+        :effect (and (held ?p) (not (in-tray ?p))))
+      (:action put :parameters (?p ?k) :precondition (and (held ?p) (on-table ?k) (part-for ?p ?k))
+        :effect (and (filled ?p ?k) (not (held ?p))))
+      (:action ship :parameters (?k) :precondition (on-table ?k)
+        :effect (and (shipped ?k) (not (on-table ?k)))))";
+
+    /// Evaluations with the counts kept from the last state ([`true_nodes`]) equal those from
+    /// scratch, along a random walk that also jumps back to states seen before.
+    fn kept_counts_explore_as_from_scratch(task: &Task) {
+        for kind in [Kind::Ff, Kind::Max] {
+            let mut kept = Heuristic::factoring(task, kind, true, usize::MAX);
+            assert!(kept.true_nodes.is_some(), "no zero-cost operator");
+            let mut scratch = Heuristic::factoring(task, kind, true, usize::MAX);
+            scratch.true_nodes = None;
+            kept.want_order = true;
+            scratch.want_order = true;
+            let mut seen = vec![task.init.clone()];
+            let mut s = task.init.clone();
+            let mut rng = 7u64;
+            for step in 0..80 {
+                assert_eq!(kept.eval(&s), scratch.eval(&s), "{kind:?} at step {step}");
+                rng = rng
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                let pick = (rng >> 33) as usize;
+                let apps: Vec<_> = task
+                    .actions
+                    .iter()
+                    .filter(|a| task.applicable(a, &s))
+                    .collect();
+                if apps.is_empty() || rng >> 61 == 0 {
+                    s = seen[pick % seen.len()].clone();
+                    continue;
+                }
+                s = task.apply(apps[pick % apps.len()], &s);
+                seen.push(s.clone());
+            }
+        }
+    }
+
+    #[test]
+    fn counts_kept_between_evaluations_give_what_exploring_from_scratch_gives() {
+        let tasks = [
+            (DOMAIN, problem()),
+            (
+                GRIPPER,
+                "(define (problem g) (:domain gripper) (:objects a b l r b1 b2 b3)
+                  (:init (room a) (room b) (gripper l) (gripper r) (ball b1) (ball b2)
+                    (ball b3) (at-robby a) (free l) (free r) (at b1 a) (at b2 a) (at b3 b))
+                  (:goal (and (at b1 b) (at b2 b) (at b3 a))))"
+                    .to_string(),
+            ),
+            (
+                SHIP,
+                "(define (problem s) (:domain ship) (:objects k1 k2 p1 p2 p3 p4)
+                  (:init (in-supply k1) (in-supply k2) (in-tray p1) (in-tray p2) (in-tray p3)
+                    (in-tray p4) (part-for p1 k1) (part-for p2 k1) (part-for p3 k2)
+                    (part-for p4 k2))
+                  (:goal (and (filled p1 k1) (filled p2 k1) (filled p3 k2) (filled p4 k2)
+                    (shipped k1) (shipped k2))))"
+                    .to_string(),
+            ),
+            (
+                COUNTER,
+                "(define (problem c) (:domain count) (:init (= (n) 0)) (:goal (done)))".to_string(),
+            ),
+        ];
+        for (domain, problem) in &tasks {
+            let d = crate::parse_domain("d", domain).expect("domain parses");
+            let p = crate::parse_problem("p", problem, &d).expect("problem parses");
+            let task = crate::ground::ground(&d, &p).expect("grounds");
+            kept_counts_explore_as_from_scratch(&task);
+        }
     }
 
     #[test]

@@ -49,13 +49,4 @@ impl State {
             })
         })
     }
-
-    /// A key identifying the state exactly (numbers by their bits, so NaN equals NaN).
-    pub fn key(&self) -> Box<[u64]> {
-        self.bits
-            .iter()
-            .copied()
-            .chain(self.vals.iter().map(|v| v.to_bits()))
-            .collect()
-    }
 }
