@@ -105,6 +105,9 @@ pub struct Heuristic<'t> {
     is_goal_node: Vec<bool>,
     settled_goal: Vec<bool>,
     mult: Vec<u32>,
+    /// Per action: what one application counts in h^FF (0 for synthetic actions; kept here
+    /// rather than read from the task's actions, a cache miss each).
+    counted: Vec<f64>,
     /// Per operator: a ground action's, or part of a factored family ([`factor`]).
     origin: Vec<Origin>,
     families: Vec<Family>,
@@ -349,6 +352,11 @@ impl<'t> Heuristic<'t> {
             mark: vec![0; n_nodes],
             epoch: 0,
             mult: vec![0; task.actions.len()],
+            counted: task
+                .actions
+                .iter()
+                .map(|a| if a.synthetic { 0.0 } else { 1.0 })
+                .collect(),
             origin: factored.origin,
             families: factored.families,
             aux_start,
@@ -693,7 +701,13 @@ impl<'t> Heuristic<'t> {
             }
             let op = self.reusing_supporter(n, op);
             plain &= reps == 1;
-            let a = match self.origin[op as usize] {
+            // Unfactored tasks skip reading the origins, a cache miss per step.
+            let origin = if self.families.is_empty() {
+                Origin::Action
+            } else {
+                self.origin[op as usize]
+            };
+            let a = match origin {
                 Origin::Action => self.op_action[op as usize] as usize,
                 Origin::Side {
                     family,
@@ -749,9 +763,7 @@ impl<'t> Heuristic<'t> {
         }
         let mut h = 0.0;
         for &a in &chosen {
-            let act = &self.task.actions[a as usize];
-            let c = if act.synthetic { 0.0 } else { 1.0 };
-            h += c * self.mult[a as usize] as f64;
+            h += self.counted[a as usize] * self.mult[a as usize] as f64;
             self.mult[a as usize] = 0;
         }
         preferred.sort_unstable();
@@ -930,12 +942,13 @@ impl Heuristic<'_> {
     /// the relaxed plan use a different part for each slot and count several needless steps.
     fn reusing_supporter(&self, n: u32, op: u32) -> u32 {
         let fact_or_aux = (n as usize) < self.n_facts || n as usize >= self.aux_start;
-        if !fact_or_aux || self.satisfied(op) {
+        let candidates = self.achievers.get(n as usize);
+        // A sole achiever is the supporter itself (most kitting facts have one).
+        if !fact_or_aux || candidates.len() < 2 || self.satisfied(op) {
             return op;
         }
 
         let target = self.cost[n as usize];
-        let candidates = self.achievers.get(n as usize);
         // A long achiever list is scanned only in part: the search is per relaxed-plan fact.
         candidates
             .iter()
