@@ -62,6 +62,9 @@ pub struct Heuristic<'t> {
     /// flat (one array each) because the exploration touches every operator per evaluation.
     op_action: Vec<u32>,
     op_cost: Vec<f64>,
+    /// Per operator: its cost and the range of its adds in `op_add`, side by side for
+    /// [`Self::trigger`], which reads both for each operator (two cache misses apart).
+    op_trigger: Vec<(f64, u32, u32)>,
     op_pre: Csr<u32>,
     op_add: Csr<u32>,
     op_moves: Csr<(u32, Option<f64>)>,
@@ -331,6 +334,15 @@ impl<'t> Heuristic<'t> {
             op_cost: ops.iter().map(|o| o.cost).collect(),
             op_pre: Csr::new(ops.iter().map(|o| &o.pre_nodes[..])),
             op_add: Csr::new(ops.iter().map(|o| &o.add[..])),
+            op_trigger: {
+                let mut at = 0u32;
+                ops.iter()
+                    .map(|o| {
+                        at += o.add.len() as u32;
+                        (o.cost, at - o.add.len() as u32, at)
+                    })
+                    .collect()
+            },
             op_moves: Csr::new(ops.iter().map(|o| &o.moves[..])),
             node_ops_start,
             node_ops_list,
@@ -559,6 +571,9 @@ impl<'t> Heuristic<'t> {
                 self.reached_one(self.node_ops_list[k], c, s);
             }
             // A goal an ordered operator waits for counts as one more precondition of it.
+            if self.ordered.is_empty() {
+                continue;
+            }
             let (from, to) = self.waiting.range(node as usize);
             for k in from..to {
                 let e = self.waiting.items[k] as usize;
@@ -595,15 +610,19 @@ impl<'t> Heuristic<'t> {
     fn trigger(&mut self, op_i: u32, base: f64, s: &State) {
         let o = op_i as usize;
         self.level[o] = base;
-        let op_cost = self.op_cost[o];
+        let (op_cost, from, to) = self.op_trigger[o];
+        let (from, to) = (from as usize, to as usize);
         let through = base + op_cost;
-        let (from, to) = self.op_add.range(o);
         for k in from..to {
             let f = self.op_add.items[k];
             if through < self.cost[f as usize] {
                 self.push(f, through);
                 self.supp[f as usize] = (op_i, 1);
             }
+        }
+        // STRIPS tasks skip the numeric moves' offsets, a cache miss per trigger.
+        if self.op_moves.items.is_empty() {
+            return;
         }
         let (from, to) = self.op_moves.range(o);
         for k in from..to {
