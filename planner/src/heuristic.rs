@@ -143,6 +143,26 @@ pub struct Heuristic<'t> {
     /// Per node: the pass that reached it in [`Self::relaxed_reaches_goals`].
     reach: Vec<u32>,
     reach_epoch: u32,
+    /// The vectors [`Self::relaxed_plan`] fills, kept between evaluations (growing them anew
+    /// took 4 % of Logistics-40's search).
+    plan_scratch: PlanScratch,
+}
+
+/// Scratch of [`Heuristic::relaxed_plan`].
+#[derive(Default)]
+struct PlanScratch {
+    /// Nodes still to support.
+    stack: Vec<u32>,
+    /// The relaxed plan's actions, each once.
+    chosen: Vec<u32>,
+    /// The chosen actions' levels and actions, to sort by level.
+    levels: Vec<(u64, u32)>,
+    /// Chosen actions applicable in the state.
+    preferred: Vec<u32>,
+    /// The operators taken (one per action), for dropping redundant ones.
+    taken: Vec<u32>,
+    /// Those of `taken` adding a fact another operator could share (ground actions' only).
+    sharing: Vec<u32>,
 }
 
 impl<'t> Heuristic<'t> {
@@ -385,6 +405,7 @@ impl<'t> Heuristic<'t> {
             waiting,
             op_ordered,
             true_nodes: None,
+            plan_scratch: PlanScratch::default(),
         };
         if h.op_cost.iter().all(|&c| c > 0.0) {
             h.true_nodes = Some(TrueNodes::new(&h));
@@ -700,14 +721,26 @@ impl<'t> Heuristic<'t> {
     fn relaxed_plan(&mut self) -> Estimate {
         self.epoch = self.epoch.wrapping_add(1).max(1);
         let epoch = self.epoch;
-        let mut stack: Vec<u32> = self.goal_nodes.clone();
-        let mut chosen: Vec<u32> = Vec::new();
-        let mut levels: Vec<(u64, u32)> = Vec::new();
-        let mut preferred = Vec::new();
-        // The operators taken (one per action), for dropping redundant ones, and those of them
-        // adding a fact another operator could share (ground actions' operators only).
-        let mut taken: Vec<u32> = Vec::new();
-        let mut sharing: Vec<u32> = Vec::new();
+        let mut scratch = std::mem::take(&mut self.plan_scratch);
+        let PlanScratch {
+            stack,
+            chosen,
+            levels,
+            preferred,
+            taken,
+            sharing,
+        } = &mut scratch;
+        for v in [
+            &mut *stack,
+            &mut *chosen,
+            &mut *preferred,
+            &mut *taken,
+            &mut *sharing,
+        ] {
+            v.clear();
+        }
+        levels.clear();
+        stack.extend_from_slice(&self.goal_nodes);
         let mut plain = self.drop_redundant;
         while let Some(n) = stack.pop() {
             if self.mark[n as usize] == epoch || self.cost[n as usize] == 0.0 {
@@ -735,7 +768,7 @@ impl<'t> Heuristic<'t> {
                     first,
                 } => {
                     plain = false;
-                    let chosen = self.resolve_aux(aux, &mut stack);
+                    let chosen = self.resolve_aux(aux, stack);
                     self.families[family as usize].action(member, chosen, first) as usize
                 }
                 Origin::Aux { .. } => {
@@ -761,8 +794,8 @@ impl<'t> Heuristic<'t> {
             }
             stack.extend_from_slice(self.op_pre.get(op as usize));
         }
-        if plain && self.drop_redundant_ops(&mut taken, &sharing) {
-            for &a in &chosen {
+        if plain && self.drop_redundant_ops(taken, sharing) {
+            for &a in chosen.iter() {
                 self.mult[a as usize] = 0;
             }
             // Preferred operators stay those of the whole relaxed plan: taking the dropped
@@ -771,7 +804,7 @@ impl<'t> Heuristic<'t> {
             // down.
             chosen.clear();
             levels.clear();
-            for &op in &taken {
+            for &op in taken.iter() {
                 let a = self.op_action[op as usize];
                 if self.mult[a as usize] == 0 {
                     chosen.push(a);
@@ -781,7 +814,7 @@ impl<'t> Heuristic<'t> {
             }
         }
         let mut h = 0.0;
-        for &a in &chosen {
+        for &a in chosen.iter() {
             h += self.counted[a as usize] * self.mult[a as usize] as f64;
             self.mult[a as usize] = 0;
         }
@@ -792,11 +825,13 @@ impl<'t> Heuristic<'t> {
         } else {
             levels.clear();
         }
-        Estimate {
+        let estimate = Estimate {
             h,
-            preferred,
-            relaxed_plan: levels.into_iter().map(|(_, a)| a).collect(),
-        }
+            preferred: preferred.clone(),
+            relaxed_plan: levels.iter().map(|&(_, a)| a).collect(),
+        };
+        self.plan_scratch = scratch;
+        estimate
     }
 }
 

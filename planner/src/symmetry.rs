@@ -65,6 +65,8 @@ struct Ground {
     actions_of: HashMap<u32, Vec<u32>>,
     /// Object tokens that occur in a numeric variable.
     in_vars: Vec<u32>,
+    /// The goal's facts, each with whether it is negated.
+    goal_facts: Vec<(bool, u32)>,
 }
 
 impl Ground {
@@ -115,11 +117,17 @@ impl Ground {
             fact_tokens,
             action_tokens,
             in_vars,
+            goal_facts: (task.goal.pos.iter().map(|&f| (false, f)))
+                .chain(task.goal.neg.iter().map(|&f| (true, f)))
+                .collect(),
         }
     }
 
     /// A cheap necessary condition for being swappable: the templates of everything the object
-    /// occurs in.
+    /// occurs in, and of the goal's facts it occurs in (a swap must fix the goal). Without the
+    /// goal's, Logistics' packages, alike but for where they must go, were one candidate
+    /// group whose every pair was tested against every action of both (9 % of the search on
+    /// Logistics-20).
     fn signature(&self, o: u32) -> Vec<Box<[u32]>> {
         let star = |t: &[u32]| -> Box<[u32]> { template(t, o) };
         let mut sig: Vec<Box<[u32]>> = Vec::new();
@@ -129,6 +137,14 @@ impl Ground {
         sig.push(Box::new([u32::MAX]));
         for &a in self.actions_of.get(&o).into_iter().flatten() {
             sig.push(star(&self.action_tokens[a as usize]));
+        }
+        for &(negated, f) in &self.goal_facts {
+            let t = &self.fact_tokens[f as usize];
+            if t[1..].contains(&o) {
+                let mut goal = vec![u32::MAX - 1 - u32::from(negated)];
+                goal.extend_from_slice(&template(t, o));
+                sig.push(goal.into());
+            }
         }
         sig.sort_unstable();
         sig
@@ -186,15 +202,18 @@ impl Ground {
         for o in [a, b] {
             touched.extend(self.actions_of.get(&o).into_iter().flatten());
         }
-        let actions_map = touched.iter().all(|&i| {
+        // The goal first: it is small, and where it fails the actions need no test.
+        if !self.conj_maps(&task.goal, &task.goal, a, b) {
+            return false;
+        }
+        touched.iter().all(|&i| {
             let t = &self.action_tokens[i as usize];
             self.action_by_tokens
                 .get(&swapped(t, a, b))
                 .is_some_and(|&j| {
                     self.action_maps(&task.actions[i as usize], &task.actions[j as usize], a, b)
                 })
-        });
-        actions_map && self.conj_maps(&task.goal, &task.goal, a, b)
+        })
     }
 
     /// Whether some fact or action mentions two objects of `class`.
