@@ -628,6 +628,7 @@ impl<'t> Heuristic<'t> {
         }
     }
 
+    /// Reach `op_i` at level `base`: its adds (and numeric moves) get what it offers.
     fn trigger(&mut self, op_i: u32, base: f64, s: &State) {
         let o = op_i as usize;
         self.level[o] = base;
@@ -642,9 +643,18 @@ impl<'t> Heuristic<'t> {
             }
         }
         // STRIPS tasks skip the numeric moves' offsets, a cache miss per trigger.
-        if self.op_moves.items.is_empty() {
-            return;
+        if !self.op_moves.items.is_empty() {
+            self.trigger_moves(op_i, base, s);
         }
+    }
+
+    /// The numeric part of [`Self::trigger`]: the conditions `op_i`'s moves bring closer.
+    // Apart, so that the part every operator runs saves fewer registers: 5 % of Logistics-20's
+    // instructions, and 1.5 % more on tied numeric kitting, which makes the call.
+    #[inline(never)]
+    fn trigger_moves(&mut self, op_i: u32, base: f64, s: &State) {
+        let o = op_i as usize;
+        let op_cost = self.op_trigger[o].0;
         let (from, to) = self.op_moves.range(o);
         for k in from..to {
             let (c, step) = self.op_moves.items[k];
@@ -1362,8 +1372,14 @@ impl Queue {
 
     fn push(&mut self, c: f64, node: u32) {
         // Compared through an integer: `f64::fract` is a libm call, 2 % of a search's time.
-        if (0.0..Self::MAX_BUCKET).contains(&c) && c == f64::from(c as u32) {
-            let i = c as usize;
+        // The range test comes first so that the conversion needs no saturating.
+        let i = if (0.0..Self::MAX_BUCKET).contains(&c) {
+            c as u32
+        } else {
+            u32::MAX
+        };
+        if i != u32::MAX && f64::from(i) == c {
+            let i = i as usize;
             if i >= self.buckets.len() {
                 self.buckets.resize_with(i + 1, Vec::new);
             }
