@@ -572,9 +572,19 @@ impl<'t> Heuristic<'t> {
             self.ready = awaiting;
         }
         self.true_nodes = kept;
+        let mut depth = f64::NEG_INFINITY;
         while let Some((c, node)) = self.queue.pop() {
             if c > self.cost[node as usize] {
                 continue;
+            }
+            // At the first pop of a deeper level, stop if every goal left is reached at it:
+            // costs are not negative, so nothing popped from here on offers a goal less, and
+            // the pops at this level would only reach nodes deeper than every goal.
+            if c > depth {
+                depth = c;
+                if self.goals_reached_by(c) {
+                    break;
+                }
             }
             // Goals are settled once popped; stop when all are.
             if self.is_goal_node[node as usize] && !self.settled_goal[node as usize] {
@@ -603,6 +613,13 @@ impl<'t> Heuristic<'t> {
                 }
             }
         }
+    }
+
+    /// Whether every goal not yet popped is reached at cost `c` or less.
+    fn goals_reached_by(&self, c: f64) -> bool {
+        self.goal_nodes
+            .iter()
+            .all(|&g| self.settled_goal[g as usize] || self.cost[g as usize] <= c)
     }
 
     /// The goals ordered operator `op` waits for in the state explored (none if it is not one).
