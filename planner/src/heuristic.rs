@@ -146,6 +146,10 @@ pub struct Heuristic<'t> {
     /// The vectors [`Self::relaxed_plan`] fills, kept between evaluations (growing them anew
     /// took 4 % of Logistics-40's search).
     plan_scratch: PlanScratch,
+    /// Per numeric condition: the evaluation that computed its gap, and the gap.
+    gaps: Vec<(u32, Gap)>,
+    /// The evaluation under way, for `gaps` (never 0, which marks none computed).
+    gap_epoch: u32,
 }
 
 /// Scratch of [`Heuristic::relaxed_plan`].
@@ -406,6 +410,8 @@ impl<'t> Heuristic<'t> {
             op_ordered,
             true_nodes: None,
             plan_scratch: PlanScratch::default(),
+            gaps: vec![(0, None); task.num_conds.len()],
+            gap_epoch: 0,
         };
         if h.op_cost.iter().all(|&c| c > 0.0) {
             h.true_nodes = Some(TrueNodes::new(&h));
@@ -466,6 +472,7 @@ impl<'t> Heuristic<'t> {
 
     /// Generalised Dijkstra over facts and numeric conditions from `s`.
     fn explore(&mut self, s: &State) {
+        self.gap_epoch = self.gap_epoch.wrapping_add(1).max(1);
         self.cost.fill(INF);
         self.level.fill(INF);
         self.queue.clear();
@@ -679,7 +686,8 @@ impl<'t> Heuristic<'t> {
             if self.cost[node as usize] == 0.0 {
                 continue;
             }
-            let Some(reps) = self.repetitions(c, step, s) else {
+            let gap = self.gap(c, s);
+            let Some(reps) = repetitions(step, gap) else {
                 continue;
             };
             let value = match self.kind {
@@ -688,7 +696,7 @@ impl<'t> Heuristic<'t> {
                     // Admissible: the last application needs this operator; the others cost at
                     // least the cheapest mover each and move at most the largest step.
                     let (up, down, cheapest) = self.best_step[c as usize];
-                    let others = match (step, self.gap(c, s)) {
+                    let others = match (step, gap) {
                         (Some(_), Some((dir, d, strict))) => {
                             let big = if dir > 0.0 { up } else { down };
                             steps_needed(d, big, strict).saturating_sub(1)
@@ -705,8 +713,20 @@ impl<'t> Heuristic<'t> {
         }
     }
 
+    /// [`Self::compute_gap`], once per condition and evaluation: every mover of a condition
+    /// asks (on tied numeric kitting, each kit's counter has a mover per part).
+    fn gap(&mut self, c: u32, s: &State) -> Gap {
+        let (stamp, gap) = self.gaps[c as usize];
+        if stamp == self.gap_epoch {
+            return gap;
+        }
+        let gap = self.compute_gap(c, s);
+        self.gaps[c as usize] = (self.gap_epoch, gap);
+        gap
+    }
+
     /// Direction (+1 up, -1 down) and size of the change `lhs - rhs` needs, and whether strict.
-    fn gap(&self, c: u32, s: &State) -> Option<(f64, f64, bool)> {
+    fn compute_gap(&self, c: u32, s: &State) -> Gap {
         let nc = &self.task.num_conds[c as usize];
         let lin = nc.diff.as_ref()?;
         let v = lin
@@ -731,18 +751,6 @@ impl<'t> Heuristic<'t> {
                 }
             }
         })
-    }
-
-    /// How many applications of a mover with per-application `step` close the gap of `c`.
-    fn repetitions(&self, c: u32, step: Option<f64>, s: &State) -> Option<u32> {
-        let Some(step) = step else { return Some(1) };
-        let Some((dir, d, strict)) = self.gap(c, s) else {
-            return Some(1);
-        };
-        if step * dir <= 0.0 {
-            return None;
-        }
-        Some(steps_needed(d, step.abs(), strict).max(1))
     }
 
     fn relaxed_plan(&mut self) -> Estimate {
@@ -1204,6 +1212,21 @@ const REUSE_SCAN: usize = 256;
 /// At most this many redundancy candidates are tested per relaxed plan (each test is a pass
 /// over the plan).
 const REDUNDANT_TRIES: usize = 8;
+
+/// A numeric condition's [`Heuristic::compute_gap`]: direction, size, whether strict.
+type Gap = Option<(f64, f64, bool)>;
+
+/// How many applications of a mover with per-application `step` close `gap`.
+fn repetitions(step: Option<f64>, gap: Gap) -> Option<u32> {
+    let Some(step) = step else { return Some(1) };
+    let Some((dir, d, strict)) = gap else {
+        return Some(1);
+    };
+    if step * dir <= 0.0 {
+        return None;
+    }
+    Some(steps_needed(d, step.abs(), strict).max(1))
+}
 
 fn steps_needed(d: f64, step: f64, strict: bool) -> u32 {
     if step <= 0.0 {
