@@ -61,7 +61,6 @@ pub struct Heuristic<'t> {
     /// Per relaxed operator: its action, cost, preconditions, adds and numeric moves, stored
     /// flat (one array each) because the exploration touches every operator per evaluation.
     op_action: Vec<u32>,
-    op_cost: Vec<f64>,
     /// Per operator: its cost and the range of its adds in `op_add`, side by side for
     /// [`Self::trigger`], which reads both for each operator (two cache misses apart).
     op_trigger: Vec<(f64, u32, u32)>,
@@ -349,24 +348,20 @@ impl<'t> Heuristic<'t> {
         for &g in &goal_nodes {
             is_goal_node[g as usize] = true;
         }
+        let op_add = Csr::new(ops.iter().map(|o| &o.add[..]));
         let mut h = Heuristic {
             is_goal_node,
             settled_goal: vec![false; n_nodes],
             task,
             kind,
             op_action: ops.iter().map(|o| o.action).collect(),
-            op_cost: ops.iter().map(|o| o.cost).collect(),
             op_pre: Csr::new(ops.iter().map(|o| &o.pre_nodes[..])),
-            op_add: Csr::new(ops.iter().map(|o| &o.add[..])),
-            op_trigger: {
-                let mut at = 0u32;
-                ops.iter()
-                    .map(|o| {
-                        at += o.add.len() as u32;
-                        (o.cost, at - o.add.len() as u32, at)
-                    })
-                    .collect()
-            },
+            op_trigger: ops
+                .iter()
+                .enumerate()
+                .map(|(i, o)| (o.cost, op_add.start[i], op_add.start[i + 1]))
+                .collect(),
+            op_add,
             op_moves: Csr::new(ops.iter().map(|o| &o.moves[..])),
             node_ops_start,
             node_ops_list,
@@ -413,7 +408,7 @@ impl<'t> Heuristic<'t> {
             gaps: vec![(0, None); task.num_conds.len()],
             gap_epoch: 0,
         };
-        if h.op_cost.iter().all(|&c| c > 0.0) {
+        if h.op_trigger.iter().all(|&(c, _, _)| c > 0.0) {
             h.true_nodes = Some(TrueNodes::new(&h));
         }
         h
@@ -504,33 +499,20 @@ impl<'t> Heuristic<'t> {
                 // A fact no operator needs and no goal names only needs its cost: popping it
                 // would do nothing. Such facts (filled slots' `part-in-slot`) are most of a
                 // kitting state's true facts.
-                self.cost[n] = 0.0;
-                self.supp[n] = (NONE, 0);
-                if pop_true
-                    && (self.node_ops_start[n] < self.node_ops_start[n + 1] || self.is_goal_node[n])
-                {
-                    self.queue.push(0.0, f);
-                }
+                let pop = pop_true
+                    && (self.node_ops_start[n] < self.node_ops_start[n + 1]
+                        || self.is_goal_node[n]);
+                self.make_true(n, pop);
             }
         }
         for k in 0..self.neg.facts.len() {
             if !s.has(self.neg.facts[k]) {
-                let n = self.neg.base + k;
-                self.cost[n] = 0.0;
-                self.supp[n] = (NONE, 0);
-                if pop_true {
-                    self.queue.push(0.0, n as u32);
-                }
+                self.make_true(self.neg.base + k, pop_true);
             }
         }
         for (c, nc) in self.task.num_conds.iter().enumerate() {
             if nc.holds_fast(&s.vals) {
-                let n = self.n_facts + c;
-                self.cost[n] = 0.0;
-                self.supp[n] = (NONE, 0);
-                if pop_true {
-                    self.queue.push(0.0, n as u32);
-                }
+                self.make_true(self.n_facts + c, pop_true);
             }
         }
         for i in 0..self.free_ops.len() {
@@ -619,6 +601,18 @@ impl<'t> Heuristic<'t> {
                     self.reached_one(self.ordered[e].0, c, s);
                 }
             }
+        }
+    }
+
+    /// Node `n` holds in the explored state: cost 0, no supporter, and popped if `pop`.
+    // Inlined: it runs for every true fact at every evaluation, and as a call it cost 1.5-2 %
+    // of tied numeric and many STRIPS kitting.
+    #[inline(always)]
+    fn make_true(&mut self, n: usize, pop: bool) {
+        self.cost[n] = 0.0;
+        self.supp[n] = (NONE, 0);
+        if pop {
+            self.queue.push(0.0, n as u32);
         }
     }
 
@@ -765,16 +759,12 @@ impl<'t> Heuristic<'t> {
             taken,
             sharing,
         } = &mut scratch;
-        for v in [
-            &mut *stack,
-            &mut *chosen,
-            &mut *preferred,
-            &mut *taken,
-            &mut *sharing,
-        ] {
-            v.clear();
-        }
+        stack.clear();
+        chosen.clear();
         levels.clear();
+        preferred.clear();
+        taken.clear();
+        sharing.clear();
         stack.extend_from_slice(&self.goal_nodes);
         let mut plain = self.drop_redundant;
         while let Some(n) = stack.pop() {
@@ -1045,7 +1035,7 @@ impl Heuristic<'_> {
             .copied()
             .find(|&o| {
                 let l = self.level[o as usize];
-                l.is_finite() && l + self.op_cost[o as usize] <= target && self.satisfied(o)
+                l.is_finite() && l + self.op_trigger[o as usize].0 <= target && self.satisfied(o)
             })
             .unwrap_or(op)
     }

@@ -177,14 +177,17 @@ pub(crate) struct Registry {
     words: Vec<u64>,
     /// Per state: the next state with the same hash, or `u32::MAX`.
     next: Vec<u32>,
-    index: HashMap<u64, u32, std::hash::BuildHasherDefault<IdentityHasher>>,
+    index: HashMap<u64, u32, IdentityBuild>,
     n_words: usize,
     width: usize,
 }
 
 /// The index's keys are hashes already.
 #[derive(Default, Clone, Copy)]
-struct IdentityHasher(u64);
+pub(crate) struct IdentityHasher(u64);
+
+/// Maps keyed by hashes: [`IdentityHasher`] passes them through.
+pub(crate) type IdentityBuild = std::hash::BuildHasherDefault<IdentityHasher>;
 
 impl std::hash::Hasher for IdentityHasher {
     fn finish(&self) -> u64 {
@@ -422,7 +425,7 @@ pub(crate) fn shortcut(task: &Task, plan: &mut Vec<u32>) -> bool {
     // States by a Zobrist hash, updated by each action's changes: keeping them whole took
     // 2.5 KiB a state on the tied family's numeric plans at 1,024 parts (6,912 states), and
     // hashing every successor whole took a third of the search's time on slots numeric.
-    type Index = HashMap<u64, usize, std::hash::BuildHasherDefault<IdentityHasher>>;
+    type Index = HashMap<u64, usize, IdentityBuild>;
     let mut at = Index::default();
     let mut s = task.init.clone();
     let mut h = zobrist(&s);
@@ -473,7 +476,7 @@ pub(crate) fn shortcut(task: &Task, plan: &mut Vec<u32>) -> bool {
 const NO_HASH: u64 = 0;
 
 /// A well-mixed 64-bit image of `x` (SplitMix64's finaliser).
-fn mix(x: u64) -> u64 {
+pub(crate) fn mix(x: u64) -> u64 {
     let x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     let x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     x ^ (x >> 31)

@@ -282,47 +282,14 @@ fn split_into_classes(task: &Task, g: &Ground, mut group: Vec<u32>) -> Vec<Vec<u
 pub struct RepScratch {
     entries: Vec<(u32, u32)>,
     start: Vec<u32>,
-    /// Per class and profile hash: the first member with it.
-    leaders: HashMap<(u32, u64), u32, BuildMix>,
+    /// Per hash of class and profile: the first member with it.
+    leaders: HashMap<u64, u32, crate::search::IdentityBuild>,
     /// Per leading member: the next leader of its class with the same profile hash.
     next_leader: Vec<u32>,
 }
 
 /// No member stands here.
 const NONE: u32 = u32::MAX;
-
-/// Hashes [`RepScratch::leaders`]' keys, which are hashes already, with one multiply
-/// (SipHash would cost more than the sort it replaces).
-#[derive(Default, Clone, Copy)]
-struct BuildMix;
-
-/// The hasher of [`BuildMix`].
-#[derive(Default)]
-struct Mix(u64);
-
-impl std::hash::BuildHasher for BuildMix {
-    type Hasher = Mix;
-    fn build_hasher(&self) -> Mix {
-        Mix(0)
-    }
-}
-
-impl std::hash::Hasher for Mix {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-    fn write_u32(&mut self, x: u32) {
-        self.write_u64(u64::from(x));
-    }
-    fn write_u64(&mut self, x: u64) {
-        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    }
-}
 
 /// A hash of a member's profile (its templates, in order).
 fn profile_hash(entries: &[(u32, u32)]) -> u64 {
@@ -447,27 +414,29 @@ impl Symmetry {
         let profile = |m: usize| &entries[start[m] as usize..start[m + 1] as usize];
         // The first member of each (class, profile) leads it. Members are visited in order,
         // so the leader is the lowest; members whose profiles share a hash but differ are
-        // chained, so a collision never merges them. (Sorting the members' keys instead took
+        // chained, so a collision (of class or profile) never merges them. (Sorting the members' keys instead took
         // 8 % of the search on tied numeric kitting at 1,024 parts.)
         leaders.clear();
         next_leader.clear();
         next_leader.resize(n, NONE);
         rep.clear();
-        rep.resize(n, 0);
-        for m in 0..n {
-            let key = (self.class_of[m], profile_hash(profile(m)));
+        rep.extend((0..n).map(|m| {
+            let class = self.class_of[m];
+            // Mixed, as the map passes its keys through and takes buckets from the low bits.
+            let key = crate::search::mix(profile_hash(profile(m)) ^ u64::from(class));
             let mut l = *leaders.entry(key).or_insert(m as u32);
-            rep[m] = loop {
-                if l as usize == m || same_profile(profile(l as usize), profile(m)) {
+            loop {
+                let li = l as usize;
+                if li == m || self.class_of[li] == class && same_profile(profile(li), profile(m)) {
                     break l;
                 }
-                if next_leader[l as usize] == NONE {
-                    next_leader[l as usize] = m as u32;
+                if next_leader[li] == NONE {
+                    next_leader[li] = m as u32;
                     break m as u32;
                 }
-                l = next_leader[l as usize];
-            };
-        }
+                l = next_leader[li];
+            }
+        }));
     }
 
     /// Whether action `a` mentions only representatives.

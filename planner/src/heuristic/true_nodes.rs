@@ -46,9 +46,8 @@ impl TrueNodes {
         let n_ops = h.pre_count.len();
         let place = (0..n_ops)
             .map(|op| {
-                let pre = h.op_pre.get(op);
-                (h.op_ordered[op] == NONE && !pre.is_empty())
-                    .then(|| pre.iter().map(|&n| h.push_place(n)).min().unwrap_or(0))
+                let lowest = h.op_pre.get(op).iter().map(|&n| h.push_place(n)).min();
+                lowest.filter(|_| h.op_ordered[op] == NONE)
             })
             .collect();
         let mut t = TrueNodes {
@@ -63,8 +62,7 @@ impl TrueNodes {
         };
         // Free operators that are not ordered never change: explore triggers them itself.
         for op in 0..n_ops {
-            let free_plain = t.left[op] == 0 && h.op_ordered[op] == NONE;
-            if t.left[op] == 0 && !free_plain {
+            if t.left[op] == 0 && h.op_ordered[op] != NONE {
                 t.enter(op as u32);
             }
         }
