@@ -356,12 +356,15 @@ pub(crate) fn remove_cycles(task: &Task, plan: Vec<u32>) -> Vec<u32> {
     let mut seen: HashMap<(u64, u64), usize> = HashMap::new();
     let mut states: Vec<(u64, u64)> = Vec::new();
     let mut s = task.init.clone();
-    let fp = fingerprint(&s);
+    let mut z = zobrist(&s);
+    let fp = fingerprint(&s, z);
     seen.insert(fp, 0);
     states.push(fp);
     for a in plan {
-        s = task.apply(&task.actions[a as usize], &s);
-        let fp = fingerprint(&s);
+        let act = &task.actions[a as usize];
+        z = successor_hash(task, act, &s, z);
+        s = task.apply(act, &s);
+        let fp = fingerprint(&s, z);
         if let Some(&at) = seen.get(&fp) {
             // Back at the state after `at` steps: drop the loop.
             for old in states.drain(at + 1..) {
@@ -554,20 +557,20 @@ fn reaches_goal(task: &Task, plan: &[u32]) -> bool {
     task.is_goal(&s)
 }
 
-/// Two independent 64-bit hashes of a state's words, to tell states apart without keeping
-/// them. Not SipHash: on 6,912-step plans of 1,800 numeric values each, SipHash over boxed
-/// keys was 3 % of the whole solve.
-fn fingerprint(s: &State) -> (u64, u64) {
-    let words = || {
-        s.bits
-            .iter()
-            .copied()
-            .chain(s.vals.iter().map(|v| v.to_bits()))
-    };
-    let other = words().fold(0x9e37_79b9_7f4a_7c15_u64, |h, w| {
-        (h ^ w).wrapping_mul(0xff51_afd7_ed55_8ccd).rotate_left(29)
-    });
-    (hash_words(words()), other)
+/// Two hashes of unlike make, to tell states apart without keeping them: [`hash_words`] over
+/// the state's words, and its Zobrist hash `zobrist` (kept along the plan). Not SipHash: on
+/// 6,912-step plans of 1,800 numeric values each, SipHash over boxed keys was 3 % of the whole
+/// solve. Not two multiply-rotate hashes: those share collisions (a state differing from
+/// another in bit 63 of one word and bit 4 of the next gets `hash_words`' value whatever its
+/// seed and multiplier), and such a pair cut a step out of a Logistics-40 plan that VAL then
+/// rejected.
+fn fingerprint(s: &State, zobrist: u64) -> (u64, u64) {
+    let words = s
+        .bits
+        .iter()
+        .copied()
+        .chain(s.vals.iter().map(|v| v.to_bits()));
+    (hash_words(words), zobrist)
 }
 
 /// Apply relaxed-plan actions in level order while one applies (YAHSP-style lookahead).
@@ -692,6 +695,19 @@ fn astar(task: &Task, opts: &SearchOptions) -> (RawOutcome, SearchStats) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Facts 63 and 68 sit at bit 63 of the first word and bit 4 of the second: `hash_words`
+    /// cannot tell a state with one from a state with the other, the Zobrist half can.
+    #[test]
+    fn fingerprints_tell_apart_states_the_word_hash_confuses() {
+        let mut a = State::new(128, Vec::new());
+        let mut b = a.clone();
+        a.bits[0] |= 1 << 63;
+        b.bits[1] |= 1 << 4;
+        let words = |s: &State| s.bits.clone().into_iter();
+        assert_eq!(hash_words(words(&a)), hash_words(words(&b)));
+        assert_ne!(fingerprint(&a, zobrist(&a)), fingerprint(&b, zobrist(&b)));
+    }
 
     #[test]
     fn a_detour_becomes_one_step_to_the_state_it_reaches() {
